@@ -1,0 +1,386 @@
+"""Device specifications: pydantic models of a device file, loaded from YAML.
+
+A bad file fails at load with ``SpecError`` naming the file, the line and the reason, so nothing
+is started from it. ``DeviceSpec.json_schema()`` is what ``opcua-skills schema`` prints.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .conditions import CompiledExpression, ConditionError, compile_expression
+
+__all__ = [
+    "CapabilitySpec",
+    "ConditionSpec",
+    "DeviceSpec",
+    "IdentificationSpec",
+    "MethodSpec",
+    "OutOfRange",
+    "ParameterSpec",
+    "ResultSpec",
+    "SkillSpec",
+    "SpecError",
+    "StateVarSpec",
+    "TypeMismatch",
+    "check_value",
+    "load_device",
+    "load_yaml",
+]
+
+TypeName = Literal[
+    "Boolean", "SByte", "Byte", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64",
+    "Float", "Double", "String",
+]  # fmt: skip
+Identifier = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=64)]
+
+INTEGER_RANGES: dict[str, tuple[int, int]] = {
+    "SByte": (-(2**7), 2**7 - 1),
+    "Byte": (0, 2**8 - 1),
+    "Int16": (-(2**15), 2**15 - 1),
+    "UInt16": (0, 2**16 - 1),
+    "Int32": (-(2**31), 2**31 - 1),
+    "UInt32": (0, 2**32 - 1),
+    "Int64": (-(2**63), 2**63 - 1),
+    "UInt64": (0, 2**64 - 1),
+}
+NUMERIC_TYPES = frozenset([*INTEGER_RANGES, "Float", "Double"])
+
+
+class TypeMismatch(ValueError):
+    """A value of the wrong type (BadTypeMismatch on the wire)."""
+
+
+class OutOfRange(ValueError):
+    """A value outside its range (BadOutOfRange on the wire)."""
+
+
+class SpecError(ValueError):
+    """A device file that cannot be used: ``file``, ``line`` (1-based, 0 if unknown), ``reason``."""
+
+    def __init__(self, reason: str, file: str = "<string>", line: int = 0) -> None:
+        self.reason = reason
+        self.file = file
+        self.line = line
+        super().__init__(f"{file}:{line}: {reason}" if line else f"{file}: {reason}")
+
+
+def check_value(type_name: str, length: int | None, value: Any, what: str) -> Any:
+    """Return ``value`` coerced to the type (int -> float for Float/Double).
+
+    Raises TypeMismatch for a wrong type and OutOfRange for a value the type cannot hold.
+    """
+    if length is not None:
+        if not isinstance(value, list | tuple):
+            raise TypeMismatch(f"{what} must be a list of {length} {type_name} values")
+        if len(value) != length:
+            raise TypeMismatch(f"{what} must have {length} values, not {len(value)}")
+        return [check_value(type_name, None, v, what) for v in value]
+    if type_name == "Boolean":
+        if not isinstance(value, bool):
+            raise TypeMismatch(f"{what} must be a Boolean, not {value!r}")
+        return value
+    if type_name == "String":
+        if not isinstance(value, str):
+            raise TypeMismatch(f"{what} must be a String, not {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeMismatch(f"{what} must be a number ({type_name}), not {value!r}")
+    if type_name in INTEGER_RANGES:
+        if isinstance(value, float):
+            if not value.is_integer():
+                raise TypeMismatch(f"{what} must be an integer ({type_name}), not {value!r}")
+            value = int(value)
+        lo, hi = INTEGER_RANGES[type_name]
+        if not lo <= value <= hi:
+            raise OutOfRange(f"{what} {value} does not fit {type_name}")
+        return value
+    value = float(value)
+    if math.isnan(value) or math.isinf(value):
+        raise OutOfRange(f"{what} must be a finite number, not {value}")
+    return value
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=False)
+
+
+class ValueSpec(_Strict):
+    """A typed value: ``length`` makes it a fixed-length array."""
+
+    type: TypeName
+    unit: str | None = None
+    description: str = ""
+    length: Annotated[int, Field(ge=1, le=1024)] | None = None
+
+    def zero(self) -> Any:
+        one: Any = {"Boolean": False, "String": ""}.get(self.type, 0.0 if self.type in ("Float", "Double") else 0)
+        return [one] * self.length if self.length else one
+
+
+class RangedSpec(ValueSpec):
+    min: float | None = None
+    max: float | None = None
+
+    @model_validator(mode="after")
+    def _range(self) -> RangedSpec:
+        if (self.min is not None or self.max is not None) and self.type not in NUMERIC_TYPES:
+            raise ValueError(f"min/max apply to numbers, not to {self.type}")
+        if self.min is not None and self.max is not None and self.min > self.max:
+            raise ValueError(f"min {self.min} is greater than max {self.max}")
+        return self
+
+    def check(self, value: Any, what: str = "value") -> Any:
+        """Coerce and range-check ``value``; raises TypeMismatch or OutOfRange."""
+        value = check_value(self.type, self.length, value, what)
+        for v in value if self.length else [value]:
+            if self.min is not None and v < self.min or self.max is not None and v > self.max:
+                raise OutOfRange(f"{what} {v} is outside [{self.min}, {self.max}]")
+        return value
+
+
+class StateVarSpec(RangedSpec):
+    """A device state variable; ``writable`` lets clients write it (e.g. an operator's entry)."""
+
+    initial: Any = None
+    writable: bool = False
+
+    @model_validator(mode="after")
+    def _initial(self) -> StateVarSpec:
+        self.initial = self.zero() if self.initial is None else self.check(self.initial, "initial")
+        return self
+
+
+class ParameterSpec(RangedSpec):
+    """A skill parameter: a writable ParameterSet variable, latched at Start."""
+
+    default: Any = None
+    required: bool = False
+    unset: float | None = None
+    """A value outside the range that means "not set" (e.g. -1 for a target); only the default may be it."""
+
+    @model_validator(mode="after")
+    def _default(self) -> ParameterSpec:
+        if self.required and self.default is not None:
+            raise ValueError("a required parameter has no default")
+        if self.default is None:
+            zero = self.zero()
+            if self.min is not None and self.type in NUMERIC_TYPES and not self.length:
+                zero = check_value(self.type, None, self.min, "min")
+            self.default = zero
+        elif self.unset is not None and self.default == self.unset:
+            self.default = check_value(self.type, self.length, self.default, "default")
+        else:
+            self.default = self.check(self.default, "default")
+        return self
+
+
+class ResultSpec(ValueSpec):
+    """A skill result, written to FinalResultData before the skill completes."""
+
+
+class ConditionSpec(_Strict):
+    """A named boolean expression over the device's state and its skills' parameters."""
+
+    expr: str
+    predicate: str | None = Field(default=None, pattern=r"^[A-Za-z_][A-Za-z0-9_.]*$")
+    description: str = ""
+
+
+class CapabilitySpec(_Strict):
+    realized_by: list[Identifier]
+    description: str = ""
+
+
+class SkillSpec(_Strict):
+    """A skill: parameters, results, condition names, and the driver function behind it."""
+
+    description: str = ""
+    parameters: dict[Identifier, ParameterSpec] = {}
+    results: dict[Identifier, ResultSpec] = {}
+    pre: list[Identifier] = []
+    inv: list[Identifier] = []
+    post: list[Identifier] = []
+    function: Identifier | None = None
+    priority: int = 0
+    cost: float = Field(default=1.0, ge=0)
+
+
+class MethodSpec(_Strict):
+    """A device method outside the skills (e.g. an operator's Confirm): typed inputs, a driver function."""
+
+    description: str = ""
+    inputs: dict[Identifier, RangedSpec] = {}
+    function: Identifier | None = None
+
+
+class IdentificationSpec(_Strict):
+    manufacturer: str = "opcua-skills"
+    model: str = ""
+    serial_number: str = ""
+    software_revision: str = ""
+
+
+class DeviceSpec(_Strict):
+    """One device: its state, conditions, capabilities and skills, and its driver."""
+
+    device: Identifier
+    driver: Identifier = "testdouble"
+    description: str = ""
+    identification: IdentificationSpec = IdentificationSpec()
+    sim: dict[str, Any] = {}
+    options: dict[str, Any] = {}
+    state: dict[Identifier, StateVarSpec] = {}
+    conditions: dict[Identifier, ConditionSpec] = {}
+    capabilities: dict[Identifier, CapabilitySpec] = {}
+    skills: dict[Identifier, SkillSpec] = {}
+    methods: dict[Identifier, MethodSpec] = {}
+
+    def name_map(self) -> dict[str, str]:
+        """Names a condition may read, mapped to canonical keys.
+
+        State variables are themselves; parameters are ``Skill.Param`` and, when the name is
+        unique across skills and not a state variable, also plain ``Param``.
+        """
+        names = {n: n for n in self.state}
+        plain: dict[str, list[str]] = {}
+        for skill_name, skill in self.skills.items():
+            for p in skill.parameters:
+                names[f"{skill_name}.{p}"] = f"{skill_name}.{p}"
+                plain.setdefault(p, []).append(f"{skill_name}.{p}")
+        for p, keys in plain.items():
+            if p not in names and len(keys) == 1:
+                names[p] = keys[0]
+        return names
+
+    def compiled_conditions(self) -> dict[str, CompiledExpression]:
+        names = self.name_map()
+        return {n: compile_expression(c.expr, names) for n, c in self.conditions.items()}
+
+    def predicate(self, condition: str) -> str:
+        """The condition's predicate; by default ``<device>.<snake_case name>``."""
+        given = self.conditions[condition].predicate
+        return given or f"{self.device.lower()}.{snake_case(condition)}"
+
+    @classmethod
+    def json_schema(cls) -> dict[str, Any]:
+        schema = cls.model_json_schema()
+        schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+        schema["title"] = "opcua-skills device file"
+        return schema
+
+
+def snake_case(name: str) -> str:
+    return re.sub(r"(?<=[a-z0-9])([A-Z])", r"_\1", name).lower()
+
+
+# -- YAML with line numbers ---------------------------------------------------------------
+
+Path_ = tuple[str | int, ...]
+
+
+class _LineLoader(yaml.SafeLoader):
+    """A SafeLoader that refuses duplicate keys and records the line of every mapping key."""
+
+
+def load_yaml(text: str, file: str = "<string>") -> tuple[Any, dict[Path_, int]]:
+    """Parse YAML; return the data and a map from key paths to 1-based line numbers."""
+    try:
+        root = yaml.compose(text, Loader=_LineLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise SpecError(f"invalid YAML: {problem}", file, mark.line + 1 if mark else 0) from None
+    lines: dict[Path_, int] = {}
+
+    def build(node: yaml.Node | None, path: Path_) -> Any:
+        if node is None:
+            return None
+        lines.setdefault(path, node.start_mark.line + 1)
+        if isinstance(node, yaml.MappingNode):
+            out: dict[Any, Any] = {}
+            for key_node, value_node in node.value:
+                if not isinstance(key_node, yaml.ScalarNode):
+                    raise SpecError("mapping keys must be plain values", file, key_node.start_mark.line + 1)
+                key = _scalar(key_node)
+                if not isinstance(key, str | int | float | bool):
+                    raise SpecError("mapping keys must be plain values", file, key_node.start_mark.line + 1)
+                if key in out:
+                    raise SpecError(f"duplicate name {key!r}", file, key_node.start_mark.line + 1)
+                lines[(*path, key)] = key_node.start_mark.line + 1
+                out[key] = build(value_node, (*path, key))
+            return out
+        if isinstance(node, yaml.SequenceNode):
+            return [build(item, (*path, i)) for i, item in enumerate(node.value)]
+        return _scalar(node)
+
+    return build(root, ()), lines
+
+
+def _scalar(node: yaml.Node) -> Any:
+    loader = _LineLoader("")
+    return loader.construct_object(node, deep=True)
+
+
+def _line_for(lines: Mapping[Path_, int], loc: Path_) -> int:
+    for n in range(len(loc), -1, -1):
+        if loc[:n] in lines:
+            return lines[loc[:n]]
+    return 0
+
+
+def _pydantic_reason(err: Mapping[str, Any]) -> str:
+    loc = ".".join(str(p) for p in err["loc"])
+    msg = str(err["msg"]).removeprefix("Value error, ")
+    if err["type"] == "extra_forbidden":
+        return f"unknown key {err['loc'][-1]!r}" + (f" in {'.'.join(map(str, err['loc'][:-1]))}" if len(err["loc"]) > 1 else "")
+    return f"{loc}: {msg}" if loc else msg
+
+
+def device_from_data(data: Any, lines: Mapping[Path_, int], file: str) -> DeviceSpec:
+    """Validate parsed data into a DeviceSpec and check its cross-references."""
+    if not isinstance(data, dict):
+        raise SpecError("a device file must be a mapping with a 'device' key", file, 1)
+    try:
+        spec = DeviceSpec.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        loc = tuple(p for p in first["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+        raise SpecError(_pydantic_reason({**first, "loc": loc}), file, _line_for(lines, loc)) from None
+    names = spec.name_map()
+    for cname, cond in spec.conditions.items():
+        try:
+            compile_expression(cond.expr, names)
+        except ConditionError as exc:
+            raise SpecError(f"condition {cname}: {exc}", file, _line_for(lines, ("conditions", cname, "expr"))) from None
+    for sname, skill in spec.skills.items():
+        for kind in ("pre", "inv", "post"):
+            for i, cname in enumerate(getattr(skill, kind)):
+                if cname not in spec.conditions:
+                    raise SpecError(f"skill {sname}: {kind} names undefined condition {cname!r}", file,
+                                    _line_for(lines, ("skills", sname, kind, i)))
+    for capname, cap in spec.capabilities.items():
+        for i, sname in enumerate(cap.realized_by):
+            if sname not in spec.skills:
+                raise SpecError(f"capability {capname}: realized_by names undefined skill {sname!r}", file,
+                                _line_for(lines, ("capabilities", capname, "realized_by", i)))
+    return spec
+
+
+def load_device(source: str | Path, *, text: str | None = None) -> DeviceSpec:
+    """Load a device file; raises SpecError (file, line, reason) for anything wrong in it."""
+    file = str(source)
+    if text is None:
+        try:
+            text = Path(source).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise SpecError(f"cannot read: {exc.strerror}", file) from None
+    data, lines = load_yaml(text, file)
+    return device_from_data(data, lines, file)
