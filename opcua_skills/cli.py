@@ -1,0 +1,154 @@
+"""``opcua-skills``: the command line. Each sub-command is one function ``cmd_<name>``."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import json
+import logging
+import signal
+import sys
+from collections.abc import Awaitable, Callable
+from pathlib import Path
+from typing import Any
+
+from .model import DeviceSpec, SpecError, load_device
+
+log = logging.getLogger("opcua_skills")
+
+
+def _quiet_asyncua() -> None:
+    for name in ("asyncua", "asyncua.server", "asyncua.client", "asyncua.common"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+
+
+async def run_until_signalled(main: Callable[[asyncio.Event], Awaitable[int]]) -> int:
+    """Run ``main(stop_event)``; SIGINT/SIGTERM set the event so that main can stop cleanly."""
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(NotImplementedError, RuntimeError):
+            loop.add_signal_handler(sig, stop.set)
+    return await main(stop)
+
+
+def load_specs(paths: list[str]) -> list[DeviceSpec]:
+    """Load every device file, or exit with the first file's error (file:line: reason)."""
+    specs = []
+    for p in paths:
+        try:
+            specs.append(load_device(p))
+        except SpecError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
+    return specs
+
+
+def describe_device(device: Any) -> str:
+    lines = [f"{device.name} at {device.endpoint}"]
+    for sname, skill in device.skills.items():
+        params = ", ".join(
+            f"{p}: {s.type}{'[' + str(s.length) + ']' if s.length else ''}{' ' + s.unit if s.unit else ''}"
+            for p, s in skill.spec.parameters.items())
+        lines.append(f"  skill {sname}({params})  state {skill.state.label}")
+    return "\n".join(lines)
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from .server import DeviceServer, ServerHost
+
+    specs = load_specs(args.devices)
+
+    async def main(stop: asyncio.Event) -> int:
+        shared = ServerHost("Devices", args.host, args.port) if args.shared else None
+        devices = []
+        for i, spec in enumerate(specs):
+            port = 0 if args.port == 0 else args.port + i
+            devices.append(DeviceServer(spec, host=args.host, port=port, shared=shared))
+        try:
+            for d in devices:
+                await d.start()
+            if shared is not None:
+                await shared.start()
+            for d in devices:
+                print(describe_device(d), flush=True)
+            if args.register:
+                from .client.discovery import register_forever
+
+                registrations = [asyncio.create_task(register_forever(d, args.register)) for d in devices]
+            else:
+                registrations = []
+            print("serving; Ctrl-C stops", flush=True)
+            await stop.wait()
+            for t in registrations:
+                t.cancel()
+        finally:
+            for d in reversed(devices):
+                await d.stop()
+            if shared is not None:
+                await shared.stop()
+        print("stopped", flush=True)
+        return 0
+
+    return asyncio.run(run_until_signalled(main))
+
+
+def cmd_schema(args: argparse.Namespace) -> int:
+    print(json.dumps(DeviceSpec.json_schema(), indent=2))
+    return 0
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    for spec in load_specs(args.devices):
+        print(f"{spec.device}: {len(spec.skills)} skills, {len(spec.conditions)} conditions - ok")
+    return 0
+
+
+def cmd_nodeset(args: argparse.Namespace) -> int:
+    from .server.typemodel import NODESET_PATH, main
+
+    return main([str(args.output or NODESET_PATH)])
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="opcua-skills", description=__doc__)
+    parser.add_argument("-v", "--verbose", action="store_true", help="log more")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("serve", help="serve device files over OPC UA")
+    p.add_argument("devices", nargs="+", help="device files (YAML)")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=4840, help="first port (0: let the OS choose; default 4840)")
+    p.add_argument("--shared", action="store_true", help="all devices on one server")
+    p.add_argument("--register", metavar="URL", help="register with this discovery server")
+    p.set_defaults(fn=cmd_serve)
+
+    p = sub.add_parser("schema", help="print the JSON Schema of device files")
+    p.set_defaults(fn=cmd_schema)
+
+    p = sub.add_parser("check", help="load device files and report errors")
+    p.add_argument("devices", nargs="+")
+    p.set_defaults(fn=cmd_check)
+
+    p = sub.add_parser("nodeset", help="regenerate the NodeSet2 XML of the type model")
+    p.add_argument("--output", type=Path)
+    p.set_defaults(fn=cmd_nodeset)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    if not args.verbose:
+        _quiet_asyncua()
+    try:
+        return int(args.fn(args))
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

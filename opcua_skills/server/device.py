@@ -1,0 +1,499 @@
+"""DeviceServer: a DeviceSpec and its driver, published as the address space of DESIGN section 4.
+
+::
+
+    async with DeviceServer(load_device("devices/station.yaml")) as device:
+        print(device.endpoint)          # opc.tcp://127.0.0.1:<free port>/
+        await device.serve_forever()
+
+Every NodeId is a stable string, ``<Device>.<path>`` in ``urn:opcua-skills:<Device>``. State
+variables follow the driver; conditions are re-evaluated whenever a value they read changes and
+published as Boolean variables (under ``Conditions`` and mirrored under each skill). Several
+devices can share one ``ServerHost`` (one port, one namespace each).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Iterable, Mapping
+from datetime import UTC, datetime
+from typing import Any
+
+from asyncua import Node, ua
+from asyncua.common.instantiate_util import instantiate
+from asyncua.crypto.permission_rules import User
+
+from ..drivers.base import Clock, DeviceState, Driver, MethodRefused, WallClock, load_driver
+from ..model import DeviceSpec, RangedSpec, ValueSpec
+from ..statemachine import METHOD_COMMANDS, Command, Transition
+from .host import ServerHost
+from .skill import SkillNodes, SkillRuntime
+from .typemodel import TYPES_URI
+from .values import VARIANT_TYPES, Refusal, check_variant, data_type_id, variant
+
+__all__ = ["DeviceServer"]
+
+log = logging.getLogger(__name__)
+
+UNECE_UNITS = {  # UNECE Recommendation 20 common codes, as EUInformation.UnitId
+    "m": (5057364, "metre"), "mm": (5066068, "millimetre"), "m/s": (5067859, "metre per second"),
+    "mm/s": (4405825, "millimetre per second"), "s": (5457219, "second"), "rad": (4538704, "radian"),
+    "deg": (17476, "degree"), "N": (5141838, "newton"), "rad/s": (12616, "radian per second"),
+}  # fmt: skip
+UNITS_URI = "http://www.opcfoundation.org/UA/units/un/cefact"
+
+
+def eu_information(unit: str) -> ua.EUInformation:
+    code, description = UNECE_UNITS.get(unit, (-1, unit))
+    return ua.EUInformation(NamespaceUri=UNITS_URI, UnitId=code, DisplayName=ua.LocalizedText(unit),
+                            Description=ua.LocalizedText(description))
+
+
+class DeviceServer:
+    """Publishes one device. Use as an async context manager, or ``start()``/``stop()``."""
+
+    def __init__(
+        self,
+        spec: DeviceSpec,
+        driver: Driver | None = None,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        clock: Clock | None = None,
+        shared: ServerHost | None = None,
+    ) -> None:
+        self.spec = spec
+        self.name = spec.device
+        self.state = driver.state if driver is not None else DeviceState(spec)
+        self.clock: Clock = clock or (driver.clock if driver is not None else WallClock())
+        self.driver = driver or load_driver(spec.driver)(spec, self.state, self.clock)
+        missing = list(self.driver.missing_functions())
+        if missing:
+            raise ValueError(f"{spec.device}: " + "; ".join(missing))
+        self.host = shared or ServerHost(spec.device, host, port)
+        self._owns_host = shared is None
+        self.conditions = spec.compiled_conditions()
+        self.condition_values: dict[str, bool] = {}
+        self.skills: dict[str, SkillRuntime] = {}
+        self.written_parameters: dict[str, set[str]] = {}
+        self.last_refusal = ""
+        self.idx = 0
+        self._value_nodes: dict[str, ua.NodeId] = {}
+        self._condition_nodes: dict[str, list[ua.NodeId]] = {}
+        self._published: dict[ua.NodeId, Any] = {}
+        self._pending: set[str] = set()
+        self._refusals: dict[ua.NodeId, str] = {}
+        self._dirty = asyncio.Event()
+        self._publisher: asyncio.Task[None] | None = None
+        self._unlisten: Any = None
+        self._events: list[Any] = []
+        self.transition_listeners: list[Any] = []
+        self.host.devices.append(self)
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    @property
+    def server(self) -> Any:
+        return self.host.server
+
+    @property
+    def types_idx(self) -> int:
+        return self.host.types_idx
+
+    @property
+    def endpoint(self) -> str:
+        return self.host.endpoint
+
+    async def start(self) -> None:
+        """Build the address space, start the driver, and (if it owns one) the server."""
+        await self.host.init()
+        await self._build()
+        self._unlisten = self.state.listen(self._values_changed)
+        self._publisher = asyncio.create_task(self._publish_loop(), name=f"{self.name}.publish")
+        await self.driver.start()
+        await self._publish_all()
+        if self._owns_host:
+            await self.host.start()
+
+    async def stop(self) -> None:
+        """Halt running skills, stop the driver and the server; safe to call twice."""
+        for skill in self.skills.values():
+            if skill.state.is_active and skill.sm.allows(Command.STOP):
+                await skill.command(Command.STOP)
+        for skill in self.skills.values():
+            task = skill._task
+            if task is not None and not task.done():
+                task.cancel()
+                await asyncio.gather(task, return_exceptions=True)
+        if self._unlisten is not None:
+            self._unlisten()
+            self._unlisten = None
+        if self._publisher is not None:
+            self._publisher.cancel()
+            await asyncio.gather(self._publisher, return_exceptions=True)
+            self._publisher = None
+        await self.driver.stop()
+        if self._owns_host:
+            await self.host.stop()
+
+    async def __aenter__(self) -> DeviceServer:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.stop()
+
+    async def serve_forever(self) -> None:
+        await asyncio.Event().wait()
+
+    # -- address space -----------------------------------------------------------------------
+
+    def _nid(self, path: str) -> ua.NodeId:
+        return ua.NodeId(f"{self.name}.{path}" if path else self.name, self.idx)
+
+    def _qn(self, name: str) -> ua.QualifiedName:
+        return ua.QualifiedName(name, self.idx)
+
+    def _type(self, name: str) -> Node:
+        return self.server.get_node(ua.NodeId(name, self.types_idx))
+
+    async def _build(self) -> None:
+        server = self.server
+        self.idx = await server.register_namespace(f"urn:opcua-skills:{self.name}")
+        objects = server.nodes.objects
+        await objects.add_object(self._nid(""), self._qn(self.name), objecttype=self._type("DeviceType").nodeid,
+                                 instantiate_optional=False)
+        ident = self.spec.identification
+        for prop, value in (("Manufacturer", ident.manufacturer), ("Model", ident.model or self.spec.driver),
+                            ("SerialNumber", ident.serial_number or self.name),
+                            ("SoftwareRevision", ident.software_revision or _version())):
+            await server.write_attribute_value(self._nid(f"Identification.{prop}"),
+                                               ua.DataValue(ua.Variant(value, ua.VariantType.String)))
+        state_folder = server.get_node(self._nid("State"))
+        for name, var in self.spec.state.items():
+            node = await self._add_value(state_folder, f"State.{name}", name, var, var.initial, var.writable)
+            self._value_nodes[name] = node.nodeid
+            if var.writable:
+                self.host.guards[node.nodeid] = self._state_write_guard(name, var)
+        cond_folder = server.get_node(self._nid("Conditions"))
+        for cname in self.spec.conditions:
+            nid = await self._add_condition(cond_folder, f"Conditions.{cname}", cname)
+            self._condition_nodes.setdefault(cname, []).append(nid)
+        for sname, sspec in self.spec.skills.items():
+            await self._build_skill(sname, sspec)
+        for capname, cap in self.spec.capabilities.items():
+            cnode = await server.get_node(self._nid("Capabilities")).add_object(
+                self._nid(f"Capabilities.{capname}"), self._qn(capname), objecttype=self._type("CapabilityType").nodeid,
+                instantiate_optional=False)
+            await server.write_attribute_value(self._nid(f"Capabilities.{capname}.Description"),
+                                               ua.DataValue(ua.Variant(cap.description, ua.VariantType.String)))
+            for sname in cap.realized_by:
+                await cnode.add_reference(self.skills[sname].nodes.root, ua.NodeId("IsRealizedBy", self.types_idx),
+                                          True, bidirectional=True)
+        methods = server.get_node(self._nid("Methods"))
+        for mname, mspec in self.spec.methods.items():
+            await self._add_method(methods, f"Methods.{mname}", mname, mspec.inputs, self._device_method(mname))
+        skill_type = self._type("SkillTransitionEventType")
+        for emitter in ("server", *self.skills):
+            node = server.nodes.server if emitter == "server" else server.get_node(self.skills[emitter].nodes.root)
+            gen = await server.get_event_generator(skill_type, emitting_node=node)
+            self._events.append((emitter, gen))
+        for skill in self.skills.values():
+            await skill.publish_initial()
+
+    async def _add_value(self, parent: Node, path: str, name: str, spec: ValueSpec, value: Any,
+                         writable: bool) -> Node:
+        node = await parent.add_variable(self._nid(path), self._qn(name), variant(spec, value),
+                                         datatype=data_type_id(spec))
+        if spec.length is not None:
+            await node.write_value_rank(1)
+            await node.write_array_dimensions([spec.length])
+        if writable:
+            await node.set_writable(True)
+        if spec.description:
+            await node.write_attribute(ua.AttributeIds.Description,
+                                       ua.DataValue(ua.Variant(ua.LocalizedText(spec.description))))
+        if spec.unit:
+            await node.add_property(self._nid(f"{path}.EngineeringUnits"), ua.QualifiedName("EngineeringUnits", 0),
+                                    ua.Variant(eu_information(spec.unit), ua.VariantType.ExtensionObject))
+        if isinstance(spec, RangedSpec) and (spec.min is not None or spec.max is not None):
+            lo = spec.min if spec.min is not None else float("-inf")
+            hi = spec.max if spec.max is not None else float("inf")
+            await node.add_property(self._nid(f"{path}.EURange"), ua.QualifiedName("EURange", 0),
+                                    ua.Variant(ua.Range(Low=lo, High=hi), ua.VariantType.ExtensionObject))
+        return node
+
+    async def _add_condition(self, parent: Node, path: str, cname: str) -> ua.NodeId:
+        cvt = self._type("ConditionVariableType")
+        node, *_ = await instantiate(parent, cvt, nodeid=self._nid(path), bname=self._qn(cname),
+                                     instantiate_optional=False)
+        cond = self.spec.conditions[cname]
+        await self.server.write_attribute_value(node.nodeid, ua.DataValue(ua.Variant(False, ua.VariantType.Boolean)))
+        for prop, value in (("Expression", cond.expr), ("Predicate", self.spec.predicate(cname))):
+            await self.server.write_attribute_value(self._nid(f"{path}.{prop}"),
+                                                    ua.DataValue(ua.Variant(value, ua.VariantType.String)))
+        if cond.description:
+            await node.write_attribute(ua.AttributeIds.Description,
+                                       ua.DataValue(ua.Variant(ua.LocalizedText(cond.description))))
+        return node.nodeid
+
+    async def _add_method(self, parent: Node, path: str, name: str, inputs: Mapping[str, ValueSpec],
+                          handler: Any) -> Node:
+        args = [_argument(n, s) for n, s in inputs.items()]
+        node = await parent.add_method(self._nid(path), self._qn(name), handler, args, [])
+        return node
+
+    async def _build_skill(self, sname: str, sspec: Any) -> None:
+        server = self.server
+        root = self._nid(f"Skills.{sname}")
+        await instantiate(server.get_node(self._nid("Skills")), self._type("SkillType"), nodeid=root,
+                          bname=self._qn(sname), instantiate_optional=False)
+        if sspec.description:
+            await server.get_node(root).write_attribute(
+                ua.AttributeIds.Description, ua.DataValue(ua.Variant(ua.LocalizedText(sspec.description))))
+        nodes = SkillNodes.under(root)
+        skill = SkillRuntime(self, sname, sspec, nodes)
+        self.skills[sname] = skill
+        pset = server.get_node(self._nid(f"Skills.{sname}.ParameterSet"))
+        for pname, pspec in sspec.parameters.items():
+            node = await self._add_value(pset, f"Skills.{sname}.ParameterSet.{pname}", pname, pspec, pspec.default, True)
+            nodes.parameters[pname] = node.nodeid
+            self._value_nodes[f"{sname}.{pname}"] = node.nodeid
+            self.host.guards[node.nodeid] = self._parameter_write_guard(skill, pname)
+        frd = server.get_node(self._nid(f"Skills.{sname}.FinalResultData"))
+        for rname, rspec in sspec.results.items():
+            node = await self._add_value(frd, f"Skills.{sname}.FinalResultData.{rname}", rname, rspec, rspec.zero(), False)
+            nodes.results[rname] = node.nodeid
+        for kind, folder in (("pre", "Preconditions"), ("inv", "Invariants"), ("post", "Postconditions")):
+            parent = server.get_node(self._nid(f"Skills.{sname}.{folder}"))
+            for cname in getattr(sspec, kind):
+                nid = await self._add_condition(parent, f"Skills.{sname}.{folder}.{cname}", cname)
+                self._condition_nodes.setdefault(cname, []).append(nid)
+        start = server.get_node(nodes.methods["Start"])
+        args = [_argument(n, p) for n, p in sspec.parameters.items()]
+        if args:
+            prop = await start.add_property(self._nid(f"Skills.{sname}.Start.InputArguments"),
+                                            ua.QualifiedName("InputArguments", 0),
+                                            ua.Variant(args, ua.VariantType.ExtensionObject))
+            await prop.write_value_rank(1)
+            await prop.write_array_dimensions([0])
+        for method in METHOD_COMMANDS:
+            server.link_method(server.get_node(nodes.methods[method]), self._skill_method(skill, method))
+        self.host.guards[nodes.command_op] = self._command_op_guard(skill)
+
+    # -- handlers ----------------------------------------------------------------------------
+
+    def _skill_method(self, skill: SkillRuntime, method: str) -> Any:
+        async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode:
+            return await skill.call(method, list(args))
+
+        return handler
+
+    def _device_method(self, mname: str) -> Any:
+        mspec = self.spec.methods[mname]
+        fn = self.driver.method_function(mname)
+
+        async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode | list[ua.Variant]:
+            if len(args) != len(mspec.inputs):
+                self.refused(None, f"{mname} takes {len(mspec.inputs)} arguments, got {len(args)}")
+                return ua.StatusCode(ua.StatusCodes.BadInvalidArgument)
+            kwargs = {}
+            try:
+                for (name, spec), arg in zip(mspec.inputs.items(), args, strict=True):
+                    kwargs[name] = check_variant(spec, arg, f"{mname}.{name}")
+                await fn(**kwargs)
+            except Refusal as refusal:
+                self.refused(None, refusal.reason)
+                return refusal.status_code
+            except MethodRefused as refused:
+                self.refused(None, refused.reason)
+                return ua.StatusCode(getattr(ua.StatusCodes, refused.status, ua.StatusCodes.BadInvalidState))
+            return []
+
+        return handler
+
+    def _state_write_guard(self, name: str, spec: Any) -> Any:
+        async def guard(value: ua.Variant, user: User) -> ua.StatusCode:
+            try:
+                checked = check_variant(spec, value, name)
+            except Refusal as refusal:
+                self.refused(None, refusal.reason)
+                return refusal.status_code
+            self.state.set(name, checked)
+            await self._flush()
+            return ua.StatusCode(ua.StatusCodes.Good)
+
+        return guard
+
+    def _parameter_write_guard(self, skill: SkillRuntime, pname: str) -> Any:
+        async def guard(value: ua.Variant, user: User) -> ua.StatusCode:
+            try:
+                checked = skill.check_parameter_write(pname, value)
+            except Refusal as refusal:
+                self.refused(skill, refusal.reason)
+                return refusal.status_code
+            self.written_parameters.setdefault(skill.name, set()).add(pname)
+            self.state.set(f"{skill.name}.{pname}", checked)
+            await self._flush()
+            return ua.StatusCode(ua.StatusCodes.Good)
+
+        return guard
+
+    def _command_op_guard(self, skill: SkillRuntime) -> Any:
+        async def guard(value: ua.Variant, user: User) -> ua.StatusCode:
+            if value.VariantType not in (ua.VariantType.UInt32, ua.VariantType.Int32, ua.VariantType.UInt16,
+                                         ua.VariantType.Int64, ua.VariantType.UInt64):
+                self.refused(skill, f"CommandOp takes a UInt32 command code, not {value.VariantType.name}")
+                return ua.StatusCode(ua.StatusCodes.BadTypeMismatch)
+            try:
+                command = Command(int(value.Value))
+            except ValueError:
+                self.refused(skill, f"{value.Value} is not a command code")
+                return ua.StatusCode(ua.StatusCodes.BadOutOfRange)
+            status = await skill.command(command)
+            if status.is_good():
+                await self.server.write_attribute_value(
+                    skill.nodes.command_op, ua.DataValue(ua.Variant(int(command), ua.VariantType.UInt32)))
+            return status
+
+        return guard
+
+    # -- values, conditions, results ---------------------------------------------------------
+
+    def _values_changed(self, names: frozenset[str]) -> None:
+        self._pending |= names
+        self._dirty.set()
+        for skill in self.skills.values():
+            skill.wake()
+
+    async def _publish_loop(self) -> None:
+        while True:
+            await self._dirty.wait()
+            self._dirty.clear()
+            await self._flush()
+
+    async def _flush(self) -> None:
+        """Publish changed values and the conditions that read them."""
+        names, self._pending = self._pending, set()
+        if not names and not self._refusals:
+            return
+        now = datetime.now(UTC)
+        writes = []
+        for name in names:
+            nid = self._value_nodes.get(name)
+            if nid is not None:
+                spec = self._value_spec(name)
+                writes.append((nid, variant(spec, self.state.values[name])))
+        writes += self._condition_writes(names)
+        await self.write_many(writes, now)
+        refusals, self._refusals = self._refusals, {}
+        await self.write_many([(n, ua.Variant(r, ua.VariantType.String)) for n, r in refusals.items()], now)
+
+    def _condition_writes(self, names: Iterable[str] | None) -> list[tuple[ua.NodeId, ua.Variant]]:
+        changed = set(names) if names is not None else None
+        writes = []
+        for cname, expr in self.conditions.items():
+            if changed is not None and not (expr.names & changed):
+                continue
+            value = expr.truth(self.state.values)
+            if self.condition_values.get(cname) is value:
+                continue
+            self.condition_values[cname] = value
+            writes += [(nid, ua.Variant(value, ua.VariantType.Boolean)) for nid in self._condition_nodes.get(cname, [])]
+        return writes
+
+    async def _publish_all(self) -> None:
+        self._pending = set(self.state.values)
+        await self._flush()
+        await self.write_many(self._condition_writes(None), datetime.now(UTC))
+
+    def _value_spec(self, name: str) -> ValueSpec:
+        if name in self.spec.state:
+            return self.spec.state[name]
+        skill, _, param = name.partition(".")
+        return self.spec.skills[skill].parameters[param]
+
+    async def write_many(self, writes: list[tuple[ua.NodeId, ua.Variant]], now: datetime) -> None:
+        """Write values that changed since the last write (server side, no session)."""
+        for nid, value in writes:
+            if self._published.get(nid) == value.Value and nid in self._published:
+                continue
+            self._published[nid] = value.Value
+            await self.server.write_attribute_value(nid, ua.DataValue(value, SourceTimestamp=now))
+
+    async def latch_parameters(self, skill: SkillRuntime, params: Mapping[str, Any]) -> None:
+        """Start latched these parameter values: into the state (conditions) and ParameterSet."""
+        self.state.update({f"{skill.name}.{k}": v for k, v in params.items()})
+        await self._flush()
+
+    def refused(self, skill: SkillRuntime | None, reason: str) -> None:
+        """Record why a call or write was refused (LastRefusal of the skill, and last_refusal)."""
+        self.last_refusal = reason
+        if skill is not None:
+            self._refusals[skill.nodes.last_refusal] = reason
+            self._dirty.set()
+
+    async def write_results(self, skill: SkillRuntime, results: Mapping[str, Any]) -> None:
+        writes = []
+        for name, value in results.items():
+            if name not in skill.spec.results:
+                raise Refusal(ua.StatusCodes.BadInvalidArgument, f"unknown result {name!r}")
+            writes.append((skill.nodes.results[name], skill.result_variant(name, value)))
+        skill.last_results = dict(results)
+        await self.write_many(writes, datetime.now(UTC))
+
+    async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
+        """Fire SkillTransitionEventType from the skill and the Server object."""
+        types = self.types_idx
+        from .typemodel import state_node_id
+
+        for emitter, gen in self._events:
+            if emitter not in ("server", skill.name):
+                continue
+            ev = gen.event
+            ev.SourceNode = skill.nodes.root
+            ev.SourceName = f"{self.name}.{skill.name}"
+            ev.Message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
+            ev.Severity = 100
+            fields = {
+                "FromState": (ua.LocalizedText(transition.source.label), ua.VariantType.LocalizedText),
+                "FromState/Id": (state_node_id(types, transition.source), ua.VariantType.NodeId),
+                "ToState": (ua.LocalizedText(transition.target.label), ua.VariantType.LocalizedText),
+                "ToState/Id": (state_node_id(types, transition.target), ua.VariantType.NodeId),
+                "Transition": (ua.LocalizedText(transition.name), ua.VariantType.LocalizedText),
+                "Transition/Id": (skill.transition_node(transition), ua.VariantType.NodeId),
+                "IntermediateResult": (skill.result, ua.VariantType.String),
+                "FromStateCur": (int(transition.source), ua.VariantType.UInt32),
+                "ToStateCur": (int(transition.target), ua.VariantType.UInt32),
+                "SkillName": (skill.name, ua.VariantType.String),
+            }
+            for key, (value, vtype) in fields.items():
+                ev.add_property(key, value, vtype)
+            await gen.trigger()
+        for listener in self.transition_listeners:
+            listener(skill, transition)
+
+
+def _argument(name: str, spec: ValueSpec) -> ua.Argument:
+    arg = ua.Argument()
+    arg.Name = name
+    arg.DataType = ua.NodeId(VARIANT_TYPES[spec.type].value)
+    arg.ValueRank = 1 if spec.length is not None else -1
+    arg.ArrayDimensions = [spec.length] if spec.length is not None else []
+    text = spec.description or name
+    if spec.unit:
+        text += f" [{spec.unit}]"
+    if isinstance(spec, RangedSpec) and (spec.min is not None or spec.max is not None):
+        text += f" range {spec.min}..{spec.max}"
+    arg.Description = ua.LocalizedText(text)
+    return arg
+
+
+def _version() -> str:
+    from .. import __version__
+
+    return __version__
+
+
+_ = TYPES_URI

@@ -1,0 +1,98 @@
+"""One asyncua server that carries one or more devices (DESIGN section 4).
+
+The host loads our type model from NodeSet2 XML, binds to 127.0.0.1 unless told otherwise, and
+routes client writes through per-node guards: asyncua itself checks neither ranges nor skill
+states on a write, so ``guard_writes`` replaces the write service's entry point with one that
+asks the node's guard first and answers with the guard's status code.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket
+from collections.abc import Awaitable, Callable
+from typing import Any
+
+from asyncua import Server, ua
+from asyncua.crypto.permission_rules import User
+
+from .typemodel import load_type_model
+
+__all__ = ["ServerHost", "WriteGuard", "free_port"]
+
+log = logging.getLogger(__name__)
+
+WriteGuard = Callable[[ua.Variant, User], Awaitable[ua.StatusCode]]
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    """A TCP port the OS considers free right now (for servers that need a port before binding)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+class ServerHost:
+    """An asyncua server for our devices: type model loaded, writes guarded, started on demand."""
+
+    def __init__(self, name: str, host: str = "127.0.0.1", port: int = 0) -> None:
+        self.name = name
+        self.host = host
+        self.port = port or free_port(host)
+        self.server = Server()
+        self.types_idx = 0
+        self.guards: dict[ua.NodeId, WriteGuard] = {}
+        self.devices: list[Any] = []
+        self._initialized = False
+        self._started = False
+
+    @property
+    def endpoint(self) -> str:
+        return f"opc.tcp://{self.host}:{self.port}/"
+
+    async def init(self) -> None:
+        """Initialise the address space and load the type model (idempotent)."""
+        if self._initialized:
+            return
+        self._initialized = True
+        await self.server.init()
+        self.server.set_endpoint(self.endpoint)
+        self.server.set_server_name(f"opcua-skills {self.name}")
+        await self.server.set_application_uri(f"urn:opcua-skills:{self.name}")
+        self.server.set_security_policy([ua.SecurityPolicyType.NoSecurity])
+        self.types_idx = await load_type_model(self.server)
+        self._guard_writes()
+
+    def _guard_writes(self) -> None:
+        service = self.server.iserver.attribute_service
+        original = service.write
+
+        async def write(params: ua.WriteParameters, user: User = User()) -> list[ua.StatusCode]:
+            results: list[ua.StatusCode] = []
+            for item in params.NodesToWrite:
+                guard = self.guards.get(item.NodeId) if item.AttributeId == ua.AttributeIds.Value else None
+                if guard is None:
+                    one = ua.WriteParameters()
+                    one.NodesToWrite = [item]
+                    results.extend(await original(one, user))
+                elif item.Value is None or item.Value.Value is None:
+                    results.append(ua.StatusCode(ua.StatusCodes.BadTypeMismatch))
+                else:
+                    results.append(await guard(item.Value.Value, user))
+            return results
+
+        service.write = write  # type: ignore[method-assign]
+
+    async def start(self) -> None:
+        await self.init()
+        if not self._started:
+            await self.server.start()
+            self._started = True
+            if self.host not in ("127.0.0.1", "localhost", "::1"):
+                log.warning("serving %s without security on %s: use --secure on a plant network",
+                            self.name, self.endpoint)
+
+    async def stop(self) -> None:
+        if self._started:
+            self._started = False
+            await self.server.stop()
