@@ -5,7 +5,9 @@
   </NamespaceUris>
   <Aliases>
     <Alias Alias="Boolean">i=1</Alias>
+    <Alias Alias="Int32">i=6</Alias>
     <Alias Alias="UInt32">i=7</Alias>
+    <Alias Alias="Double">i=11</Alias>
     <Alias Alias="String">i=12</Alias>
     <Alias Alias="NodeId">i=17</Alias>
     <Alias Alias="LocalizedText">i=21</Alias>
@@ -1094,6 +1096,8 @@
       <Reference ReferenceType="HasComponent">ns=1;s=SkillType.Result</Reference>
       <Reference ReferenceType="HasComponent">ns=1;s=SkillType.FailureReason</Reference>
       <Reference ReferenceType="HasComponent">ns=1;s=SkillType.LastRefusal</Reference>
+      <Reference ReferenceType="HasProperty">ns=1;s=SkillType.Priority</Reference>
+      <Reference ReferenceType="HasProperty">ns=1;s=SkillType.Cost</Reference>
     </References>
   </UAObjectType>
   <UAMethod NodeId="ns=1;s=SkillType.Start" BrowseName="0:Start" ParentNodeId="ns=1;s=SkillType">
@@ -1341,6 +1345,30 @@
     </References>
     <Value>
       <uax:String> </uax:String>
+    </Value>
+  </UAVariable>
+  <UAVariable NodeId="ns=1;s=SkillType.Priority" BrowseName="1:Priority" ParentNodeId="ns=1;s=SkillType" DataType="Int32">
+    <DisplayName>Priority</DisplayName>
+    <Description>Priority</Description>
+    <References>
+      <Reference ReferenceType="HasProperty" IsForward="false">ns=1;s=SkillType</Reference>
+      <Reference ReferenceType="HasTypeDefinition">i=68</Reference>
+      <Reference ReferenceType="HasModellingRule">i=78</Reference>
+    </References>
+    <Value>
+      <uax:Int32>0</uax:Int32>
+    </Value>
+  </UAVariable>
+  <UAVariable NodeId="ns=1;s=SkillType.Cost" BrowseName="1:Cost" ParentNodeId="ns=1;s=SkillType" DataType="Double">
+    <DisplayName>Cost</DisplayName>
+    <Description>Cost</Description>
+    <References>
+      <Reference ReferenceType="HasProperty" IsForward="false">ns=1;s=SkillType</Reference>
+      <Reference ReferenceType="HasTypeDefinition">i=68</Reference>
+      <Reference ReferenceType="HasModellingRule">i=78</Reference>
+    </References>
+    <Value>
+      <uax:Double>1.0</uax:Double>
     </Value>
   </UAVariable>
   <UAObjectType NodeId="ns=1;s=DeviceType" BrowseName="1:DeviceType">

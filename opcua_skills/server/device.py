@@ -252,6 +252,10 @@ class DeviceServer:
         if sspec.description:
             await server.get_node(root).write_attribute(
                 ua.AttributeIds.Description, ua.DataValue(ua.Variant(ua.LocalizedText(sspec.description))))
+        await server.write_attribute_value(ua.NodeId(f"{root.Identifier}.Priority", self.idx),
+                                           ua.DataValue(ua.Variant(sspec.priority, ua.VariantType.Int32)))
+        await server.write_attribute_value(ua.NodeId(f"{root.Identifier}.Cost", self.idx),
+                                           ua.DataValue(ua.Variant(float(sspec.cost), ua.VariantType.Double)))
         nodes = SkillNodes.under(root)
         skill = SkillRuntime(self, sname, sspec, nodes)
         self.skills[sname] = skill

@@ -158,6 +158,8 @@ async def build_type_model(server: Server, idx: int) -> None:
     await _variable(skill, "SkillType.Result", idx, "Result", "None", ua.VariantType.String)
     await _variable(skill, "SkillType.FailureReason", idx, "FailureReason", " ", ua.VariantType.String)
     await _variable(skill, "SkillType.LastRefusal", idx, "LastRefusal", " ", ua.VariantType.String)
+    await _variable(skill, "SkillType.Priority", idx, "Priority", 0, ua.VariantType.Int32, prop=True)
+    await _variable(skill, "SkillType.Cost", idx, "Cost", 1.0, ua.VariantType.Double, prop=True)
 
     # DeviceType: identification, state, conditions, capabilities, skills, methods
     dev = await objects_types.add_object_type(ua.NodeId("DeviceType", idx), ua.QualifiedName("DeviceType", idx))
