@@ -118,6 +118,8 @@ class _Compiler:
     def _name(self, name: str, node: ast.AST) -> Evaluator:
         if name in ("True", "False", "None"):
             raise self.error(f"{name} cannot be used as a name", node)
+        if any(part.startswith("__") for part in name.split(".")):
+            raise self.error(f"name {name!r} is not allowed (no dunder names)", node)
         key = name
         if self.resolve is not None:
             resolved = self.resolve(name)
