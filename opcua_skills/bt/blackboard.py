@@ -334,7 +334,9 @@ class Blackboard:
 
         return unsubscribe
 
-    def scope(self, remap: Mapping[str, Any] | None = None, autoremap: bool = False, name: str = "") -> Blackboard:
+    def scope(
+        self, remap: Mapping[str, Any] | None = None, autoremap: bool = False, name: str = ""
+    ) -> Blackboard:
         """A child blackboard (a SubTree's) with the given remapping onto this one."""
         return Blackboard(parent=self, remap=remap, autoremap=autoremap, name=name)
 

@@ -47,7 +47,7 @@ class Composite(Node):
     ) -> None:
         if name is not None and not isinstance(name, str):
             children, name = name, kw.pop("name", None)
-        super().__init__(name, **kw)
+        super().__init__(name if isinstance(name, str) else None, **kw)
         self._index = 0
         self._pending: Status | None = None
         for c in children:
@@ -209,7 +209,9 @@ class Fallback(Composite):
             else:
                 self.failure_reason = ""
                 return self._finish(SUCCESS)
-        self.failure_reason = reason or (f"{self.name}: all children failed" if n else f"{self.name} has no children")
+        self.failure_reason = reason or (
+            f"{self.name}: all children failed" if n else f"{self.name} has no children"
+        )
         self._index = 0
         self._epoch += 1
         return FAILURE
@@ -285,7 +287,10 @@ class Parallel(Composite):
 
     def validate(self) -> None:
         n = len(self.children)
-        for label, t in (("success_threshold", self.success_threshold), ("failure_threshold", self.failure_threshold)):
+        for label, t in (
+            ("success_threshold", self.success_threshold),
+            ("failure_threshold", self.failure_threshold),
+        ):
             if t == -1:
                 continue
             if t < 1:

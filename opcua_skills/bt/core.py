@@ -351,8 +351,13 @@ class Node:
             self.clock = clock
         self.blackboard = bb
         self._guards = None
-        self.validate()
-        self._bind_ports(bb)
+        try:
+            self.validate()
+            self._bind_ports(bb)
+        except BTError as exc:
+            if not hasattr(exc, "node"):
+                exc.node = self  # type: ignore[attr-defined]
+            raise
         cbb = self._child_blackboard(bb)
         for c in self.children:
             c._setup(cbb, clock)
@@ -372,7 +377,9 @@ class Node:
                     bind[p.name] = (None, MISSING)
                     continue
                 if p.default is MISSING:
-                    raise BTError(f"{self.name} ({type(self).__name__}): required input port {p.name!r} is not set")
+                    raise BTError(
+                        f"{self.name} ({type(self).__name__}): required input port {p.name!r} is not set"
+                    )
                 v = p.default
             if is_key_reference(v):
                 key = v[1:-1]
@@ -410,7 +417,9 @@ class Node:
         try:
             return bb[v]
         except KeyError:
-            raise BlackboardError(f"{self.name}: input port {name!r} reads {{{v}}}, which holds no value") from None
+            raise BlackboardError(
+                f"{self.name}: input port {name!r} reads {{{v}}}, which holds no value"
+            ) from None
 
     def set_output(self, name: str, value: Any) -> bool:
         """Write output port ``name``; False if the port is not connected to a blackboard key."""
@@ -518,7 +527,9 @@ class SyncAction(Node):
 
     __slots__ = ("fn",)
 
-    def __init__(self, fn: Callable[[], Status | bool | None] | None = None, name: str | None = None, **kw: Any) -> None:
+    def __init__(
+        self, fn: Callable[[], Status | bool | None] | None = None, name: str | None = None, **kw: Any
+    ) -> None:
         if name is None and fn is not None:
             name = getattr(fn, "__name__", None)
             if name == "<lambda>":
@@ -612,7 +623,9 @@ class AsyncAction(Node):
         try:
             loop = asyncio.get_running_loop()
         except RuntimeError:
-            raise BTError(f"{self.name}: an AsyncAction must be ticked inside a running asyncio loop") from None
+            raise BTError(
+                f"{self.name}: an AsyncAction must be ticked inside a running asyncio loop"
+            ) from None
         task = loop.create_task(self.run(), name=f"bt:{self.name}")
         self._task = task
         task.add_done_callback(self._task_done)

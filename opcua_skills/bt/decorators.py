@@ -120,7 +120,9 @@ class ForceFailure(Decorator):
         if s is RUNNING:
             return RUNNING
         self._epoch += 1
-        self.failure_reason = c.failure_reason if s is FAILURE and c.failure_reason else f"{self.name}: forced failure"
+        self.failure_reason = (
+            c.failure_reason if s is FAILURE and c.failure_reason else f"{self.name}: forced failure"
+        )
         return FAILURE
 
 

@@ -145,7 +145,9 @@ class ScriptedCondition(Condition):
 class TickCounter(Action):
     """RUNNING for ``duration`` ticks, then ``completion``; counts ``ticks`` and ``halts``."""
 
-    def __init__(self, duration: int = 1, completion: Status = SUCCESS, name: str | None = None, **kw: Any) -> None:
+    def __init__(
+        self, duration: int = 1, completion: Status = SUCCESS, name: str | None = None, **kw: Any
+    ) -> None:
         super().__init__(name, **kw)
         self.duration = duration
         self.completion = completion

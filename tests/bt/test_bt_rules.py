@@ -394,7 +394,12 @@ def test_parallel_finished_children_are_not_reticked() -> None:
 )
 def test_parallel_rejects_impossible_thresholds_at_construction(s: int, f: int) -> None:
     with pytest.raises(BTError, match="Parallel p"):
-        Parallel("p", [ScriptedLeaf("R"), ScriptedLeaf("R"), ScriptedLeaf("R")], success_threshold=s, failure_threshold=f)
+        Parallel(
+            "p",
+            [ScriptedLeaf("R"), ScriptedLeaf("R"), ScriptedLeaf("R")],
+            success_threshold=s,
+            failure_threshold=f,
+        )
 
 
 def test_parallel_rejects_impossible_thresholds_at_setup_when_children_added_later() -> None:

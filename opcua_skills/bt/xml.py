@@ -1,0 +1,515 @@
+"""BehaviorTree.CPP v4 XML import and export through a node registry (Groot2 opens our files).
+
+::
+
+    <root BTCPP_format="4" main_tree_to_execute="MainTree">
+      <BehaviorTree ID="MainTree">
+        <Sequence>
+          <MoveAbsolute name="move" Target="{goal}"/>
+          <SubTree ID="Park" target="{home}"/>
+        </Sequence>
+      </BehaviorTree>
+      <BehaviorTree ID="Park">...</BehaviorTree>
+      <TreeNodesModel>
+        <Action ID="MoveAbsolute"><input_port name="Target" type="double"/></Action>
+      </TreeNodesModel>
+    </root>
+
+The builtin nodes are registered under their BehaviorTree.CPP names (``RetryUntilSuccessful``
+for Retry, ``Timeout msec=``, ``Parallel success_count= failure_count=`` ...) plus our
+``ExpressionCondition expression="..."`` (``ScriptCondition code="..."`` is read as one). Register
+your own node types with :meth:`NodeRegistry.register`. An unknown node type, an unknown or
+missing required port, a bad attribute value or a port type mismatch raises
+:class:`XMLTreeError` with the element's line (and the file name when loaded from a file).
+"""
+
+from __future__ import annotations
+
+import os
+import xml.parsers.expat
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+from xml.sax.saxutils import quoteattr
+
+from .blackboard import Blackboard, InputPort, Port
+from .composites import Fallback, Parallel, ReactiveFallback, ReactiveSequence, Sequence, SequenceWithMemory
+from .core import AlwaysFailure, AlwaysRunning, AlwaysSuccess, ExpressionCondition, Node
+from .decorators import (
+    ForceFailure,
+    ForceSuccess,
+    Inverter,
+    KeepRunningUntilFailure,
+    Repeat,
+    Retry,
+    RunOnce,
+    Timeout,
+)
+from .errors import BTError, XMLTreeError
+from .subtree import SubTree
+
+__all__ = ["NodeModel", "NodeRegistry", "XMLTreeError", "default_registry", "dump_xml", "load_xml"]
+
+_KINDS = ("Action", "Condition", "Control", "Decorator", "SubTree")
+
+
+@dataclass
+class _Element:
+    tag: str
+    attrs: dict[str, str]
+    line: int
+    children: list[_Element] = field(default_factory=list)
+
+
+@dataclass
+class NodeModel:
+    """How to build one node type from XML (``build(name, attrs, children) -> Node``), its
+    ports, its model category and, for export, ``attributes(node) -> dict``."""
+
+    id: str
+    kind: str
+    ports: tuple[Port, ...]
+    build: Callable[[str | None, dict[str, str], list[Node]], Node]
+    attributes: Callable[[Node], dict[str, Any]] | None = None
+    builtin: bool = False
+    node_class: type | None = None
+
+
+def _ports_of(n: Node) -> dict[str, Any]:
+    return dict(n.remap)
+
+
+class NodeRegistry:
+    """Node types by XML ID. ``NodeRegistry()`` has the builtins; add yours with ``register``."""
+
+    def __init__(self, builtins: bool = True) -> None:
+        self.models: dict[str, NodeModel] = {}
+        self._by_class: dict[type, str] = {}
+        if builtins:
+            _register_builtins(self)
+
+    def register(
+        self,
+        name: str,
+        factory: Callable[..., Node] | type[Node],
+        ports: Iterable[Port] | None = None,
+        kind: str | None = None,
+    ) -> None:
+        """Register node type ``name``. ``factory`` is a Node subclass (called as
+        ``cls(name=..., remap=...)``; ports default to ``cls.ports``) or a callable
+        ``factory(name, remap) -> Node``. Decorator/Control kinds also get the children:
+        ``factory(name, remap, children)``."""
+        cls = factory if isinstance(factory, type) and issubclass(factory, Node) else None
+        if ports is None:
+            ports = cls.ports if cls is not None else ()
+        ports = tuple(ports)
+        if kind is None:
+            kind = cls.kind if cls is not None else "Action"
+        if kind not in _KINDS:
+            raise BTError(f"kind must be one of {', '.join(_KINDS)}, not {kind!r}")
+
+        def build(nm: str | None, attrs: dict[str, str], children: list[Node]) -> Node:
+            nm = nm if nm is not None else name
+            make: Any = cls if cls is not None else factory
+            if cls is not None:
+                if kind == "Decorator":
+                    if len(children) != 1:
+                        raise BTError(f"{name} needs exactly one child")
+                    node = make(children[0], name=nm, remap=attrs)
+                elif kind == "Control":
+                    node = make(nm, children, remap=attrs)
+                else:
+                    node = make(name=nm, remap=attrs)
+            elif kind in ("Decorator", "Control"):
+                node = make(nm, attrs, children)
+            else:
+                node = make(nm, attrs)
+            if not isinstance(node, Node):
+                raise BTError(f"the factory of {name} returned {node!r}, not a Node")
+            return node
+
+        self.models[name] = NodeModel(name, kind, ports, build, _ports_of, False, cls)
+        if cls is not None:
+            self._by_class[cls] = name
+
+    def _builtin(
+        self,
+        name: str,
+        cls: type[Node],
+        build: Callable[[str | None, dict[str, str], list[Node]], Node],
+        ports: tuple[Port, ...] = (),
+        attributes: Callable[[Node], dict[str, Any]] | None = None,
+    ) -> None:
+        self.models[name] = NodeModel(name, cls.kind, ports, build, attributes, True, cls)
+        self._by_class.setdefault(cls, name)
+
+    def model_for(self, node: Node) -> NodeModel | None:
+        xml_id = node.__dict__.get("xml_id")
+        if xml_id in self.models:
+            return self.models[xml_id]
+        for klass in type(node).__mro__:
+            nm = self._by_class.get(klass)
+            if nm is not None:
+                return self.models[nm]
+        return None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.models
+
+
+def _int(attrs: dict[str, str], key: str, default: int) -> int:
+    v = attrs.get(key)
+    if v is None:
+        return default
+    try:
+        return int(v.strip(), 0)
+    except ValueError:
+        raise BTError(f"{key}={v!r} is not an integer") from None
+
+
+def _one(children: list[Node], what: str) -> Node:
+    if len(children) != 1:
+        raise BTError(f"{what} needs exactly one child, found {len(children)}")
+    return children[0]
+
+
+def _register_builtins(r: NodeRegistry) -> None:
+    def control(cls: type[Any]) -> Callable[[str | None, dict[str, str], list[Node]], Node]:
+        return lambda nm, a, ch: cls(nm, ch)
+
+    def leaf(cls: type[Any]) -> Callable[[str | None, dict[str, str], list[Node]], Node]:
+        return lambda nm, a, ch: cls(nm)
+
+    def deco(cls: type[Any]) -> Callable[[str | None, dict[str, str], list[Node]], Node]:
+        return lambda nm, a, ch: cls(_one(ch, cls.__name__), name=nm)
+
+    for ctl in (Sequence, SequenceWithMemory, ReactiveSequence, Fallback, ReactiveFallback):
+        r._builtin(ctl.__name__, ctl, control(ctl))
+    r._builtin(
+        "Parallel",
+        Parallel,
+        lambda nm, a, ch: Parallel(nm, ch, _int(a, "success_count", -1), _int(a, "failure_count", 1)),
+        (InputPort("success_count", int, -1), InputPort("failure_count", int, 1)),
+        lambda n: {"success_count": n.success_threshold, "failure_count": n.failure_threshold},  # type: ignore[attr-defined]
+    )
+    for dec in (Inverter, ForceSuccess, ForceFailure, KeepRunningUntilFailure):
+        r._builtin(dec.__name__, dec, deco(dec))
+    r._builtin("RunOnce", RunOnce, deco(RunOnce), (InputPort("then_skip", bool, True),))
+    r._builtin(
+        "RetryUntilSuccessful",
+        Retry,
+        lambda nm, a, ch: Retry(_one(ch, "RetryUntilSuccessful"), _int(a, "num_attempts", -1), name=nm),
+        (InputPort("num_attempts", int),),
+        lambda n: {"num_attempts": n.n},  # type: ignore[attr-defined]
+    )
+    r._builtin(
+        "Repeat",
+        Repeat,
+        lambda nm, a, ch: Repeat(_one(ch, "Repeat"), _int(a, "num_cycles", -1), name=nm),
+        (InputPort("num_cycles", int),),
+        lambda n: {"num_cycles": n.n},  # type: ignore[attr-defined]
+    )
+
+    def timeout(nm: str | None, a: dict[str, str], ch: list[Node]) -> Node:
+        try:
+            ms = float(a["msec"])
+        except ValueError:
+            raise BTError(f"msec={a['msec']!r} is not a number") from None
+        return Timeout(_one(ch, "Timeout"), ms / 1000.0, name=nm)
+
+    def timeout_attrs(n: Node) -> dict[str, Any]:
+        ms = n.duration * 1000.0  # type: ignore[attr-defined]
+        return {"msec": int(ms) if ms == int(ms) else ms}
+
+    r._builtin("Timeout", Timeout, timeout, (InputPort("msec", float),), timeout_attrs)
+    for lf in (AlwaysSuccess, AlwaysFailure, AlwaysRunning):
+        r._builtin(lf.__name__, lf, leaf(lf))
+    r._builtin(
+        "ExpressionCondition",
+        ExpressionCondition,
+        lambda nm, a, ch: ExpressionCondition(a["expression"], name=nm),
+        (InputPort("expression", str, description="condition in the opcua-skills condition language"),),
+        lambda n: {"expression": n.expression},  # type: ignore[attr-defined]
+    )
+    r._builtin(
+        "ScriptCondition",
+        ExpressionCondition,
+        lambda nm, a, ch: ExpressionCondition(_from_script(a["code"]), name=nm),
+        (InputPort("code", str),),
+    )
+
+
+def _from_script(code: str) -> str:
+    return code.replace("&&", " and ").replace("||", " or ")
+
+
+def default_registry() -> NodeRegistry:
+    """A fresh registry with the builtin node types."""
+    return NodeRegistry()
+
+
+# -- parsing ----------------------------------------------------------------------------------
+def _parse(text: str, file: str | None) -> _Element:
+    parser = xml.parsers.expat.ParserCreate()
+    stack: list[_Element] = []
+    root: list[_Element] = []
+
+    def start(tag: str, attrs: dict[str, str]) -> None:
+        el = _Element(tag, dict(attrs), parser.CurrentLineNumber)
+        if stack:
+            stack[-1].children.append(el)
+        else:
+            root.append(el)
+        stack.append(el)
+
+    def end(tag: str) -> None:
+        stack.pop()
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    try:
+        parser.Parse(text, True)
+    except xml.parsers.expat.ExpatError as exc:
+        raise XMLTreeError(
+            f"malformed XML: {xml.parsers.expat.ErrorString(exc.code)}", file, exc.lineno
+        ) from None
+    if not root:
+        raise XMLTreeError("empty document", file, 1)
+    return root[0]
+
+
+class _Loader:
+    def __init__(self, doc: _Element, registry: NodeRegistry, file: str | None) -> None:
+        self.registry = registry
+        self.file = file
+        self.lines: dict[int, int] = {}
+        if doc.tag != "root":
+            raise self.error(f"the document element must be <root>, not <{doc.tag}>", doc)
+        fmt = doc.attrs.get("BTCPP_format", "4")
+        if fmt != "4":
+            raise self.error(f"BTCPP_format={fmt!r} is not supported (only 4)", doc)
+        self.trees: dict[str, _Element] = {}
+        for el in doc.children:
+            if el.tag == "BehaviorTree":
+                tid = el.attrs.get("ID")
+                if not tid:
+                    raise self.error("<BehaviorTree> needs an ID", el)
+                if tid in self.trees:
+                    raise self.error(f"BehaviorTree {tid!r} is defined twice", el)
+                self.trees[tid] = el
+            elif el.tag in ("TreeNodesModel",):
+                continue
+            elif el.tag == "include":
+                raise self.error("<include> is not supported; load one file per tree", el)
+            else:
+                raise self.error(f"unexpected <{el.tag}> under <root>", el)
+        if not self.trees:
+            raise self.error("no <BehaviorTree> in the document", doc)
+        main = doc.attrs.get("main_tree_to_execute")
+        if main is None:
+            if len(self.trees) > 1:
+                raise self.error("several trees and no main_tree_to_execute", doc)
+            main = next(iter(self.trees))
+        if main not in self.trees:
+            raise self.error(f"main_tree_to_execute={main!r}: no such BehaviorTree", doc)
+        self.main = main
+        self.doc = doc
+
+    def error(self, message: str, el: _Element | None) -> XMLTreeError:
+        return XMLTreeError(message, self.file, el.line if el is not None else None)
+
+    def build_tree(self, tid: str, active: tuple[str, ...]) -> Node:
+        el = self.trees[tid]
+        if len(el.children) != 1:
+            raise self.error(
+                f"BehaviorTree {tid!r} must have exactly one root node, found {len(el.children)}", el
+            )
+        return self.build(el.children[0], active + (tid,))
+
+    def build(self, el: _Element, active: tuple[str, ...]) -> Node:
+        tag = el.tag
+        attrs = dict(el.attrs)
+        if tag == "SubTree":
+            return self.build_subtree(el, attrs, active)
+        if tag in ("Action", "Condition", "Control", "Decorator") and "ID" in attrs:
+            tag = attrs.pop("ID")  # BehaviorTree.CPP v3 style <Action ID="X"/>
+        model = self.registry.models.get(tag)
+        if model is None:
+            raise self.error(f"unknown node type {tag!r} (not in the registry)", el)
+        name = attrs.pop("name", None)
+        declared = {p.name: p for p in model.ports}
+        for key in attrs:
+            if key not in declared and not key.startswith("_"):
+                raise self.error(
+                    f"{tag}: unknown port {key!r}; declared: {', '.join(sorted(declared)) or 'none'}", el
+                )
+        for p in model.ports:
+            if p.required and p.name not in attrs:
+                raise self.error(
+                    f"{tag}{' ' + repr(name) if name else ''}: missing required port {p.name!r}", el
+                )
+        ports = {k: v for k, v in attrs.items() if not k.startswith("_")}
+        children = [self.build(c, active) for c in el.children]
+        if model.kind in ("Action", "Condition") and children:
+            raise self.error(f"{tag} is a leaf ({model.kind}) and cannot have children", el)
+        try:
+            node = model.build(name, ports, children)
+        except (BTError, ValueError, KeyError) as exc:
+            raise self.error(f"{tag}: {exc}", el) from None
+        node.__dict__["xml_id"] = tag
+        self.lines[id(node)] = el.line
+        return node
+
+    def build_subtree(self, el: _Element, attrs: dict[str, str], active: tuple[str, ...]) -> Node:
+        tid = attrs.pop("ID", None)
+        if not tid:
+            raise self.error("<SubTree> needs an ID", el)
+        if tid not in self.trees:
+            raise self.error(f"SubTree {tid!r}: no such BehaviorTree", el)
+        if tid in active:
+            raise self.error(f"SubTree {tid!r} includes itself", el)
+        if el.children:
+            raise self.error("<SubTree> cannot have children", el)
+        name = attrs.pop("name", None)
+        auto = attrs.pop("_autoremap", "false").strip().lower() in ("true", "1")
+        remap = {k: v for k, v in attrs.items() if not k.startswith("_")}
+        child = self.build_tree(tid, active)
+        node = SubTree(child, tid, name, remap=remap, autoremap=auto)
+        self.lines[id(node)] = el.line
+        return node
+
+
+def load_xml(
+    source: str | os.PathLike[str],
+    registry: NodeRegistry | None = None,
+    blackboard: Blackboard | None = None,
+) -> Node:
+    """Load the main tree of a BehaviorTree.CPP v4 document (XML text or a file path) and build
+    it (``setup(blackboard)``), so that port type mismatches are reported now, with the line."""
+    file: str | None = None
+    if isinstance(source, os.PathLike) or not str(source).lstrip().startswith("<"):
+        file = os.fspath(source)
+        try:
+            text = Path(file).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise XMLTreeError(f"cannot read: {exc.strerror}", file) from None
+    else:
+        text = str(source)
+    loader = _Loader(_parse(text, file), registry or NodeRegistry(), file)
+    tree = loader.build_tree(loader.main, ())
+    try:
+        tree.setup(blackboard if blackboard is not None else Blackboard())
+    except BTError as exc:
+        bad = getattr(exc, "node", None)
+        line = loader.lines.get(id(bad)) if bad is not None else None
+        raise XMLTreeError(str(exc), file, line) from None
+    return tree
+
+
+# -- writing ----------------------------------------------------------------------------------
+def _text(v: Any) -> str:
+    if v is True:
+        return "true"
+    if v is False:
+        return "false"
+    return str(v)
+
+
+_BT_TYPES = {float: "double", int: "int", bool: "bool", str: "std::string"}
+
+
+def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str = "MainTree") -> str:
+    """BehaviorTree.CPP v4 XML for ``tree``: the main tree, one <BehaviorTree> per SubTree ID,
+    and a <TreeNodesModel> with the non-builtin node types and their ports (for Groot2)."""
+    reg = registry or NodeRegistry()
+    trees: dict[str, list[str]] = {}
+    order: list[str] = []
+    models: dict[str, tuple[str, tuple[Port, ...]]] = {}
+
+    def element(n: Node, depth: int, out: list[str]) -> None:
+        pad = "  " * depth
+        if isinstance(n, SubTree):
+            attrs = {"ID": n.tree_id}
+            if n.name != n.tree_id:
+                attrs["name"] = n.name
+            attrs.update({k: _text(v) for k, v in n.remap.items()})
+            if n.autoremap:
+                attrs["_autoremap"] = "true"
+            out.append(f"{pad}<SubTree{_attrs(attrs)}/>")
+            if n.tree_id not in trees:
+                trees[n.tree_id] = []
+                body: list[str] = []
+                element(n.child, 2, body)
+                trees[n.tree_id] = body
+                order.append(n.tree_id)
+            return
+        model = reg.model_for(n)
+        if model is not None:
+            tag = model.id
+            extra = model.attributes(n) if model.attributes is not None else {}
+            if not model.builtin:
+                models[tag] = (model.kind, model.ports)
+        else:
+            tag = type(n).__name__
+            extra = dict(n.remap)
+            models[tag] = (n.kind, type(n).ports)
+        attrs = {}
+        defaults = {tag, type(n).__name__}
+        if isinstance(n, ExpressionCondition):
+            defaults.add(n.expression)
+        if n.name not in defaults:
+            attrs["name"] = n.name
+        attrs.update({k: _text(v) for k, v in extra.items()})
+        if not n.children:
+            out.append(f"{pad}<{tag}{_attrs(attrs)}/>")
+            return
+        out.append(f"{pad}<{tag}{_attrs(attrs)}>")
+        for c in n.children:
+            element(c, depth + 1, out)
+        out.append(f"{pad}</{tag}>")
+
+    main: list[str] = []
+    element(tree, 2, main)
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<root BTCPP_format="4" main_tree_to_execute={quoteattr(main_tree_id)}>',
+    ]
+    lines.append(f"  <BehaviorTree ID={quoteattr(main_tree_id)}>")
+    lines += main
+    lines.append("  </BehaviorTree>")
+    for tid in order:
+        lines.append(f"  <BehaviorTree ID={quoteattr(tid)}>")
+        lines += trees[tid]
+        lines.append("  </BehaviorTree>")
+    lines.append("  <TreeNodesModel>")
+    for tag in sorted(models):
+        kind, ports = models[tag]
+        if not ports:
+            lines.append(f"    <{kind} ID={quoteattr(tag)}/>")
+            continue
+        lines.append(f"    <{kind} ID={quoteattr(tag)}>")
+        for p in ports:
+            pa: dict[str, str] = {"name": p.name}
+            t = _BT_TYPES.get(p.type)
+            if t is not None:
+                pa["type"] = t
+            if p.default is not None and p.direction != "output" and not p.required:
+                pa["default"] = _text(p.default)
+            elem = {"input": "input_port", "output": "output_port", "inout": "inout_port"}[p.direction]
+            if p.description:
+                lines.append(f"      <{elem}{_attrs(pa)}>{_escape(p.description)}</{elem}>")
+            else:
+                lines.append(f"      <{elem}{_attrs(pa)}/>")
+        lines.append(f"    </{kind}>")
+    lines.append("  </TreeNodesModel>")
+    lines.append("</root>")
+    return "\n".join(lines) + "\n"
+
+
+def _attrs(attrs: dict[str, str]) -> str:
+    return "".join(f" {k}={quoteattr(v)}" for k, v in attrs.items())
+
+
+def _escape(s: str) -> str:
+    return s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
