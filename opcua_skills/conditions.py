@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ast
 import operator
+import warnings
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
@@ -218,7 +219,9 @@ def compile_expression(
     if "\x00" in source:
         raise ConditionError("a condition cannot contain NUL characters", source, source.index("\x00"))
     try:
-        tree = ast.parse(source.strip(), mode="eval")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            tree = ast.parse(source.strip(), mode="eval")
     except SyntaxError as exc:
         offset = max((exc.offset or 1) - 1, 0)
         raise ConditionError(f"syntax error ({exc.msg})", source, offset) from None
