@@ -59,6 +59,11 @@ async def observed(station: DeviceServer) -> dict[str, Any]:
     return result
 
 
+def test_node_opcua_is_installed() -> None:
+    """A missing ``node_modules`` is a failure of the suite, not a reason to skip interop."""
+    _require_node_opcua()
+
+
 async def test_namespaces_resolved_from_namespace_array(observed: dict[str, Any]) -> None:
     ns = observed["namespaces"]
     assert ns["array"][ns["types"]] == "urn:opcua-skills:types"
