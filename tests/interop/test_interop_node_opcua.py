@@ -59,7 +59,7 @@ async def observed(station: DeviceServer) -> dict[str, Any]:
     return result
 
 
-def test_node_opcua_is_installed() -> None:
+async def test_node_opcua_is_installed() -> None:
     """A missing ``node_modules`` is a failure of the suite, not a reason to skip interop."""
     _require_node_opcua()
 
