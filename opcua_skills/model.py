@@ -310,7 +310,7 @@ def load_yaml(text: str, file: str = "<string>") -> tuple[Any, dict[Path_, int]]
                 if not isinstance(key_node, yaml.ScalarNode):
                     raise SpecError("mapping keys must be plain values", file, key_node.start_mark.line + 1)
                 key = _scalar(key_node)
-                if not isinstance(key, str | int | float | bool):
+                if not isinstance(key, str | int):
                     raise SpecError("mapping keys must be plain values", file, key_node.start_mark.line + 1)
                 if key in out:
                     raise SpecError(f"duplicate name {key!r}", file, key_node.start_mark.line + 1)

@@ -67,7 +67,8 @@ class ServerHost:
         service = self.server.iserver.attribute_service
         original = service.write
 
-        async def write(params: ua.WriteParameters, user: User = User()) -> list[ua.StatusCode]:
+        async def write(params: ua.WriteParameters, user: User | None = None) -> list[ua.StatusCode]:
+            user = user if user is not None else User()
             results: list[ua.StatusCode] = []
             for item in params.NodesToWrite:
                 guard = self.guards.get(item.NodeId) if item.AttributeId == ua.AttributeIds.Value else None
