@@ -118,7 +118,7 @@ class LinearAxis(Driver):
             "Position": round(p, 7),
             "Velocity": round(v, 7),
             "Command": round(self.ramp.position, 7),
-            "Moving": abs(v) > 1e-4 or not self.ramp.done,
+            "Moving": abs(v) >= 1e-3 or not self.ramp.done,
         })
 
     # -- faults (Python API and device methods) ----------------------------------------------

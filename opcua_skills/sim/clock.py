@@ -12,7 +12,9 @@ at exactly its simulated deadline, before any further step.
 Paced modes (finite speed) schedule step ``k`` at the absolute monotonic instant
 ``t0 + k * dt / speed``, so they do not drift: a late wake-up is caught up by the next burst.
 Everything shares one asyncio loop with OPC UA servers and clients, so the stepping task never
-runs for longer than ``budget_s`` (1 ms) without yielding to the loop.
+runs for longer than ``budget_s`` (1 ms), nor more than ``burst_steps`` (8) steps, without yielding
+to the loop: accelerated, simulated time advances by at most ``burst_steps * dt`` (33 ms) per loop
+iteration, so other tasks (a network round trip takes a few iterations) see time move smoothly.
 
 Timeouts in simulated time: ``await clock.wait_for(aw, seconds)``.
 """
@@ -50,7 +52,8 @@ _WAKE_YIELDS = 3
 class SimClock:
     """Simulated time at a fixed step ``dt``; see the module docstring for the contract."""
 
-    def __init__(self, dt: float = 1.0 / 240.0, speed: float = 1.0, *, budget_s: float = 0.001) -> None:
+    def __init__(self, dt: float = 1.0 / 240.0, speed: float = 1.0, *, budget_s: float = 0.001,
+                 burst_steps: int = 8) -> None:
         if not dt > 0 or math.isinf(dt):
             raise ValueError(f"dt must be a positive number of seconds, not {dt!r}")
         if not speed > 0:
@@ -58,6 +61,7 @@ class SimClock:
         self.dt = float(dt)
         self.speed = float(speed)
         self.budget_s = float(budget_s)
+        self.burst_steps = max(1, int(burst_steps))
         self._steps = 0
         self._callbacks: list[tuple[int, int, StepCallback]] = []
         self._seq = itertools.count()
@@ -239,11 +243,13 @@ class SimClock:
 
     async def _run_fast(self) -> None:
         clock = time.perf_counter
+        burst = self.burst_steps
         while True:
             end = clock() + self.budget_s
-            woken = 0
-            while not woken and clock() < end:
+            woken, n = 0, 0
+            while not woken and n < burst and clock() < end:
                 woken = self.step()
+                n += 1
             for _ in range(_WAKE_YIELDS if woken else 1):
                 await asyncio.sleep(0)
 
@@ -256,8 +262,10 @@ class SimClock:
             due = base_step + math.floor((now - base_time) / period)
             end = now + self.budget_s
             woken = 0
-            while self._steps < due and not woken:
+            n = 0
+            while self._steps < due and not woken and n < self.burst_steps:
                 woken = self.step()
+                n += 1
                 if clock() >= end:
                     break
             if woken or self._steps < due:
