@@ -1,0 +1,238 @@
+"""Skill cycles per second against raw asyncua method calls, and server RSS per device.
+
+::
+
+    python bench/skill_cycle.py            # full run (about a minute)
+    python bench/skill_cycle.py --quick    # smoke run (a few seconds)
+
+**skill_cycle_ms**: one full cycle of a zero-duration skill (Station's ``Count`` with Duration 0)
+from one asyncua client: call ``Start`` and wait until the subscription on ``StateCur`` reports
+Completed (131072), call ``Reset`` and wait for Idle (16). The subscription is created with
+explicit parameters (publishing interval 0, so the server publishes each change at once;
+sampling interval 0). Nothing is polled. Baseline, in the same run and process, interleaved
+round by round with the cycles: a raw asyncua method call round trip to a trivial async method
+added to the same server's Objects folder by this script.
+
+**rss_mb_per_device**: a fresh child process (``--rss-child``) imports everything and starts one
+warm-up DeviceServer (module imports and caches would otherwise be charged to the first device),
+reads ``VmRSS`` from ``/proc/self/status``, starts N more Station DeviceServers (each its own
+asyncua server and port), collects garbage, reads ``VmRSS`` again; the figure is the growth
+divided by N.
+
+Server and client share one process and one event loop (as in the test suite), so a round trip
+includes the server's and the client's work alike; both figures are measured the same way.
+The last line of the output is one JSON object (DESIGN section 11).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import gc
+import json
+import logging
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from asyncua import Client, ua
+
+from opcua_skills.model import load_device
+from opcua_skills.server import DeviceServer
+
+ROOT = Path(__file__).resolve().parents[1]
+STATION = ROOT / "devices" / "station.yaml"
+IDLE, COMPLETED = 16, 131072
+TARGET_RATIO = 4.0
+
+for _name in ("asyncua", "asyncua.server", "asyncua.client", "asyncua.common", "opcua_skills"):
+    logging.getLogger(_name).setLevel(logging.ERROR)
+
+
+class StateWatch:
+    """Subscription handler: remembers the latest StateCur and wakes waiters on each change."""
+
+    def __init__(self) -> None:
+        self.values: list[int] = []
+        self._changed = asyncio.Event()
+
+    def datachange_notification(self, node: Any, val: Any, data: Any) -> None:
+        self.values.append(int(val))
+        self._changed.set()
+
+    async def wait_for(self, value: int, start: int, timeout: float = 10.0) -> None:
+        """Wait until ``value`` appears among the notifications from index ``start`` on."""
+        async with asyncio.timeout(timeout):
+            while value not in self.values[start:]:
+                self._changed.clear()
+                await self._changed.wait()
+
+
+def subscription_parameters() -> ua.CreateSubscriptionParameters:
+    params = ua.CreateSubscriptionParameters()
+    params.RequestedPublishingInterval = 0  # publish every change at once
+    params.RequestedLifetimeCount = 10000
+    params.RequestedMaxKeepAliveCount = 1000
+    params.MaxNotificationsPerPublish = 0  # no limit
+    params.PublishingEnabled = True
+    params.Priority = 0
+    return params
+
+
+async def noop(parent: ua.NodeId) -> list[ua.Variant]:
+    return []
+
+
+async def add_baseline_method(device: DeviceServer) -> ua.NodeId:
+    """A trivial async method on the server's Objects folder: the raw asyncua call baseline."""
+    nid = ua.NodeId("Bench.Noop", device.idx)
+    await device.server.nodes.objects.add_method(nid, ua.QualifiedName("BenchNoop", device.idx), noop, [], [])
+    return nid
+
+
+async def measure_cycles(device: DeviceServer, *, rounds: int, per_round_s: float) -> dict[str, Any]:
+    noop_id = await add_baseline_method(device)
+    skill = device.skills["Count"]
+    async with Client(device.endpoint, timeout=10) as client:
+        objects = client.nodes.objects
+        skill_node = client.get_node(skill.nodes.root)
+        start = client.get_node(skill.nodes.methods["Start"])
+        reset = client.get_node(skill.nodes.methods["Reset"])
+        noop_node = client.get_node(noop_id)
+        watch = StateWatch()
+        sub = await client.create_subscription(subscription_parameters(), watch)
+        await sub.subscribe_data_change(client.get_node(skill.nodes.state_cur), sampling_interval=0, queuesize=100)
+        await watch.wait_for(IDLE, 0)
+
+        async def cycle() -> None:
+            mark = len(watch.values)
+            await skill_node.call_method(start)
+            await watch.wait_for(COMPLETED, mark)
+            mark = len(watch.values)
+            await skill_node.call_method(reset)
+            await watch.wait_for(IDLE, mark)
+
+        async def call() -> None:
+            await objects.call_method(noop_node)
+
+        async def block(fn: Any) -> tuple[float, int]:
+            n, t0 = 0, time.perf_counter()
+            while (elapsed := time.perf_counter() - t0) < per_round_s:
+                await fn()
+                n += 1
+            return elapsed / n, n
+
+        for _ in range(20):  # warm-up
+            await cycle()
+            await call()
+        raw_ms, cycle_ms = [], []
+        n_raw = n_cycles = 0
+        for _ in range(rounds):  # interleaved, so that machine noise hits both alike
+            per, n = await block(call)
+            raw_ms.append(per * 1e3)
+            n_raw += n
+            per, n = await block(cycle)
+            cycle_ms.append(per * 1e3)
+            n_cycles += n
+        await sub.delete()
+    assert skill.state.value == IDLE
+    return {
+        "raw_ms": statistics.median(raw_ms), "cycle_ms": statistics.median(cycle_ms),
+        "raw_n": n_raw, "cycle_n": n_cycles, "rounds": rounds,
+        "raw_spread": (min(raw_ms), max(raw_ms)), "cycle_spread": (min(cycle_ms), max(cycle_ms)),
+    }
+
+
+def vm_rss_kb() -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    raise RuntimeError("no VmRSS in /proc/self/status")
+
+
+async def rss_child(n: int) -> dict[str, Any]:
+    spec = load_device(STATION)
+    warm = DeviceServer(spec)
+    await warm.start()
+    devices = []
+    try:
+        gc.collect()
+        await asyncio.sleep(0.2)
+        before = vm_rss_kb()
+        for _ in range(n):
+            d = DeviceServer(load_device(STATION))
+            await d.start()
+            devices.append(d)
+        gc.collect()
+        await asyncio.sleep(0.2)
+        after = vm_rss_kb()
+    finally:
+        for d in reversed(devices):
+            await d.stop()
+        await warm.stop()
+    return {"devices": n, "rss_before_kb": before, "rss_after_kb": after,
+            "mb_per_device": (after - before) / 1024 / n}
+
+
+def measure_rss(n: int) -> dict[str, Any]:
+    proc = subprocess.run([sys.executable, __file__, "--rss-child", str(n)], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+    if proc.returncode != 0:
+        raise RuntimeError(f"rss child failed: {proc.stderr}")
+    result: dict[str, Any] = json.loads(proc.stdout.strip().splitlines()[-1])
+    return result
+
+
+async def run(quick: bool) -> dict[str, Any]:
+    async with DeviceServer(load_device(STATION)) as device:
+        return await measure_cycles(device, rounds=3 if quick else 10, per_round_s=0.3 if quick else 2.0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a small run for the smoke test")
+    parser.add_argument("--devices", type=int, default=None, help="devices for the RSS figure (default 5, quick 2)")
+    parser.add_argument("--rss-child", type=int, metavar="N", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.rss_child:
+        print(json.dumps(asyncio.run(rss_child(args.rss_child))))
+        return 0
+
+    n_devices = args.devices or (2 if args.quick else 5)
+    cyc = asyncio.run(run(args.quick))
+    rss = measure_rss(n_devices)
+    ratio = cyc["cycle_ms"] / cyc["raw_ms"]
+    print(f"skill_cycle bench ({'quick' if args.quick else 'full'}): Station.Count, Duration 0, one client, "
+          f"{cyc['rounds']} interleaved rounds, medians")
+    print(f"{'measure':34} {'ms/op':>9} {'ops/s':>9} {'n':>7}  spread (ms)")
+    print(f"{'skill cycle (Start..Idle)':34} {cyc['cycle_ms']:9.3f} {1e3 / cyc['cycle_ms']:9.1f} "
+          f"{cyc['cycle_n']:7d}  {cyc['cycle_spread'][0]:.3f}..{cyc['cycle_spread'][1]:.3f}")
+    print(f"{'raw asyncua call (round trip)':34} {cyc['raw_ms']:9.3f} {1e3 / cyc['raw_ms']:9.1f} "
+          f"{cyc['raw_n']:7d}  {cyc['raw_spread'][0]:.3f}..{cyc['raw_spread'][1]:.3f}")
+    verdict = "met" if ratio <= TARGET_RATIO else "MISSED"
+    print(f"ratio: one cycle = {ratio:.2f} raw calls (target <= {TARGET_RATIO:g}: {verdict})")
+    print(f"server RSS: {rss['mb_per_device']:.2f} MB per device (VmRSS {rss['rss_before_kb']} -> "
+          f"{rss['rss_after_kb']} kB for {rss['devices']} more Station DeviceServers in a fresh process, "
+          f"after one warm-up device)")
+    out = {
+        "bench": "skill_cycle",
+        "python": platform.python_version(),
+        "cpus": os.cpu_count(),
+        "figures": [
+            {"name": "skill_cycle_ms", "ours": round(cyc["cycle_ms"], 4), "baseline": round(cyc["raw_ms"], 4),
+             "baseline_name": "raw asyncua call", "unit": "ms", "better": "lower"},
+            {"name": "rss_mb_per_device", "ours": round(rss["mb_per_device"], 2), "baseline": None,
+             "baseline_name": None, "unit": "MB", "better": "lower"},
+        ],
+    }
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
