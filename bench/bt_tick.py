@@ -56,7 +56,9 @@ def ours_sequence100() -> Node:
 
 
 def ours_parallel100() -> Node:
-    return Parallel("par", [AlwaysRunning(f"r{i}") for i in range(100)], success_threshold=-1, failure_threshold=1)
+    return Parallel(
+        "par", [AlwaysRunning(f"r{i}") for i in range(100)], success_threshold=-1, failure_threshold=1
+    )
 
 
 def ours_skills10() -> Node:
@@ -172,14 +174,23 @@ def main(argv: list[str] | None = None) -> int:
         )
         rows.append((name, nodes, ours_us, pt_us))
 
-    print(f"bt_tick: {ticks} ticks x {repeats} repeats, python {platform.python_version()}, {os.cpu_count()} cpus")
-    print(f"{'tree':<16}{'nodes':>6}{'ours us/tick':>14}{'us/node':>9}{'py_trees us/tick':>18}{'us/node':>9}{'speedup':>9}")
+    print(
+        f"bt_tick: {ticks} ticks x {repeats} repeats, python {platform.python_version()}, {os.cpu_count()} cpus"
+    )
+    print(
+        f"{'tree':<16}{'nodes':>6}{'ours us/tick':>14}{'us/node':>9}{'py_trees us/tick':>18}{'us/node':>9}{'speedup':>9}"
+    )
     for name, nodes, o, p in rows:
         ps = f"{p:18.2f}{p / nodes:9.3f}{p / o:8.1f}x" if p is not None else f"{'n/a':>18}{'':9}{'':9}"
         print(f"{name:<16}{nodes:>6}{o:14.2f}{o / nodes:9.3f}{ps}")
     print(
         json.dumps(
-            {"bench": "bt_tick", "python": platform.python_version(), "cpus": os.cpu_count(), "figures": figures}
+            {
+                "bench": "bt_tick",
+                "python": platform.python_version(),
+                "cpus": os.cpu_count(),
+                "figures": figures,
+            }
         )
     )
     return 0

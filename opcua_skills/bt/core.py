@@ -175,7 +175,7 @@ class Node:
                 return s
         elif self._latched:
             p = self.parent
-            if p is None or p._epoch == self._latch_epoch:
+            if p is not None and p._epoch == self._latch_epoch:
                 return st
             self._latched = False
         if self._LATCH:
@@ -534,6 +534,8 @@ class SyncAction(Node):
             name = getattr(fn, "__name__", None)
             if name == "<lambda>":
                 name = None
+        if isinstance(fn, str) and callable(name):
+            fn, name = name, fn  # SyncAction("name", fn) reads naturally too
         super().__init__(name, **kw)
         self.fn = fn
 
@@ -609,6 +611,8 @@ class AsyncAction(Node):
             name = getattr(fn, "__name__", None)
             if name == "<lambda>":
                 name = None
+        if isinstance(fn, str) and callable(name):
+            fn, name = name, fn
         super().__init__(name, **kw)
         self.fn = fn
         self._task: asyncio.Task[Any] | None = None
@@ -687,6 +691,8 @@ class Condition(Node):
             name = getattr(fn, "__name__", None)
             if name == "<lambda>":
                 name = None
+        if isinstance(fn, str) and callable(name):
+            fn, name = name, fn
         super().__init__(name, **kw)
         self.fn = fn
 
