@@ -94,6 +94,35 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return asyncio.run(run_until_signalled(main))
 
 
+def cmd_cell_up(args: argparse.Namespace) -> int:
+    """Serve every device of a cell, each on its own server, without running a task."""
+    from .model import load_cell
+
+    try:
+        cell, specs = load_cell(args.cell)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    from .server import DeviceServer
+
+    async def main(stop: asyncio.Event) -> int:
+        devices = [DeviceServer(spec, host=args.host or entry.host, port=0 if args.free_ports else entry.port)
+                   for spec, entry in zip(specs, cell.devices, strict=True)]
+        try:
+            for d in devices:
+                await d.start()
+                print(describe_device(d), flush=True)
+            print(f"cell {cell.cell} up; Ctrl-C stops", flush=True)
+            await stop.wait()
+        finally:
+            for d in reversed(devices):
+                await d.stop()
+        print("stopped", flush=True)
+        return 0
+
+    return asyncio.run(run_until_signalled(main))
+
+
 def cmd_schema(args: argparse.Namespace) -> int:
     print(json.dumps(DeviceSpec.json_schema(), indent=2))
     return 0
@@ -123,6 +152,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shared", action="store_true", help="all devices on one server")
     p.add_argument("--register", metavar="URL", help="register with this discovery server")
     p.set_defaults(fn=cmd_serve)
+
+    p = sub.add_parser("cell", help="serve a cell's devices")
+    cell_sub = p.add_subparsers(dest="cell_command", required=True)
+    up = cell_sub.add_parser("up", help="serve every device of a cell file (no task)")
+    up.add_argument("cell", help="cell file, e.g. devices/cell.yaml")
+    up.add_argument("--host", default=None, help="address to bind (default: the cell file's, 127.0.0.1)")
+    up.add_argument("--free-ports", action="store_true", help="let the OS choose the ports")
+    up.set_defaults(fn=cmd_cell_up)
 
     p = sub.add_parser("schema", help="print the JSON Schema of device files")
     p.set_defaults(fn=cmd_schema)

@@ -19,6 +19,10 @@ from .conditions import CompiledExpression, ConditionError, compile_expression
 
 __all__ = [
     "CapabilitySpec",
+    "CellDeviceSpec",
+    "CellSpec",
+    "TaskSpec",
+    "load_cell",
     "ConditionSpec",
     "DeviceSpec",
     "IdentificationSpec",
@@ -277,6 +281,33 @@ class DeviceSpec(_Strict):
         return schema
 
 
+class CellDeviceSpec(_Strict):
+    """One device of a cell: its file (relative to the cell file) and where it is served."""
+
+    file: str
+    host: str = "127.0.0.1"
+    port: Annotated[int, Field(ge=0, le=65535)] = 0
+
+
+class TaskSpec(_Strict):
+    """The cell's task: goal predicates in priority order (planned), or a BT.CPP XML tree file."""
+
+    description: str = ""
+    goals: list[Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_.]*$")]] = []
+    tree: str | None = None
+    parameters: dict[str, dict[Identifier, Any]] = {}
+    """Fixed skill parameters by skill key, e.g. ``Robot.MoveTo: {X: 0.5, Y: 0.0, Z: 0.6}``."""
+
+
+class CellSpec(_Strict):
+    """A cell (or module): devices working together on one task."""
+
+    cell: Identifier
+    description: str = ""
+    devices: list[CellDeviceSpec]
+    task: TaskSpec = TaskSpec()
+
+
 def snake_case(name: str) -> str:
     return re.sub(r"(?<=[a-z0-9])([A-Z])", r"_\1", name).lower()
 
@@ -372,6 +403,30 @@ def device_from_data(data: Any, lines: Mapping[Path_, int], file: str) -> Device
                 raise SpecError(f"capability {capname}: realized_by names undefined skill {sname!r}", file,
                                 _line_for(lines, ("capabilities", capname, "realized_by", i)))
     return spec
+
+
+def load_cell(source: str | Path) -> tuple[CellSpec, list[DeviceSpec]]:
+    """Load a cell file and the device files it names (relative to it); SpecError on any fault."""
+    file = str(source)
+    try:
+        text = Path(source).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise SpecError(f"cannot read: {exc.strerror}", file) from None
+    data, lines = load_yaml(text, file)
+    if not isinstance(data, dict):
+        raise SpecError("a cell file must be a mapping with a 'cell' key", file, 1)
+    try:
+        cell = CellSpec.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        raise SpecError(_pydantic_reason(first), file, _line_for(lines, tuple(first["loc"]))) from None
+    base = Path(source).resolve().parent
+    devices = [load_device(base / d.file) for d in cell.devices]
+    names = [d.device for d in devices]
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            raise SpecError(f"device {name!r} appears twice", file, _line_for(lines, ("devices", i)))
+    return cell, devices
 
 
 def load_device(source: str | Path, *, text: str | None = None) -> DeviceSpec:

@@ -167,6 +167,14 @@ class Driver:
     async def stop(self) -> None:
         """Called once when the device server stops; release everything."""
 
+    def final_results(self, skill: str, ctx: SkillContext) -> Mapping[str, Any] | None:
+        """Results of a skill whose function was halted because its postcondition came true.
+
+        The skill succeeds then (the Fallback in Skill_BT) without the function's return value;
+        override to report results from the state (e.g. the position reached).
+        """
+        return None
+
     def skill_function(self, skill: str) -> SkillFunction:
         name = self.spec.skills[skill].function or snake_case(skill)
         fn = getattr(self, name, None)

@@ -66,8 +66,8 @@ class DeviceServer:
         self.spec = spec
         self.name = spec.device
         self.state = driver.state if driver is not None else DeviceState(spec)
-        self.clock: Clock = clock or (driver.clock if driver is not None else WallClock())
-        self.driver = driver or load_driver(spec.driver)(spec, self.state, self.clock)
+        self.driver = driver or load_driver(spec.driver)(spec, self.state, clock or WallClock())
+        self.clock: Clock = self.driver.clock  # simulated drivers bring their own clock
         missing = list(self.driver.missing_functions())
         if missing:
             raise ValueError(f"{spec.device}: " + "; ".join(missing))
@@ -290,7 +290,10 @@ class DeviceServer:
 
     def _skill_method(self, skill: SkillRuntime, method: str) -> Any:
         async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode:
-            return await skill.call(method, list(args))
+            status = await skill.call(method, list(args))
+            if not status.is_good():
+                await self._flush()  # LastRefusal is readable when the caller gets the refusal
+            return status
 
         return handler
 

@@ -298,7 +298,7 @@ class SkillRuntime:
                     if not ctx.held:
                         status = tree.tick()
                     if status is not Status.RUNNING:
-                        await self._finish(tree, status, outcome())
+                        await self._finish(tree, status, outcome(), ctx)
                         return
                 self._wake.clear()
                 with contextlib.suppress(TimeoutError):
@@ -325,11 +325,14 @@ class SkillRuntime:
         if timed_out:
             self.failure_reason = timed_out[0]
 
-    async def _finish(self, tree: Node, status: Status, outcome: Mapping[str, Any]) -> None:
+    async def _finish(self, tree: Node, status: Status, outcome: Mapping[str, Any], ctx: SkillContext) -> None:
         if status is Status.SUCCESS:
             await self._move(self.sm.complete())  # Completing
+            results = outcome.get("results")
+            if results is None:  # halted by its postcondition: ask the driver
+                results = self.device.driver.final_results(self.name, ctx) or {}
             try:
-                await self.device.write_results(self, outcome.get("results", {}))
+                await self.device.write_results(self, results)
             except Refusal as bad:
                 self.result, self.failure_reason = "Failure", f"driver returned a bad result: {bad.reason}"
                 await self._move(self.sm.fail())
@@ -357,14 +360,15 @@ class SkillRuntime:
         p10 = state.part10
         types = self.device.types_idx
         now = datetime.now(UTC)
+        # Result and FailureReason first: a client that reacts to the state finds them current
         writes: list[tuple[ua.NodeId, ua.Variant]] = [
+            (n.result, ua.Variant(self.result, ua.VariantType.String)),
+            (n.failure_reason, ua.Variant(self.failure_reason, ua.VariantType.String)),
+            (n.command_en, ua.Variant(self.sm.command_enable, ua.VariantType.UInt32)),
             (n.exec_state, ua.Variant(ua.LocalizedText(state.label), ua.VariantType.LocalizedText)),
             (n.exec_state_id, ua.Variant(state_node_id(types, state), ua.VariantType.NodeId)),
             (n.exec_state_number, ua.Variant(int(state), ua.VariantType.UInt32)),
             (n.state_cur, ua.Variant(int(state), ua.VariantType.UInt32)),
-            (n.command_en, ua.Variant(self.sm.command_enable, ua.VariantType.UInt32)),
-            (n.result, ua.Variant(self.result, ua.VariantType.String)),
-            (n.failure_reason, ua.Variant(self.failure_reason, ua.VariantType.String)),
         ]
         if transition is None or transition.part10_name is not None:
             writes += [
