@@ -1,0 +1,418 @@
+"""Connection: one managed asyncua client per server, with a value cache that survives reconnects.
+
+::
+
+    conn = Connection("opc.tcp://127.0.0.1:4840/")
+    await conn.start()                     # first connection (raises ConnectionError on timeout)
+    conn.watch([nodeid, ...])              # monitored items; their values land in conn.values
+    await conn.call(object_id, method_id, 1.0)
+    await conn.close()                     # no stray tasks
+
+Contract: a background task owns the asyncua ``Client``. A loss (socket closed, keep-alive probe
+missed, session gone) is noticed by asyncua's supervisor; the connection then turns ``LOST``,
+drops every cached value, tells its listeners, throws the client away and connects a fresh one
+with exponential back-off (``backoff`` to ``max_backoff`` s). Every new connection re-reads the
+namespace array (NodeIds are remapped by namespace URI, so a restarted server with another
+index order still works) and re-creates one subscription holding every watched node; the caller
+does nothing. ``generation`` counts connections: a leaf that started a skill on generation 3 knows
+its run was lost when it reads 4. Data changes are delivered to ``on_change`` listeners
+synchronously from asyncua's dispatch task; state changes to ``on_state`` listeners.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import enum
+import logging
+import time
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+from asyncua import Client, ua
+from asyncua.common.subscription import DataChangeNotif, Subscription
+
+__all__ = ["Connection", "ConnectionLost", "LinkState", "subscription_parameters"]
+
+log = logging.getLogger(__name__)
+
+ChangeListener = Callable[[ua.NodeId, Any], None]
+StateListener = Callable[["Connection", "LinkState"], None]
+
+
+class LinkState(enum.Enum):
+    CONNECTING = "connecting"
+    CONNECTED = "connected"
+    LOST = "lost"
+    CLOSED = "closed"
+
+
+class ConnectionLost(ConnectionError):
+    """A request could not be made or answered because the server is not connected."""
+
+
+def subscription_parameters(publishing_interval_ms: float = 0.0, keepalive_count: int = 200,
+                            lifetime_count: int = 2400) -> ua.CreateSubscriptionParameters:
+    """Explicit subscription parameters: interval 0 publishes every change at once."""
+    params = ua.CreateSubscriptionParameters()
+    params.RequestedPublishingInterval = publishing_interval_ms
+    params.RequestedLifetimeCount = lifetime_count
+    params.RequestedMaxKeepAliveCount = keepalive_count
+    params.MaxNotificationsPerPublish = 0
+    params.PublishingEnabled = True
+    params.Priority = 0
+    return params
+
+
+class _Handler:
+    """asyncua subscription handler routing into the connection (sync: no awaits)."""
+
+    def __init__(self, conn: Connection, generation: int) -> None:
+        self.conn = conn
+        self.generation = generation
+
+    def datachange_notification(self, node: Any, val: Any, data: DataChangeNotif) -> None:
+        if self.generation == self.conn.generation:
+            self.conn._changed(node.nodeid, val)
+
+    def status_change_notification(self, status: ua.StatusChangeNotification) -> None:
+        if self.generation == self.conn.generation and not status.Status.is_good():
+            self.conn._lost(f"subscription status {status.Status.name}")
+
+
+class Connection:
+    """A managed client for one endpoint; see the module docstring for the contract."""
+
+    def __init__(
+        self,
+        endpoint: str,
+        *,
+        name: str | None = None,
+        request_timeout: float = 2.0,
+        watchdog_interval: float = 0.5,
+        backoff: float = 0.1,
+        max_backoff: float = 2.0,
+        publishing_interval_ms: float = 0.0,
+        queue_size: int = 32,
+    ) -> None:
+        self.endpoint = endpoint
+        self.name = name or endpoint
+        self.request_timeout = request_timeout
+        self.watchdog_interval = watchdog_interval
+        self.backoff = backoff
+        self.max_backoff = max_backoff
+        self.publishing_interval_ms = publishing_interval_ms
+        self.queue_size = queue_size
+        self.state = LinkState.CONNECTING
+        self.generation = 0
+        self.values: dict[ua.NodeId, Any] = {}
+        self.namespaces: list[str] = []
+        self.last_error = ""
+        self.lost_at: float | None = None
+        self.connected_at: float | None = None
+        self.client: Client | None = None
+        self._watched: dict[ua.NodeId, None] = {}  # insertion-ordered set, NodeIds in the original indices
+        self._remap: dict[int, int] = {}
+        self._unmap: dict[int, int] = {}
+        self._sub: Subscription | None = None
+        self._handles: dict[ua.NodeId, int] = {}
+        self._change_listeners: list[ChangeListener] = []
+        self._state_listeners: list[StateListener] = []
+        self._task: asyncio.Task[None] | None = None
+        self._lost_event = asyncio.Event()
+        self._connected_event = asyncio.Event()
+        self._sub_lock = asyncio.Lock()
+        self._pending_watch: asyncio.Task[None] | None = None
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    @property
+    def connected(self) -> bool:
+        return self.state is LinkState.CONNECTED
+
+    async def start(self, timeout: float = 5.0) -> None:
+        """Start the background task and wait for the first connection (ConnectionError on timeout)."""
+        if self._task is None:
+            self._task = asyncio.create_task(self._run(), name=f"opcua-skills connection {self.name}")
+        try:
+            await asyncio.wait_for(self._connected_event.wait(), timeout)
+        except TimeoutError:
+            raise ConnectionError(f"cannot connect to {self.endpoint} within {timeout:g} s: {self.last_error}") from None
+
+    async def wait_connected(self, timeout: float | None = None) -> bool:
+        """Wait until connected (True) or the timeout passes (False)."""
+        if self.connected:
+            return True
+        try:
+            await asyncio.wait_for(self._connected_event.wait(), timeout)
+        except TimeoutError:
+            return False
+        return self.connected
+
+    async def close(self) -> None:
+        """Disconnect and stop reconnecting; idempotent. Leaves no task behind."""
+        task, self._task = self._task, None
+        self._set_state(LinkState.CLOSED)
+        self._lost_event.set()
+        if self._pending_watch is not None:
+            self._pending_watch.cancel()
+            await asyncio.gather(self._pending_watch, return_exceptions=True)
+        if task is not None:
+            task.cancel()
+            await asyncio.gather(task, return_exceptions=True)
+        await self._drop_client()
+
+    async def __aenter__(self) -> Connection:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.close()
+
+    # -- listeners ---------------------------------------------------------------------------
+
+    def on_change(self, fn: ChangeListener) -> Callable[[], None]:
+        """``fn(nodeid, value)`` after every data change of a watched node (and None on loss)."""
+        self._change_listeners.append(fn)
+        return lambda: self._change_listeners.remove(fn) if fn in self._change_listeners else None
+
+    def on_state(self, fn: StateListener) -> Callable[[], None]:
+        """``fn(connection, state)`` after every change of the link state."""
+        self._state_listeners.append(fn)
+        return lambda: self._state_listeners.remove(fn) if fn in self._state_listeners else None
+
+    # -- watching ----------------------------------------------------------------------------
+
+    def watch(self, nodeids: Iterable[ua.NodeId]) -> None:
+        """Add monitored items (idempotent); they are subscribed now if connected and on every reconnect."""
+        new = [n for n in nodeids if n not in self._watched]
+        if not new:
+            return
+        for n in new:
+            self._watched[n] = None
+        if self.connected and self._sub is not None:
+            gen = self.generation
+            prev = self._pending_watch
+
+            async def add() -> None:
+                if prev is not None:
+                    await asyncio.gather(prev, return_exceptions=True)
+                await self._subscribe(new, gen)
+
+            self._pending_watch = asyncio.create_task(add())
+
+    async def watch_now(self, nodeids: Iterable[ua.NodeId]) -> None:
+        """Like ``watch`` but waits until the items are subscribed (and initial values cached)."""
+        self.watch(nodeids)
+        if self._pending_watch is not None:
+            await asyncio.gather(self._pending_watch, return_exceptions=True)
+
+    def value(self, nodeid: ua.NodeId, default: Any = None) -> Any:
+        return self.values.get(nodeid, default)
+
+    # -- requests ----------------------------------------------------------------------------
+
+    def to_server(self, nodeid: ua.NodeId) -> ua.NodeId:
+        idx = self._remap.get(nodeid.NamespaceIndex, nodeid.NamespaceIndex)
+        if idx == nodeid.NamespaceIndex:
+            return nodeid
+        return ua.NodeId(nodeid.Identifier, idx, nodeid.NodeIdType)
+
+    def from_server(self, nodeid: ua.NodeId) -> ua.NodeId:
+        idx = self._unmap.get(nodeid.NamespaceIndex, nodeid.NamespaceIndex)
+        if idx == nodeid.NamespaceIndex:
+            return nodeid
+        return ua.NodeId(nodeid.Identifier, idx, nodeid.NodeIdType)
+
+    def _client(self) -> Client:
+        client = self.client
+        if client is None or not self.connected:
+            raise ConnectionLost(f"not connected to {self.name} ({self.endpoint}): {self.last_error or 'connecting'}")
+        return client
+
+    async def call(self, object_id: ua.NodeId, method_id: ua.NodeId, *args: Any) -> list[Any]:
+        """Call a method; returns its outputs. Raises ``ua.UaStatusCodeError`` for a refusal and
+        ``ConnectionLost`` when the server cannot be reached."""
+        client = self._client()
+        request = ua.CallMethodRequest()
+        request.ObjectId = self.to_server(object_id)
+        request.MethodId = self.to_server(method_id)
+        request.InputArguments = [a if isinstance(a, ua.Variant) else ua.Variant(a) for a in args]
+        try:
+            results = await client.uaclient.call([request])
+        except (OSError, TimeoutError, ConnectionError) as exc:
+            raise ConnectionLost(f"lost connection to {self.name} during a call: {exc or type(exc).__name__}") from None
+        result = results[0]
+        result.StatusCode.check()
+        return [v.Value for v in result.OutputArguments or []]
+
+    async def read(self, nodeid: ua.NodeId, attribute: ua.AttributeIds = ua.AttributeIds.Value) -> Any:
+        return (await self.read_many([nodeid], attribute))[0]
+
+    async def read_many(self, nodeids: Sequence[ua.NodeId],
+                        attribute: ua.AttributeIds = ua.AttributeIds.Value) -> list[Any]:
+        """Read one attribute of many nodes in one request; a bad status reads as None."""
+        client = self._client()
+        params = ua.ReadParameters()
+        for nid in nodeids:
+            rv = ua.ReadValueId()
+            rv.NodeId = self.to_server(nid)
+            rv.AttributeId = attribute
+            params.NodesToRead.append(rv)
+        try:
+            results = await client.uaclient.read(params) if nodeids else []
+        except (OSError, TimeoutError, ConnectionError) as exc:
+            raise ConnectionLost(f"lost connection to {self.name} during a read: {exc}") from None
+        out = []
+        for dv in results:
+            good = dv.StatusCode is None or dv.StatusCode.is_good()
+            out.append(dv.Value.Value if good and dv.Value is not None else None)
+        return out
+
+    async def write(self, nodeid: ua.NodeId, value: ua.Variant) -> None:
+        """Write a value; raises ``ua.UaStatusCodeError`` for a refusal."""
+        client = self._client()
+        params = ua.WriteParameters()
+        wv = ua.WriteValue()
+        wv.NodeId = self.to_server(nodeid)
+        wv.AttributeId = ua.AttributeIds.Value
+        wv.Value = ua.DataValue(value)
+        params.NodesToWrite.append(wv)
+        try:
+            results = await client.uaclient.write(params)
+        except (OSError, TimeoutError, ConnectionError) as exc:
+            raise ConnectionLost(f"lost connection to {self.name} during a write: {exc}") from None
+        results[0].check()
+
+    # -- internals ---------------------------------------------------------------------------
+
+    def _set_state(self, state: LinkState) -> None:
+        if self.state is state:
+            return
+        self.state = state
+        if state is LinkState.CONNECTED:
+            self._connected_event.set()
+            self.connected_at = time.monotonic()
+        else:
+            self._connected_event.clear()
+        for fn in list(self._state_listeners):
+            try:
+                fn(self, state)
+            except Exception:  # noqa: BLE001 - a listener must not break the connection
+                log.exception("%s: state listener failed", self.name)
+
+    def _changed(self, nodeid: ua.NodeId, value: Any) -> None:
+        nid = self.from_server(nodeid)
+        self.values[nid] = value
+        for fn in self._change_listeners:
+            try:
+                fn(nid, value)
+            except Exception:  # noqa: BLE001
+                log.exception("%s: change listener failed", self.name)
+
+    def _lost(self, reason: str) -> None:
+        if self.state is not LinkState.CONNECTED:
+            return
+        log.info("%s: connection lost: %s", self.name, reason)
+        self.last_error = reason
+        self.lost_at = time.monotonic()
+        self.values.clear()
+        self._set_state(LinkState.LOST)
+        self._lost_event.set()
+
+    async def _run(self) -> None:
+        delay = self.backoff
+        while True:
+            try:
+                await self._connect_once()
+                delay = self.backoff
+                await self._lost_event.wait()
+            except asyncio.CancelledError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - any failure to connect is retried
+                self.last_error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+                log.debug("%s: connect failed: %s", self.name, self.last_error)
+                if self.state is LinkState.CONNECTED:
+                    self._lost(self.last_error)
+            if self.state is LinkState.CLOSED:
+                return
+            await self._drop_client()
+            if self.state is not LinkState.LOST:
+                self._set_state(LinkState.LOST if self.generation else LinkState.CONNECTING)
+            await asyncio.sleep(delay)
+            delay = min(delay * 2, self.max_backoff)
+
+    async def _connect_once(self) -> None:
+        self._lost_event.clear()
+        client = Client(self.endpoint, timeout=self.request_timeout, watchdog_intervall=self.watchdog_interval,
+                        auto_reconnect=False)
+        client.session_timeout = 60_000
+        client.name = client.description = "opcua-skills orchestrator"
+        client.application_uri = "urn:opcua-skills:orchestrator"
+        self.client = client
+        await asyncio.wait_for(client.connect(), self.request_timeout * 2)
+        gen = self.generation + 1
+
+        async def lost(exc: Exception) -> None:
+            if self.generation == gen:
+                self._lost(f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__)
+
+        client.connection_lost_callback = lost
+        namespaces = await client.get_namespace_array()
+        if not self.namespaces:
+            self.namespaces = list(namespaces)
+        self._remap = {}
+        for i, uri in enumerate(self.namespaces):
+            if uri in namespaces and namespaces.index(uri) != i:
+                self._remap[i] = namespaces.index(uri)
+        self._unmap = {v: k for k, v in self._remap.items()}
+        self.generation = gen
+        self.values.clear()
+        self._handles = {}
+        self._sub = Subscription(client.uaclient.session, subscription_parameters(self.publishing_interval_ms),
+                                 _Handler(self, gen))
+        await self._sub.init()
+        await self._subscribe(list(self._watched), gen)
+        self.last_error = ""
+        self._set_state(LinkState.CONNECTED)
+
+    async def _subscribe(self, nodeids: list[ua.NodeId], gen: int) -> None:
+        if not nodeids or self._sub is None or self.client is None or gen != self.generation:
+            return
+        async with self._sub_lock:
+            nodes = [self.client.get_node(self.to_server(n)) for n in nodeids if n not in self._handles]
+            if not nodes:
+                return
+            for i in range(0, len(nodes), 500):
+                chunk = nodes[i:i + 500]
+                try:
+                    handles = await self._sub.subscribe_data_change(chunk, queuesize=self.queue_size,
+                                                                  sampling_interval=0.0)
+                except (OSError, TimeoutError, ConnectionError, ua.UaError) as exc:
+                    log.info("%s: subscribe failed: %s", self.name, exc)
+                    return
+                for node, handle in zip(chunk, handles, strict=True):
+                    if isinstance(handle, int):
+                        self._handles[self.from_server(node.nodeid)] = handle
+
+    async def _drop_client(self) -> None:
+        client, self.client = self.client, None
+        self._sub = None
+        if client is None:
+            return
+        client.connection_lost_callback = None
+        with contextlib.suppress(Exception):
+            await asyncio.wait_for(client.disconnect(), 1.0)
+        # make sure asyncua's own tasks are gone even when disconnect gave up half-way
+        for name in ("_supervisor_task", "_stale_watchdog_task", "_renew_channel_task"):
+            task = getattr(client, name, None)
+            if isinstance(task, asyncio.Task) and not task.done():
+                task.cancel()
+                await asyncio.gather(task, return_exceptions=True)
+        session = getattr(client.uaclient, "session", None)
+        ptask = getattr(session, "_publish_task", None)
+        if isinstance(ptask, asyncio.Task) and not ptask.done():
+            ptask.cancel()
+            await asyncio.gather(ptask, return_exceptions=True)
+        with contextlib.suppress(Exception):
+            client.disconnect_socket()

@@ -1,0 +1,221 @@
+"""Module: the orchestrator's asyncio API over the devices of one module.
+
+::
+
+    async with Module.connect(["opc.tcp://127.0.0.1:4841/", ...]) as module:   # or discovery=URL
+        move = module.skills["Station.Move"]
+        tree = Fallback("Task", [move(Target=5.0), module.skills["Other.Move"](Target=5.0)])
+        result = await module.run(tree)          # RunResult: status, failure_reason, trace, timing
+        print(result, *result.trace, sep="\\n")
+
+On entry every endpoint is connected (in parallel), browsed by names into device handles
+(``module.devices``, ``module.skills["Dev.Skill"]``, ``module.conditions["Dev.Cond"]``) and
+subscribed: skill states, results, reasons, conditions, state variables and parameters. Every
+data change and every connection change wakes the running trees. Connections reconnect by
+themselves; after a reconnect the handles stay valid (NodeIds are stable strings). On exit every
+running tree is halted, every connection closed, no task is left behind.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+from asyncua import ua
+
+from ..bt.blackboard import Blackboard
+from ..bt.core import Node
+from .browse import ConditionHandle, DeviceHandle, SkillHandle, browse_devices
+from .connection import Connection, LinkState
+from .remote import RemoteCondition, RemoteSkill
+from .ticker import RunResult, TickLoop
+
+__all__ = ["Module"]
+
+log = logging.getLogger(__name__)
+
+
+class Module:
+    """Connections, device handles and tree runs of one module orchestrator."""
+
+    def __init__(self, endpoints: Iterable[str] = (), *, discovery: str | None = None, name: str = "Module",
+                 connect_timeout: float = 5.0, **connection_options: Any) -> None:
+        self.name = name
+        self.endpoints = list(endpoints)
+        self.discovery = discovery
+        self.connect_timeout = connect_timeout
+        self.connection_options = connection_options
+        self.connections: dict[str, Connection] = {}
+        self.devices: dict[str, DeviceHandle] = {}
+        self.skills: dict[str, SkillHandle] = {}
+        self.conditions: dict[str, ConditionHandle] = {}
+        self._state_nodes: dict[Connection, dict[ua.NodeId, SkillHandle]] = {}
+        self._loops: set[TickLoop] = set()
+        self._unsubscribe: list[Any] = []
+        self._published: list[Any] = []
+
+    @classmethod
+    def connect(cls, endpoints: Iterable[str] | str = (), **kw: Any) -> Module:
+        """A module for these endpoints; use ``async with`` (or ``await module.start()``)."""
+        if isinstance(endpoints, str):
+            endpoints = [endpoints]
+        return cls(endpoints, **kw)
+
+    async def __aenter__(self) -> Module:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.close()
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    async def start(self) -> None:
+        """Connect every endpoint (and the discovery server's), browse and subscribe."""
+        endpoints = list(self.endpoints)
+        if self.discovery:
+            from .discovery import find_endpoints
+
+            for ep in await find_endpoints(self.discovery, timeout=self.connect_timeout):
+                if ep not in endpoints:
+                    endpoints.append(ep)
+        try:
+            await asyncio.gather(*(self.add_endpoint(ep) for ep in endpoints))
+        except BaseException:
+            await self.close()
+            raise
+
+    async def add_endpoint(self, endpoint: str) -> list[DeviceHandle]:
+        """Connect one more server (idempotent) and add its devices; returns them."""
+        if endpoint in self.connections:
+            conn = self.connections[endpoint]
+            return [d for d in self.devices.values() if d.connection is conn]
+        conn = Connection(endpoint, **self.connection_options)
+        self.connections[endpoint] = conn
+        await conn.start(self.connect_timeout)
+        devices = await browse_devices(conn)
+        nodes: list[ua.NodeId] = []
+        index = self._state_nodes.setdefault(conn, {})
+        for dev in devices:
+            if dev.name in self.devices:
+                raise ValueError(f"device {dev.name} is served twice ({self.devices[dev.name].endpoint}, {endpoint})")
+            conn.name = dev.name if len(devices) == 1 else f"{endpoint}"
+            self.devices[dev.name] = dev
+            for s in dev.skills.values():
+                self.skills[s.qualified_name] = s
+                if s.state_cur is not None:
+                    index[s.state_cur] = s
+            for c in dev.conditions.values():
+                self.conditions[c.qualified_name] = c
+            nodes += dev.watched_nodes()
+        def changed(nid: ua.NodeId, value: Any) -> None:
+            self._changed(index, nid, value)
+
+        self._unsubscribe.append(conn.on_change(changed))
+        self._unsubscribe.append(conn.on_state(self._link_changed))
+        await conn.watch_now(nodes)
+        return devices
+
+    async def close(self) -> None:
+        """Halt running trees, withdraw published skills, close every connection."""
+        for loop in list(self._loops):
+            await loop.halt()
+        for pub in reversed(self._published):
+            await pub.stop()
+        self._published.clear()
+        for un in self._unsubscribe:
+            un()
+        self._unsubscribe.clear()
+        await asyncio.gather(*(c.close() for c in self.connections.values()), return_exceptions=True)
+
+    # -- events ------------------------------------------------------------------------------
+
+    def _changed(self, index: Mapping[ua.NodeId, SkillHandle], nid: ua.NodeId, value: Any) -> None:
+        h = index.get(nid)
+        if h is not None:
+            h.state_changed(value)
+        for loop in self._loops:
+            loop.wake()
+
+    def _link_changed(self, conn: Connection, state: LinkState) -> None:
+        for h in self._state_nodes.get(conn, {}).values():
+            h.state_changed(None)
+        for loop in self._loops:
+            loop.wake()
+
+    def wake(self) -> None:
+        """Wake every running tree."""
+        for loop in self._loops:
+            loop.wake()
+
+    # -- building trees ----------------------------------------------------------------------
+
+    def skill(self, name: str, node_name: str | None = None, **params: Any) -> RemoteSkill:
+        """A RemoteSkill leaf for ``Device.Skill`` with parameters (literals or ``"{key}"``)."""
+        try:
+            handle = self.skills[name]
+        except KeyError:
+            raise KeyError(f"no skill {name!r}; known: {', '.join(sorted(self.skills))}") from None
+        return handle(name=node_name, **params)
+
+    def condition(self, source: str, name: str | None = None) -> RemoteCondition:
+        """A RemoteCondition: ``Device.Condition`` or an expression over remote variables."""
+        if source in self.conditions:
+            return RemoteCondition(self.conditions[source], name=name)
+        return RemoteCondition(source, self, name=name)
+
+    def resolve(self, name: str) -> tuple[Connection, ua.NodeId]:
+        """``Device.Var`` (state or condition) or ``Device.Skill.Name`` (parameter/result) -> node."""
+        parts = name.split(".")
+        dev = self.devices.get(parts[0])
+        if dev is None or len(parts) < 2:
+            raise KeyError(f"{name!r} names no device variable (devices: {', '.join(sorted(self.devices))})")
+        if len(parts) == 2:
+            if parts[1] in dev.state:
+                return dev.connection, dev.state[parts[1]].nodeid
+            if parts[1] in dev.conditions:
+                return dev.connection, dev.conditions[parts[1]].nodeid
+        elif len(parts) == 3 and parts[1] in dev.skills:
+            s = dev.skills[parts[1]]
+            if parts[2] in s.parameters:
+                return dev.connection, s.parameters[parts[2]].nodeid
+            if parts[2] in s.results:
+                return dev.connection, s.results[parts[2]].nodeid
+            if parts[2] == "StateCur" and s.state_cur is not None:
+                return dev.connection, s.state_cur
+        raise KeyError(f"{name!r}: {parts[0]} has no such state variable, condition, parameter or result")
+
+    def registry(self) -> Any:
+        """A BehaviorTree.CPP XML NodeRegistry with every skill and condition of the module."""
+        from .xmltrees import module_registry
+
+        return module_registry(self)
+
+    # -- running -----------------------------------------------------------------------------
+
+    async def run(self, tree: Node, *, blackboard: Blackboard | Mapping[str, Any] | None = None,
+                  timeout: float | None = None, period: float = 0.1, trace: bool = True) -> RunResult:
+        """Tick ``tree`` until it finishes; returns status, failure reason, trace and timing.
+
+        Cancelling the call halts the tree (waiting for remote halts) before it re-raises.
+        """
+        bb = blackboard if isinstance(blackboard, Blackboard) or blackboard is None else Blackboard(blackboard)
+        loop = TickLoop(tree, blackboard=bb, period=period, timeout=timeout, trace=trace)
+        self._loops.add(loop)
+        try:
+            return await loop.run()
+        finally:
+            self._loops.discard(loop)
+
+    # -- composite skills --------------------------------------------------------------------
+
+    async def publish(self, skills: Sequence[Any], *, host: str = "127.0.0.1", port: int = 0) -> Any:
+        """Publish composite skills (``CompositeSkill``) as ``Objects/<Module>/Skills/<Task>``
+        on this module's own server; returns the started DeviceServer (stopped on close)."""
+        from .composite import publish
+
+        server = await publish(self, skills, host=host, port=port)
+        self._published.append(server)
+        return server

@@ -1,0 +1,305 @@
+"""RemoteSkill and RemoteCondition: behavior-tree leaves over OPC UA (DESIGN section 7).
+
+``RemoteSkill`` (one subclass per discovered skill, named ``<Device>.<Skill>``, with an input
+port per parameter and an output port per result)::
+
+    first tick   final state from an earlier run -> Reset; then Start(args from ports) -> RUNNING
+                 (the call runs as a task; its completion wakes the runner)
+    later ticks  state from the subscription cache, no round trip:
+                 Starting..Held -> RUNNING; Completed -> SUCCESS (results to the output ports);
+                 Stopped/Aborted -> FAILURE with FailureReason
+    refused      FAILURE "<Dev>.<Skill>.Start refused (<StatusCode>): <LastRefusal>"
+    lost         connection lost or server restarted (new connection generation) -> FAILURE
+    halt         Halt, stay halting until the skill reports Stopped (bounded by halt_timeout),
+                 then Reset; a halt that times out is reported in ``last_halt_reason``
+
+An input port left unset sends a Null argument: the server keeps its ParameterSet value.
+
+``RemoteCondition`` is SUCCESS while a condition variable (or an expression over other devices'
+variables, ``Axis.Position > 0.2``) is true; FAILURE with the reason otherwise, also when a
+value is unknown because its server is not connected. Never RUNNING.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+import time
+from collections.abc import Callable, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from asyncua import ua
+
+from ..bt.blackboard import InputPort, OutputPort, Port
+from ..bt.core import FAILURE, RUNNING, SUCCESS, Action, Condition, Status
+from ..conditions import compile_expression
+from ..statemachine import State
+from .browse import ConditionHandle, SkillHandle, python_type
+from .connection import Connection, ConnectionLost
+
+if TYPE_CHECKING:
+    from .module import Module
+
+__all__ = ["RemoteCondition", "RemoteSkill", "remote_skill_class"]
+
+log = logging.getLogger(__name__)
+
+FINAL = (State.COMPLETED, State.STOPPED, State.ABORTED)
+VARIANTS = {t.name: t for t in ua.VariantType}
+
+
+def _lost_reason(conn: Connection, what: str) -> str:
+    extra = f": {conn.last_error}" if conn.last_error else ""
+    return f"{what}: lost connection to {conn.name} ({conn.endpoint}){extra}"
+
+
+class RemoteSkill(Action):
+    """A skill on a device server as a BT action; see the module docstring for the contract.
+
+    Build one from a handle: ``module.skills["Station.Move"](Target=5.0)`` or
+    ``RemoteSkill.of(handle, Target="{target}")``.
+    """
+
+    handle: ClassVar[SkillHandle]
+    ports: ClassVar[tuple[Port, ...]] = ()
+
+    def __init__(self, name: str | None = None, *, remap: Mapping[str, Any] | None = None,
+                 halt_timeout: float | None = 5.0, **kw: Any) -> None:
+        super().__init__(name or self.handle.qualified_name, remap=remap, halt_timeout=halt_timeout, **kw)
+        self._gen = -1
+        self._epoch0 = 0
+        self._started = False
+        self._error: str | None = None
+        self._call: asyncio.Task[None] | None = None
+        self._halter: asyncio.Task[None] | None = None
+        #: perf_counter stamps of the current run: ticked, start_returned, running_seen, final_seen, done
+        self.stamps: dict[str, float] = {}
+        self.status_code = ""
+
+    @classmethod
+    def of(cls, handle: SkillHandle, name: str | None = None, **params: Any) -> RemoteSkill:
+        return handle(name=name, **params)
+
+    # -- hooks -------------------------------------------------------------------------------
+
+    def on_start(self) -> Status:
+        h = self.handle
+        conn = h.connection
+        self.stamps = {"ticked": time.perf_counter()}
+        self.status_code = ""
+        if not conn.connected:
+            self.failure_reason = _lost_reason(conn, h.qualified_name)
+            return FAILURE
+        args = []
+        for pname, info in h.parameters.items():
+            v = self.get_input(pname)
+            if v is None or (isinstance(v, float) and math.isnan(v)):
+                args.append(ua.Variant())
+            else:
+                args.append(ua.Variant(v, VARIANTS.get(info.type, ua.VariantType.Variant)))
+        self._gen = conn.generation
+        self._epoch0 = h.start_epoch
+        self._started = False
+        self._error = None
+        task = asyncio.get_running_loop().create_task(self._start(args), name=f"start {h.qualified_name}")
+        self._call = task
+        task.add_done_callback(self._call_done)
+        return RUNNING
+
+    def on_running(self) -> Status:
+        h = self.handle
+        conn = h.connection
+        if self._error is not None:
+            self.failure_reason = self._error
+            return FAILURE
+        if conn.generation != self._gen or not conn.connected:
+            self._cancel_call()
+            self.failure_reason = _lost_reason(conn, h.qualified_name)
+            return FAILURE
+        if not self._started:
+            return RUNNING
+        state = h.state
+        if h.start_epoch == self._epoch0 and not (state is not None and state.is_active):
+            return RUNNING  # the notifications of our Start have not arrived yet
+        if "running_seen" not in self.stamps:
+            self.stamps["running_seen"] = time.perf_counter()
+        if state is State.COMPLETED:
+            self.stamps.setdefault("final_seen", h.final_seen_at or time.perf_counter())
+            for rname in h.results:
+                value = h.cached(h.results[rname].nodeid)
+                if value is not None and self._bind is not None and rname in self._bind:
+                    self.set_output(rname, value)
+            self.stamps["done"] = time.perf_counter()
+            return SUCCESS
+        if state in (State.STOPPED, State.ABORTED):
+            reason = h.cached(h.failure_reason) or ""
+            result = h.cached(h.result) or state.label
+            self.failure_reason = f"{h.qualified_name} {state.label.lower()}" + (f": {reason}" if reason else
+                                                                                f" (Result {result})")
+            self.stamps["done"] = time.perf_counter()
+            return FAILURE
+        return RUNNING
+
+    def on_halted(self) -> bool | None:
+        conn = self.handle.connection
+        if conn.generation != self._gen or not conn.connected:
+            self._cancel_call()
+            return True
+        self._halter = asyncio.get_running_loop().create_task(self._halt(), name=f"halt {self.handle.qualified_name}")
+        return False
+
+    def on_halt_timeout(self) -> None:
+        log.warning("%s: %s", self.handle.qualified_name, self.last_halt_reason or "halt timed out")
+        if self._halter is not None:
+            self._halter.cancel()
+            self._halter = None
+        self._cancel_call()
+
+    # -- tasks -------------------------------------------------------------------------------
+
+    def _call_done(self, task: asyncio.Task[None]) -> None:
+        if not task.cancelled():
+            task.exception()
+        self.request_tick()
+
+    def _cancel_call(self) -> None:
+        if self._call is not None and not self._call.done():
+            self._call.cancel()
+        self._call = None
+
+    async def _start(self, args: list[ua.Variant]) -> None:
+        h = self.handle
+        conn = h.connection
+        what = f"{h.qualified_name}.Start"
+        try:
+            if h.state in FINAL:
+                await conn.call(h.root, h.methods["Reset"])
+            await conn.call(h.root, h.methods["Start"], *args)
+        except ua.UaStatusCodeError as exc:
+            code = ua.StatusCode(exc.code)
+            self.status_code = code.name
+            refusal = ""
+            with contextlib.suppress(Exception):
+                refusal = str(await conn.read(h.last_refusal) or "") if h.last_refusal else ""
+            self._error = f"{what} refused ({code.name})" + (f": {refusal.removeprefix(code.name + ': ')}"
+                                                             if refusal else "")
+        except ConnectionLost as exc:
+            self._error = f"{what}: {exc}"
+        except (TimeoutError, OSError) as exc:
+            self._error = f"{what}: no answer ({type(exc).__name__})"
+        else:
+            self._started = True
+            self.stamps["start_returned"] = time.perf_counter()
+
+    async def _halt(self) -> None:
+        h = self.handle
+        conn = h.connection
+        try:
+            if self._call is not None and not self._call.done():
+                await asyncio.gather(self._call, return_exceptions=True)
+            if self._started and conn.generation == self._gen:
+                if h.state not in FINAL or h.start_epoch == self._epoch0:
+                    with contextlib.suppress(ua.UaStatusCodeError):
+                        await conn.call(h.root, h.methods["Halt"])
+                while conn.connected and conn.generation == self._gen and h.state not in FINAL:
+                    await h.changed()
+                if conn.connected and h.state in FINAL:
+                    with contextlib.suppress(ua.UaStatusCodeError):
+                        await conn.call(h.root, h.methods["Reset"])
+        except ConnectionLost:
+            pass
+        finally:
+            self._halter = None
+        self.confirm_halted()
+
+
+def remote_skill_class(handle: SkillHandle) -> type[RemoteSkill]:
+    """A RemoteSkill subclass for one skill: ports from its parameters and results."""
+    ports: list[Port] = []
+    for pname, info in handle.parameters.items():
+        desc = info.description + (f" [{info.unit}]" if info.unit else "")
+        t = python_type(info.type)
+        # "unset" default: the server keeps its ParameterSet value (NaN for floats, which the
+        # blackboard's converter cannot take None for)
+        ports.append(InputPort(pname, t, math.nan if t is float else None, desc))
+    for rname, info in handle.results.items():
+        if rname not in handle.parameters:
+            ports.append(OutputPort(rname, python_type(info.type), info.description))
+    return type(handle.qualified_name, (RemoteSkill,), {"handle": handle, "ports": tuple(ports),
+                                                        "__doc__": handle.description or RemoteSkill.__doc__})
+
+
+class _CacheEnv(Mapping[str, Any]):
+    """Expression names -> cached values; a missing value raises KeyError (the condition is false)."""
+
+    def __init__(self, sources: Mapping[str, tuple[Connection, ua.NodeId]]) -> None:
+        self.sources = sources
+
+    def __getitem__(self, key: str) -> Any:
+        conn, nid = self.sources[key]
+        value = conn.values.get(nid)
+        if value is None:
+            raise KeyError(key)
+        return value
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.sources)
+
+    def __len__(self) -> int:
+        return len(self.sources)
+
+
+class RemoteCondition(Condition):
+    """A condition over a remote condition variable or an expression over remote variables.
+
+    ``RemoteCondition(handle)`` or ``module.condition("Axis.Position > 0.2")``; names in an
+    expression are ``Device.Variable`` (state variable or condition) or ``Device.Skill.Name``
+    (parameter or result); the module subscribes them.
+    """
+
+    kind = "Condition"
+
+    def __init__(self, source: ConditionHandle | str, module: Module | None = None, name: str | None = None,
+                 **kw: Any) -> None:
+        self.sources: dict[str, tuple[Connection, ua.NodeId]] = {}
+        self.expression: str
+        if isinstance(source, ConditionHandle):
+            assert source.connection is not None
+            self.expression = source.qualified_name
+            self.sources[source.qualified_name] = (source.connection, source.nodeid)
+            self._eval: Callable[[Mapping[str, Any]], Any] = lambda env: env[source.qualified_name]
+            default = source.qualified_name
+        else:
+            if module is None:
+                raise ValueError("an expression condition needs the module that resolves its names")
+            compiled = compile_expression(source)
+            for n in sorted(compiled.names):
+                self.sources[n] = module.resolve(n)
+            self.expression = source
+            self._eval = compiled
+            default = source
+        super().__init__(None, name if name is not None else default, **kw)
+        self._env = _CacheEnv(self.sources)
+        for conn, nid in self.sources.values():
+            conn.watch([nid])
+
+    def _tick(self) -> Status:
+        try:
+            if self._eval(self._env):
+                self.failure_reason = ""
+                return SUCCESS
+        except KeyError as exc:
+            key = exc.args[0] if exc.args else ""
+            src = self.sources.get(key)
+            if src is not None and not src[0].connected:
+                self.failure_reason = _lost_reason(src[0], self.name)
+            else:
+                self.failure_reason = f"{self.name}: {key} is unknown"
+            return FAILURE
+        except (TypeError, ValueError, ArithmeticError) as exc:
+            self.failure_reason = f"{self.name}: {exc}"
+            return FAILURE
+        self.failure_reason = f"{self.name} is false"
+        return FAILURE

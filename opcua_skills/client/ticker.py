@@ -1,0 +1,154 @@
+"""TickLoop: ticks a tree when something changes, and at least every ``period``.
+
+Wake-ups come from ``request_tick()`` (leaves whose calls finished, halts confirmed) and from
+whoever calls :meth:`TickLoop.wake` (the module, on every subscribed data change and every
+connection change), so a condition flip is acted upon within one notification plus one tick.
+Several wake-ups before the loop runs give one tick. Cancelling ``run()`` halts the tree and
+waits for the halt to complete (bounded by the nodes' halt timeouts) before re-raising.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..bt.blackboard import Blackboard
+from ..bt.core import FAILURE, RUNNING, Node, Status
+
+__all__ = ["RunResult", "TickLoop", "TraceEntry"]
+
+
+@dataclass(frozen=True)
+class TraceEntry:
+    """A node changed status: seconds since the run began, the node's path, status, reason."""
+
+    t: float
+    path: str
+    status: str
+    reason: str = ""
+
+    def __str__(self) -> str:
+        r = f"  ({self.reason})" if self.reason else ""
+        return f"{self.t * 1000:9.1f} ms  {self.path}: {self.status}{r}"
+
+
+@dataclass
+class RunResult:
+    """The outcome of one run: final status and reason, the trace and the timing."""
+
+    status: Status
+    failure_reason: str = ""
+    trace: list[TraceEntry] = field(default_factory=list)
+    ticks: int = 0
+    duration: float = 0.0
+    tick_durations: list[float] = field(default_factory=list)
+    halt_timeouts: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.status is Status.SUCCESS
+
+    def tick_percentile(self, q: float) -> float:
+        """A percentile of the tick durations in seconds (0 when no tick)."""
+        if not self.tick_durations:
+            return 0.0
+        ordered = sorted(self.tick_durations)
+        return ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))]
+
+    def __str__(self) -> str:
+        why = f": {self.failure_reason}" if self.failure_reason else ""
+        return f"{self.status}{why} after {self.duration:.3f} s, {self.ticks} ticks"
+
+
+class TickLoop:
+    """Event-driven tick loop for one tree (see module docstring)."""
+
+    def __init__(self, tree: Node, *, blackboard: Blackboard | None = None, period: float = 0.1,
+                 timeout: float | None = None, trace: bool = True,
+                 on_tick: Callable[[Node, Status], Any] | None = None) -> None:
+        self.tree = tree
+        self.blackboard = blackboard
+        self.period = period
+        self.timeout = timeout
+        self.trace_enabled = trace
+        self.on_tick = on_tick
+        self._event = asyncio.Event()
+        self._previous: dict[int, tuple[Status, str]] = {}
+        self.result = RunResult(Status.IDLE)
+
+    def wake(self) -> None:
+        """Ask for a tick soon (safe to call from any callback on the loop)."""
+        self._event.set()
+
+    def _trace(self, t0: float) -> None:
+        now = time.perf_counter() - t0
+        prev = self._previous
+        for n in self.tree.iterate():
+            key = id(n)
+            cur = (n.status, n.failure_reason)
+            if prev.get(key) != cur:
+                old = prev.get(key)
+                prev[key] = cur
+                if old is None and n.status is Status.IDLE:
+                    continue
+                reason = n.failure_reason if n.status is FAILURE else ""
+                if n.last_halt_timed_out and n.status is Status.IDLE:
+                    reason = n.last_halt_reason
+                self.result.trace.append(TraceEntry(now, n.path, str(n.status), reason))
+
+    async def run(self) -> RunResult:
+        """Tick until the root returns SUCCESS or FAILURE (or the timeout); returns the result."""
+        tree = self.tree
+        if tree.blackboard is None or self.blackboard is not None:
+            tree.setup(self.blackboard)
+        tree._wake = self.wake
+        res = self.result = RunResult(Status.IDLE)
+        t0 = time.perf_counter()
+        deadline = None if self.timeout is None else t0 + self.timeout
+        try:
+            while True:
+                self._event.clear()
+                ts = time.perf_counter()
+                status = tree.tick()
+                res.tick_durations.append(time.perf_counter() - ts)
+                res.ticks += 1
+                if self.trace_enabled:
+                    self._trace(t0)
+                if self.on_tick is not None:
+                    self.on_tick(tree, status)
+                if status is not RUNNING and not tree.is_halting:
+                    res.status = status
+                    res.failure_reason = tree.failure_reason if status is FAILURE else ""
+                    break
+                if deadline is not None and time.perf_counter() >= deadline:
+                    await self.halt()
+                    res.status = FAILURE
+                    res.failure_reason = f"{tree.name}: timed out after {self.timeout:g} s"
+                    break
+                wait = self.period if deadline is None else max(0.0, min(self.period, deadline - time.perf_counter()))
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(self._event.wait(), wait)
+        except asyncio.CancelledError:
+            await asyncio.shield(self.halt())
+            raise
+        finally:
+            res.duration = time.perf_counter() - t0
+            res.halt_timeouts = [f"{n.path}: {n.last_halt_reason}" for n in tree.iterate() if n.last_halt_timed_out]
+            if self.trace_enabled:
+                self._trace(t0)
+            tree._wake = None
+        return res
+
+    async def halt(self) -> None:
+        """Halt the tree and wait until every pending halt is confirmed or timed out."""
+        tree = self.tree
+        tree._wake = self.wake
+        tree.halt()
+        while tree.is_halting and not tree.poll_halt():
+            self._event.clear()
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._event.wait(), 0.02)
