@@ -23,7 +23,7 @@ sim:
   homing_velocity_m_s: 0.1
   power_on_s: 0.2
   reset_s: 0.1
-  sample_period_s: 0.01         # state variables follow the simulation at this period
+  sample_period_s: 0.02         # state variables follow the simulation at this period (50 Hz)
   initial_position_m: 0.0
 state:
   Position:   {type: Double, unit: m, description: Measured carriage position}

@@ -20,7 +20,7 @@ sim:
   tcp_tolerance_m: 0.0002            # a MoveTo ends when the real TCP is this close and at rest
   joint_tolerance_rad: 0.0002
   settle_timeout_s: 2.0
-  sample_period_s: 0.01
+  sample_period_s: 0.02              # state variables follow the simulation at 50 Hz
   # the Reachable condition below is this region: around the shoulder (0, 0, 0.36),
   # 0.4 m <= distance <= 0.8 m, Z >= 0.05 m, at least 0.1 m off the base axis
   shoulder_height_m: 0.36

@@ -114,12 +114,18 @@ class LinearAxis(Driver):
     def sample(self) -> None:
         """Publish the measured values to the state (also called at the end of every motion)."""
         p, v = self._measured
-        self.state.update({
+        self._publish({
             "Position": round(p, 7),
             "Velocity": round(v, 7),
             "Command": round(self.ramp.position, 7),
             "Moving": abs(v) >= 1e-3 or not self.ramp.done,
         })
+
+    def _publish(self, values: dict[str, Any]) -> None:
+        current = self.state.values
+        changed = {k: v for k, v in values.items() if current.get(k) != v}
+        if changed:
+            self.state.update(changed)
 
     # -- faults (Python API and device methods) ----------------------------------------------
 
@@ -231,7 +237,7 @@ class LinearAxis(Driver):
         """Clear the error (the cause may persist: a jammed axis errs again when it moves)."""
         await ctx.sleep(self.reset_s)
         self.ramp.reset(self._measured[0])
-        self.state.update({"Error": False, "ErrorCode": 0, "ErrorText": ""})
+        self._publish({"Error": False, "ErrorCode": 0, "ErrorText": ""})
 
 
 DRIVER = LinearAxis

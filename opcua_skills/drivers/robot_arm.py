@@ -136,7 +136,7 @@ class RobotArm(Driver):
             return
         self._read()
         tcp = [round(v, 7) for v in self._tcp]
-        self.state.update({
+        self._publish({
             "JointPositions": [round(v, 7) for v in self._q],
             "TcpPosition": tcp,
             "TcpX": tcp[0],
@@ -146,6 +146,12 @@ class RobotArm(Driver):
             "HomeError": round(self._deviation(self.home_pose), 7),
             "JointsError": round(min(self._joints_error(), 1e3), 7),
         })
+
+    def _publish(self, values: dict[str, Any]) -> None:
+        current = self.state.values
+        changed = {k: v for k, v in values.items() if current.get(k) != v}
+        if changed:
+            self.state.update(changed)
 
     def _on_change(self, names: frozenset[str]) -> None:
         if "MoveJoints.Joints" in names:

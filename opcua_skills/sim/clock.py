@@ -64,6 +64,7 @@ class SimClock:
         self.burst_steps = max(1, int(burst_steps))
         self._steps = 0
         self._callbacks: list[tuple[int, int, StepCallback]] = []
+        self._calls: tuple[StepCallback, ...] = ()  # the callbacks in order, rebuilt on change
         self._seq = itertools.count()
         self._sleepers: list[tuple[int, int, asyncio.Future[None]]] = []
         self._task: asyncio.Task[None] | None = None
@@ -150,12 +151,18 @@ class SimClock:
         entry = (order, next(self._seq), fn)
         self._callbacks.append(entry)
         self._callbacks.sort(key=lambda e: (e[0], e[1]))
+        self._calls = tuple(e[2] for e in self._callbacks)
 
         def remove() -> None:
             if entry in self._callbacks:
                 self._callbacks.remove(entry)
+                self._calls = tuple(e[2] for e in self._callbacks)
 
         return remove
+
+    def _remove_failed(self, fn: StepCallback) -> None:
+        self._callbacks = [e for e in self._callbacks if e[2] is not fn]
+        self._calls = tuple(e[2] for e in self._callbacks)
 
     def step(self, n: int = 1) -> int:
         """Take ``n`` steps now, synchronously (for the stepping task and manual use).
@@ -164,13 +171,12 @@ class SimClock:
         """
         woken = 0
         for _ in range(n):
-            for entry in list(self._callbacks):
+            for fn in self._calls:
                 try:
-                    entry[2]()
+                    fn()
                 except Exception:
-                    log.exception("step callback %r failed; removed", entry[2])
-                    if entry in self._callbacks:
-                        self._callbacks.remove(entry)
+                    log.exception("step callback %r failed; removed", fn)
+                    self._remove_failed(fn)
             self._steps += 1
             woken = self._wake()
             if woken:
