@@ -49,9 +49,41 @@ from .decorators import (
 from .errors import BTError, XMLTreeError
 from .subtree import SubTree
 
-__all__ = ["NodeModel", "NodeRegistry", "XMLTreeError", "default_registry", "dump_xml", "load_xml"]
+__all__ = [
+    "BTCPP_BUILTINS",
+    "NodeModel",
+    "NodeRegistry",
+    "XMLTreeError",
+    "default_registry",
+    "dump_xml",
+    "load_xml",
+]
 
 _KINDS = ("Action", "Condition", "Control", "Decorator", "SubTree")
+
+#: node types BehaviorTree.CPP/Groot2 know without a TreeNodesModel entry
+BTCPP_BUILTINS = frozenset(
+    {
+        "Sequence",
+        "SequenceWithMemory",
+        "ReactiveSequence",
+        "Fallback",
+        "ReactiveFallback",
+        "Parallel",
+        "Inverter",
+        "ForceSuccess",
+        "ForceFailure",
+        "KeepRunningUntilFailure",
+        "RunOnce",
+        "RetryUntilSuccessful",
+        "Repeat",
+        "Timeout",
+        "AlwaysSuccess",
+        "AlwaysFailure",
+        "ScriptCondition",
+        "SubTree",
+    }
+)
 
 
 @dataclass
@@ -448,7 +480,7 @@ def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str
         if model is not None:
             tag = model.id
             extra = model.attributes(n) if model.attributes is not None else {}
-            if not model.builtin:
+            if tag not in BTCPP_BUILTINS:
                 models[tag] = (model.kind, model.ports)
         else:
             tag = type(n).__name__

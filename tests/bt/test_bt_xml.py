@@ -159,7 +159,9 @@ def test_dump_is_valid_btcpp_v4_with_a_tree_nodes_model_for_groot() -> None:
         ("input_port", "Velocity", "double", "0.2"),
         ("output_port", "Reached", "double", None),
     }
-    assert model.find("Action[@ID='Sequence']") is None  # builtins are not declared
+    assert model.find("Action[@ID='Sequence']") is None  # BT.CPP builtins are not declared
+    expr = model.find("Condition[@ID='ExpressionCondition']")  # ours are, so Groot2 knows them
+    assert expr is not None and expr[0].get("name") == "expression"
 
 
 def _doc(body: str) -> str:
