@@ -42,8 +42,12 @@ from .decorators import (
     Timeout,
 )
 from .errors import BlackboardError, BTError, XMLTreeError
+from .render import render_dot, render_text, snapshot
+from .runner import Runner
 from .skill import skill_bt
 from .subtree import SubTree
+from .trace import TraceRecorder, replay
+from .xml import NodeRegistry, dump_xml, load_xml
 
 __all__ = [
     "MISSING",
@@ -70,6 +74,7 @@ __all__ = [
     "KeepRunningUntilFailure",
     "ManualClock",
     "Node",
+    "NodeRegistry",
     "OutputPort",
     "Parallel",
     "Port",
@@ -78,6 +83,7 @@ __all__ = [
     "Repeat",
     "Retry",
     "RunOnce",
+    "Runner",
     "Selector",
     "Sequence",
     "SequenceWithMemory",
@@ -85,7 +91,14 @@ __all__ = [
     "SubTree",
     "SyncAction",
     "Timeout",
+    "TraceRecorder",
     "WallClock",
     "XMLTreeError",
+    "dump_xml",
+    "load_xml",
+    "render_dot",
+    "render_text",
+    "replay",
     "skill_bt",
+    "snapshot",
 ]

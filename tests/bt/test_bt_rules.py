@@ -158,6 +158,26 @@ def test_halt_before_start_start_waits_while_stale_branch_is_halting() -> None:
     assert high.starts == 1
 
 
+def test_halt_before_start_a_halt_that_times_out_releases_the_next_child() -> None:
+    clock = ManualClock()
+    inv = ScriptedCondition("SF", name="inv")
+    slow = SlowHaltAction("slow", halt_timeout=1.0)
+    other = ScriptedAction("R", name="other")
+    root = Fallback("root", [ReactiveSequence("guarded", [inv, slow]), other]).setup(clock=clock)
+
+    def before(i: int) -> None:
+        clock.set(0.5 * i)
+
+    expected = [
+        "R R -",  # t=0.0
+        "R H -",  # t=0.5 invariant false, halt requested
+        "R H -",  # t=1.0
+        "R - R",  # t=1.5 halt timed out (forced IDLE): the fallback moves on
+    ]
+    assert status_table(root, [slow, other], 4, before) == expected
+    assert slow.last_halt_timed_out is True
+
+
 # -- rule 3: the halt contract ----------------------------------------------------------------
 
 
