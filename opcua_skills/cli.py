@@ -140,6 +140,24 @@ def cmd_nodeset(args: argparse.Namespace) -> int:
     return main([str(args.output or NODESET_PATH)])
 
 
+def cmd_browse(args: argparse.Namespace) -> int:
+    from .client.commands import browse_main
+
+    return browse_main(args.endpoints, args.discovery, args.json)
+
+
+def cmd_discovery(args: argparse.Namespace) -> int:
+    from .client.commands import discovery_main
+
+    return discovery_main(args.host, args.port)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .client.commands import run_main
+
+    return run_main(args.tree, args.endpoint, args.discovery, live=not args.quiet, timeout=args.timeout)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="opcua-skills", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log more")
@@ -171,6 +189,24 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("nodeset", help="regenerate the NodeSet2 XML of the type model")
     p.add_argument("--output", type=Path)
     p.set_defaults(fn=cmd_nodeset)
+    p = sub.add_parser("browse", help="show what OPC UA skill servers offer")
+    p.add_argument("endpoints", nargs="*", help="opc.tcp:// endpoints")
+    p.add_argument("--discovery", metavar="URL", help="also every server registered with this discovery server")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(fn=cmd_browse)
+
+    p = sub.add_parser("discovery", help="run a discovery server (LDS) that devices register with")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--port", type=int, default=4840)
+    p.set_defaults(fn=cmd_discovery)
+
+    p = sub.add_parser("run", help="run a BehaviorTree.CPP XML tree of remote skills")
+    p.add_argument("tree", help="tree file (XML)")
+    p.add_argument("--endpoint", action="append", default=[], help="device server (repeatable)")
+    p.add_argument("--discovery", metavar="URL", help="find the device servers here")
+    p.add_argument("--timeout", type=float, help="halt and fail after this many seconds")
+    p.add_argument("--quiet", action="store_true", help="no live tree, only the outcome")
+    p.set_defaults(fn=cmd_run)
     return parser
 
 

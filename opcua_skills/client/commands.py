@@ -1,0 +1,136 @@
+"""The orchestrator's command-line verbs: ``browse``, ``discovery`` and ``run`` (see cli.py)."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any, TextIO
+
+from .browse import DeviceHandle, ValueInfo
+from .module import Module
+
+__all__ = ["browse_main", "describe", "discovery_main", "run_main"]
+
+
+def _value(info: ValueInfo) -> str:
+    parts = [info.type or "?"]
+    if info.unit:
+        parts.append(info.unit)
+    if info.range:
+        parts.append(f"{info.range[0]:g}..{info.range[1]:g}")
+    return f"{info.name}: {' '.join(parts)} = {info.current!r}"
+
+
+def describe(devices: Sequence[DeviceHandle]) -> str:
+    """What the devices offer, as a person reads it."""
+    lines: list[str] = []
+    for d in devices:
+        ident = ", ".join(f"{k} {v}" for k, v in d.identification.items() if v)
+        lines.append(f"device {d.name} at {d.endpoint}" + (f"  ({ident})" if ident else ""))
+        if d.state:
+            lines.append("  state")
+            lines += [f"    {_value(v)}" for v in d.state.values()]
+        if d.conditions:
+            lines.append("  conditions")
+            lines += [f"    {c.name} = {c.value}  [{c.predicate}]  {c.expression}" for c in d.conditions.values()]
+        if d.capabilities:
+            lines.append("  capabilities")
+            lines += [f"    {c.name} <- realized by {', '.join(c.realized_by) or 'nothing'}"
+                      for c in d.capabilities.values()]
+        for s in d.skills.values():
+            state = s.state.label if s.state else "?"
+            lines.append(f"  skill {s.name}  [{state}]  priority {s.priority}, cost {s.cost:g}"
+                         + (f"  -- {s.description}" if s.description else ""))
+            lines += [f"    parameter {_value(p)}" for p in s.parameters.values()]
+            lines += [f"    result    {_value(r)}" for r in s.results.values()]
+            for kind in ("pre", "inv", "post"):
+                for c in s.conditions.get(kind, {}).values():
+                    lines.append(f"    {kind:4s}      {c.name} = {c.value}  [{c.predicate}]  {c.expression}")
+        for m in d.methods.values():
+            lines.append(f"  method {m.name}({', '.join(m.inputs)})")
+    return "\n".join(lines) + "\n"
+
+
+async def browse(endpoints: Sequence[str], discovery: str | None, as_json: bool, out: TextIO) -> int:
+    async with Module.connect(endpoints, discovery=discovery) as module:
+        await asyncio.sleep(0.05)  # initial values of the subscription
+        devices = list(module.devices.values())
+        if as_json:
+            out.write(json.dumps([d.to_json() for d in devices], indent=2) + "\n")
+        else:
+            out.write(describe(devices))
+    return 0
+
+
+def browse_main(endpoints: Sequence[str], discovery: str | None = None, as_json: bool = False) -> int:
+    try:
+        return asyncio.run(browse(endpoints, discovery, as_json, sys.stdout))
+    except ConnectionError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+
+
+def discovery_main(host: str, port: int) -> int:
+    from ..cli import run_until_signalled
+    from .discovery import DiscoveryServer
+
+    async def main(stop: asyncio.Event) -> int:
+        async with DiscoveryServer(host, port) as lds:
+            print(f"discovery server at {lds.endpoint}; Ctrl-C stops", flush=True)
+            await stop.wait()
+        return 0
+
+    return asyncio.run(run_until_signalled(main))
+
+
+def run_main(tree_file: str, endpoints: Sequence[str], discovery: str | None = None, live: bool = True,
+             timeout: float | None = None, blackboard: dict[str, Any] | None = None) -> int:
+    """Load a BT.CPP XML tree naming remote skills and run it; prints the live tree and the outcome."""
+    from ..bt.blackboard import Blackboard
+    from ..bt.render import render_text
+    from ..bt.xml import XMLTreeError, load_xml
+
+    async def main() -> int:
+        async with Module.connect(endpoints, discovery=discovery) as module:
+            bb = Blackboard(blackboard or {})
+            try:
+                tree = load_xml(tree_file, module.registry(), bb)
+            except XMLTreeError as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
+            painter: asyncio.Task[None] | None = None
+            if live:
+                tty = sys.stdout.isatty()
+
+                async def paint() -> None:
+                    last = ""
+                    while True:
+                        text = render_text(tree, ascii=not tty)
+                        if text != last:
+                            if tty:
+                                sys.stdout.write("\x1b[H\x1b[2J")
+                            sys.stdout.write(text + ("" if tty else "--\n"))
+                            sys.stdout.flush()
+                            last = text
+                        await asyncio.sleep(0.1)
+
+                painter = asyncio.create_task(paint())
+            try:
+                result = await module.run(tree, blackboard=bb, timeout=timeout)
+            finally:
+                if painter is not None:
+                    painter.cancel()
+                    await asyncio.gather(painter, return_exceptions=True)
+            sys.stdout.write(render_text(tree, ascii=not sys.stdout.isatty()))
+            print(result)
+            for entry in result.trace:
+                print(entry)
+            return 0 if result.ok else 1
+
+    try:
+        return asyncio.run(main())
+    except ConnectionError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1

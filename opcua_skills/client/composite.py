@@ -1,0 +1,172 @@
+"""Composite skills: a module publishes a tree as a skill with the device-skill contract.
+
+::
+
+    task = CompositeSkill(
+        "Deliver", lambda module, params: Sequence("Deliver", [module.skill("Station.Move", Target="{Target}")]),
+        parameters={"Target": {"type": "Double", "min": 0, "max": 100, "default": -1, "unset": -1}},
+        post=["Station.AtTarget"])
+    server = await module.publish([task])        # Objects/<Module>/Skills/Deliver at server.endpoint
+
+It reuses the device server: the module becomes a DeviceSpec whose driver's skill function
+builds the tree (``build(module, params)``; the parameters are also on its blackboard), ticks it
+with the module's event-driven loop until it finishes (SUCCESS: the results are read from the
+blackboard entries named like them; FAILURE: the skill fails with the tree's reason), and on
+cancellation (Halt, Abort) halts the tree and waits for the remote halts. State machine,
+methods, CommandOp, events and refusals are therefore exactly those of a device skill.
+
+The pre/inv/post conditions are the tree's goal conditions: names of remote conditions
+(``"Station.AtTarget"``, published with the remote predicate) or ``{name: expression}`` over
+remote variables (``{"Far": "Station.Position > 50"}``). The remote values they read are mirrored
+into the module's state (``Station__AtTarget``) so the module server evaluates and publishes the
+conditions like any device.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from asyncua import ua
+
+from ..bt.blackboard import Blackboard
+from ..bt.core import Node
+from ..conditions import compile_expression
+from ..drivers.base import DeviceState, Driver, SkillContext, SkillFailure, SkillFunction
+from ..model import ConditionSpec, DeviceSpec, ParameterSpec, ResultSpec, SkillSpec, StateVarSpec
+
+if TYPE_CHECKING:
+    from ..server.device import DeviceServer
+    from .module import Module
+
+__all__ = ["CompositeSkill", "ModuleSpec", "publish"]
+
+TreeFactory = Callable[["Module", Mapping[str, Any]], Node]
+Conditions = Sequence[str] | Mapping[str, str]
+
+
+@dataclass
+class CompositeSkill:
+    """A tree published as a skill; see the module docstring."""
+
+    name: str
+    build: TreeFactory
+    parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
+    results: dict[str, dict[str, Any]] = field(default_factory=dict)
+    pre: Conditions = ()
+    inv: Conditions = ()
+    post: Conditions = ()
+    description: str = ""
+    priority: int = 0
+    cost: float = 1.0
+
+
+class ModuleSpec(DeviceSpec):
+    """A DeviceSpec whose mirrored state variables ``Dev__Var`` are also readable as ``Dev.Var``."""
+
+    def name_map(self) -> dict[str, str]:
+        names = super().name_map()
+        for n in self.state:
+            if "__" in n:
+                names[n.replace("__", ".")] = n
+        return names
+
+
+class ModuleDriver(Driver):
+    """Runs composite skills: one tree per Start, ticked by the module."""
+
+    def __init__(self, spec: DeviceSpec, state: DeviceState, module: Module, skills: Mapping[str, CompositeSkill]):
+        super().__init__(spec, state)
+        self.module = module
+        self.composites = dict(skills)
+
+    def skill_function(self, skill: str) -> SkillFunction:
+        comp = self.composites[skill]
+
+        async def run(ctx: SkillContext) -> Mapping[str, Any] | None:
+            bb = Blackboard(dict(ctx.params))
+            tree = comp.build(self.module, dict(ctx.params))
+            result = await self.module.run(tree, blackboard=bb)  # cancelled: halts the tree first
+            if not result.ok:
+                raise SkillFailure(result.failure_reason or f"{comp.name} failed")
+            return {r: bb[r] for r in comp.results if r in bb}
+
+        return run
+
+    def method_function(self, method: str) -> Any:
+        raise AttributeError(method)
+
+
+def _condition_items(conds: Conditions, module: Module) -> list[tuple[str, str, str | None]]:
+    """(condition name, expression, predicate) for each goal condition."""
+    out: list[tuple[str, str, str | None]] = []
+    if isinstance(conds, Mapping):
+        for name, expr in conds.items():
+            out.append((name, expr, None))
+        return out
+    for ref in conds:
+        handle = module.conditions.get(ref)
+        if handle is None:
+            raise KeyError(f"{ref!r} is not a condition of the module's devices")
+        out.append((ref.replace(".", "_"), ref, handle.predicate or None))
+    return out
+
+
+async def publish(module: Module, skills: Sequence[CompositeSkill], *, host: str = "127.0.0.1",
+                  port: int = 0) -> DeviceServer:
+    """Start the module's server with these composite skills; returns the DeviceServer."""
+    from ..server.device import DeviceServer
+
+    state_vars: dict[str, StateVarSpec] = {}
+    conditions: dict[str, ConditionSpec] = {}
+    mirrors: dict[tuple[int, ua.NodeId], str] = {}
+    skill_specs: dict[str, SkillSpec] = {}
+    for comp in skills:
+        kinds: dict[str, list[str]] = {}
+        for kind in ("pre", "inv", "post"):
+            kinds[kind] = []
+            for cname, expr, predicate in _condition_items(getattr(comp, kind), module):
+                compiled = compile_expression(expr)
+                for ref in compiled.names:
+                    var = ref.replace(".", "__")
+                    if var not in state_vars:
+                        conn, nid = module.resolve(ref)
+                        type_name = "Boolean"
+                        dev_name, _, rest = ref.partition(".")
+                        info = module.devices[dev_name].state.get(rest)
+                        if info is not None and info.type:
+                            type_name = info.type
+                        state_vars[var] = StateVarSpec(type=type_name, description=f"mirror of {ref}")  # type: ignore[arg-type]
+                        mirrors[(id(conn), nid)] = var
+                if cname in conditions and conditions[cname].expr != expr:
+                    raise ValueError(f"condition {cname} is defined twice")
+                conditions[cname] = ConditionSpec(expr=expr, predicate=predicate)
+                kinds[kind].append(cname)
+        skill_specs[comp.name] = SkillSpec(
+            description=comp.description,
+            parameters={k: ParameterSpec(**v) for k, v in comp.parameters.items()},
+            results={k: ResultSpec(**v) for k, v in comp.results.items()},
+            pre=kinds["pre"], inv=kinds["inv"], post=kinds["post"], priority=comp.priority, cost=comp.cost,
+        )
+    spec = ModuleSpec(device=module.name, driver="module", description=f"module orchestrator {module.name}",
+                      state=state_vars, conditions=conditions, skills=skill_specs,
+                      options={"halt_timeout": 10.0})
+    state = DeviceState(spec)
+    driver = ModuleDriver(spec, state, module, {c.name: c for c in skills})
+    conns = {id(c): c for c in module.connections.values()}
+    for (cid, nid), var in mirrors.items():
+        value = conns[cid].values.get(nid)
+        if value is not None:
+            state.set(var, value)
+
+    for conn in module.connections.values():
+        def changed(nid: ua.NodeId, value: Any, _cid: int = id(conn)) -> None:
+            var = mirrors.get((_cid, nid))
+            if var is not None and value is not None:
+                state.set(var, value)
+
+        module._unsubscribe.append(conn.on_change(changed))
+    server = DeviceServer(spec, driver, host=host, port=port)
+    await server.start()
+    return server

@@ -1,0 +1,121 @@
+"""Discovery: a local discovery server (LDS), device registration, and FindServers.
+
+- ``DiscoveryServer`` is an asyncua Server that answers RegisterServer and FindServers (asyncua
+  servers do both); ``opcua-skills discovery`` runs one.
+- ``register_forever(device, url)`` registers a running DeviceServer with it and renews the
+  registration every ``period`` seconds until cancelled (then unregisters, best effort); an LDS
+  that is not up yet is retried.
+- ``find_endpoints(url)`` asks the LDS and returns the endpoint URLs of the opcua-skills device
+  servers registered there (``urn:opcua-skills:*`` application URIs), the orchestrator's input.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from typing import Any
+
+from asyncua import Client, Server, ua
+
+__all__ = ["DiscoveryServer", "find_endpoints", "find_servers", "register_forever"]
+
+log = logging.getLogger(__name__)
+
+APP_PREFIX = "urn:opcua-skills:"
+LDS_URI = "urn:opcua-skills:discovery"
+
+
+class DiscoveryServer:
+    """An LDS on ``opc.tcp://host:port/`` (port 0: a free one). Async context manager."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 0) -> None:
+        from ..server.host import free_port
+
+        self.host = host
+        self.port = port or free_port(host)
+        self.server = Server()
+
+    @property
+    def endpoint(self) -> str:
+        return f"opc.tcp://{self.host}:{self.port}/"
+
+    async def start(self) -> None:
+        await self.server.init()
+        self.server.set_endpoint(self.endpoint)
+        self.server.set_server_name("opcua-skills discovery")
+        await self.server.set_application_uri(LDS_URI)
+        self.server.set_security_policy([ua.SecurityPolicyType.NoSecurity])
+        await self.server.start()
+
+    async def stop(self) -> None:
+        await self.server.stop()
+
+    def registered(self) -> list[str]:
+        """Application URIs registered here."""
+        return [uri for uri in self.server.iserver._known_servers if uri != LDS_URI]
+
+    async def __aenter__(self) -> DiscoveryServer:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.stop()
+
+
+async def register_forever(device: Any, url: str, period: float = 30.0, retry: float = 1.0) -> None:
+    """Register ``device`` (a DeviceServer or an asyncua Server) with the LDS at ``url`` and
+    renew every ``period`` s; retry every ``retry`` s while the LDS is unreachable. Runs until
+    cancelled, then unregisters (best effort)."""
+    server: Server = getattr(device, "server", device)
+    registered = False
+    try:
+        while True:
+            try:
+                client = Client(url, timeout=2.0)
+                await client.connect_sessionless()
+                try:
+                    await client.register_server(server)
+                finally:
+                    await client.disconnect_sessionless()
+                if not registered:
+                    log.info("registered %s with %s", getattr(device, "name", "server"), url)
+                registered = True
+                await asyncio.sleep(period)
+            except (OSError, TimeoutError, ConnectionError, ua.UaError) as exc:
+                log.info("cannot register with %s: %s; retrying", url, exc)
+                await asyncio.sleep(retry)
+    except asyncio.CancelledError:
+        if registered:
+            with contextlib.suppress(Exception):
+                client = Client(url, timeout=1.0)
+                await asyncio.wait_for(client.connect_sessionless(), 1.0)
+                try:
+                    await asyncio.wait_for(client.unregister_server(server), 1.0)
+                finally:
+                    await client.disconnect_sessionless()
+        raise
+
+
+async def find_servers(url: str, timeout: float = 5.0) -> list[ua.ApplicationDescription]:
+    """FindServers at ``url``: every application description it knows."""
+    client = Client(url, timeout=timeout)
+    await asyncio.wait_for(client.connect_sessionless(), timeout)
+    try:
+        return await client.find_servers()
+    finally:
+        await client.disconnect_sessionless()
+
+
+async def find_endpoints(url: str, timeout: float = 5.0) -> list[str]:
+    """Endpoint URLs of the opcua-skills device servers registered with the LDS at ``url``."""
+    out: list[str] = []
+    for app in await find_servers(url, timeout):
+        uri = app.ApplicationUri or ""
+        if not uri.startswith(APP_PREFIX) or uri == LDS_URI or uri.startswith(APP_PREFIX + "orchestrator"):
+            continue
+        for ep in app.DiscoveryUrls or []:
+            if ep.startswith("opc.tcp://") and ep not in out:
+                out.append(ep)
+                break
+    return out
