@@ -703,8 +703,9 @@ class Condition(Node):
         return self.fn()
 
     def _tick(self) -> Status:
+        fn = self.fn
         try:
-            if self.check():
+            if fn() if fn is not None else self.check():
                 self.failure_reason = ""
                 return SUCCESS
         except BTError:
