@@ -123,6 +123,21 @@ def cmd_cell_up(args: argparse.Namespace) -> int:
     return asyncio.run(run_until_signalled(main))
 
 
+def cmd_demo(args: argparse.Namespace) -> int:
+    """The paper's cell, end to end (see opcua_skills/demo.py)."""
+    from .demo import CELL_FILE, DemoOptions, main
+
+    options = DemoOptions(cell=Path(args.cell) if args.cell else CELL_FILE, realtime=args.realtime,
+                          interactive=args.interactive, fault=not args.no_fault, gui=args.gui,
+                          trace=Path(args.trace) if args.trace else None, output=Path(args.output),
+                          live=not args.no_live)
+    try:
+        return main(options)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
 def cmd_schema(args: argparse.Namespace) -> int:
     print(json.dumps(DeviceSpec.json_schema(), indent=2))
     return 0
@@ -170,6 +185,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shared", action="store_true", help="all devices on one server")
     p.add_argument("--register", metavar="URL", help="register with this discovery server")
     p.set_defaults(fn=cmd_serve)
+
+    p = sub.add_parser("demo", help="run the paper's cell: four devices, the orchestrator, the task")
+    p.add_argument("--realtime", action="store_true", help="simulate in real time (default: accelerated)")
+    p.add_argument("--interactive", action="store_true", help="type the axis target at the prompt")
+    p.add_argument("--no-fault", action="store_true", help="do not inject the axis fault")
+    p.add_argument("--gui", action="store_true", help="show pybullet's window (needs a display)")
+    p.add_argument("--trace", metavar="FILE", help="write the tick trace as JSON lines")
+    p.add_argument("--output", default="demo-output", help="folder for the final tree (DOT, XML)")
+    p.add_argument("--no-live", action="store_true", help="no live tree view, only the summary")
+    p.add_argument("--cell", help="another cell file (default: the paper's module)")
+    p.set_defaults(fn=cmd_demo)
 
     p = sub.add_parser("cell", help="serve a cell's devices")
     cell_sub = p.add_subparsers(dest="cell_command", required=True)
