@@ -9,8 +9,8 @@
     ``--servers`` runs each driver inside a running OPC UA DeviceServer (127.0.0.1, port from
     the OS), publishing its state, so the factor includes the servers' work on the same loop.
 (b) realtime_drift_pct: both drivers on a real-time SimClock (speed 1.0) doing the same
-    workload for N simulated seconds; |wall - simulated| / simulated * 100 at the end. The
-    largest lag seen on the way is in the table.
+    workload for N simulated seconds; |wall - simulated| / simulated * 100 over that window.
+    The largest lag behind the schedule seen on the way is in the table.
 
 Prints a table, then as its LAST line one JSON object (DESIGN section 11).
 ``--quick`` is a small run (a smoke test, not a measurement).
@@ -22,6 +22,7 @@ import argparse
 import asyncio
 import contextlib
 import json
+import logging
 import math
 import os
 import platform
@@ -126,24 +127,29 @@ async def ours_factor(sim_seconds: float, servers: bool) -> float:
 
 
 async def drift(sim_seconds: float, servers: bool) -> tuple[float, float]:
-    """(drift %, largest lag ms) of real-time mode over ``sim_seconds``."""
+    """(drift %, largest lag ms) of real-time mode over ``sim_seconds``.
+
+    Both are measured against the clock's own schedule (``SimClock.lag``), after a settling
+    second in which start-up work (building address spaces) may have delayed it.
+    """
     clock = SimClock(speed=1.0)
     async with devices(clock, servers) as (axis, robot):
         work = asyncio.ensure_future(workload(axis, robot, clock))
         try:
-            await clock.sleep(clock.dt)
-            t0, s0 = time.perf_counter(), clock.now()
+            await clock.sleep(1.0)
+            t0, s0, lag0 = time.perf_counter(), clock.now(), clock.lag()
             worst = 0.0
             end = s0 + sim_seconds
             while clock.now() < end - 1e-9:
                 await clock.sleep(min(0.25, end - clock.now()))
-                worst = max(worst, abs((time.perf_counter() - t0) - (clock.now() - s0)))
+                worst = max(worst, abs(clock.lag()))
             wall, sim = time.perf_counter() - t0, clock.now() - s0
         finally:
             work.cancel()
             await asyncio.gather(work, return_exceptions=True)
     await clock.stop()
-    return abs(wall - sim) / sim * 100.0, worst * 1000.0
+    # wall - sim over the window, corrected for the lag the window started with
+    return abs(wall - sim - lag0) / sim * 100.0, worst * 1000.0
 
 
 async def run(factor_seconds: float, repeats: int, drift_seconds: float, servers: bool) -> dict[str, Any]:
@@ -165,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, help="alternating repetitions of the factor measurement")
     ap.add_argument("--drift-seconds", type=float, help="simulated seconds of the real-time drift run")
     args = ap.parse_args(argv)
+    logging.getLogger("asyncua").setLevel(logging.ERROR)
     seconds = args.seconds or (1.0 if args.quick else 20.0)
     repeats = args.repeats or (1 if args.quick else 5)
     drift_seconds = args.drift_seconds or (2.0 if args.quick else 60.0)

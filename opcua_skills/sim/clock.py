@@ -234,6 +234,15 @@ class SimClock:
     async def __aexit__(self, *exc: object) -> None:
         await self.stop()
 
+    def lag(self) -> float:
+        """Simulated seconds behind the paced schedule since stepping started (0 when accelerated).
+
+        Positive: late (the loop was busy); it returns to within a step once caught up.
+        """
+        if math.isinf(self.speed) or not self.running:
+            return 0.0
+        return (time.perf_counter() - self.wall_started) * self.speed - (self.now() - self.sim_started)
+
     def realtime_factor(self) -> float:
         """Simulated seconds per wall second since stepping started."""
         wall = time.perf_counter() - self.wall_started

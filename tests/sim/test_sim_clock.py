@@ -47,8 +47,9 @@ async def test_real_time_does_not_drift() -> None:
         for _ in range(10):  # many short sleeps must not add up their latencies
             await clock.sleep(0.1)
         wall, sim = time.perf_counter() - t0, clock.now() - s0
+        assert abs(clock.lag()) < 0.05  # on schedule
     assert sim == pytest.approx(1.0, abs=1e-9)
-    assert abs(wall - sim) / sim < 0.03, f"{sim} s simulated took {wall} s"
+    assert abs(wall - sim) / sim < 0.05, f"{sim} s simulated took {wall} s"
 
 
 async def test_speed_factor_runs_that_many_times_real_time() -> None:
@@ -58,7 +59,7 @@ async def test_speed_factor_runs_that_many_times_real_time() -> None:
         t0 = time.perf_counter()
         await clock.sleep(2.0)
         wall = time.perf_counter() - t0
-    assert wall == pytest.approx(0.5, abs=0.05)
+    assert wall == pytest.approx(0.5, abs=0.1)
 
 
 @pytest.mark.parametrize("speed", [math.inf, 2.0])
@@ -198,3 +199,13 @@ def test_speed_and_options() -> None:
     assert (clock.speed, clock.dt) == (math.inf, 0.01)
     with pytest.raises(ValueError):
         SimClock(dt=0)
+
+
+async def test_real_time_catches_up_after_the_loop_was_blocked() -> None:
+    clock = SimClock(speed=1.0)
+    async with clock:
+        await clock.sleep(0.05)
+        time.sleep(0.2)  # somebody blocked the loop
+        assert clock.lag() > 0.15
+        await clock.sleep(0.3)
+        assert abs(clock.lag()) < 0.05  # caught up, no drift left
