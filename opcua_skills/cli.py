@@ -138,6 +138,31 @@ def cmd_demo(args: argparse.Namespace) -> int:
         return 2
 
 
+def cmd_cell_run(args: argparse.Namespace) -> int:
+    """Run a cell's task on devices that are already served (e.g. by `cell up` or docker compose)."""
+    import os
+
+    from .demo import DemoOptions, run_cell_task
+    from .model import load_cell
+
+    try:
+        cell, _specs = load_cell(args.cell)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    endpoints = args.endpoint or os.environ.get("OPCUA_SKILLS_ENDPOINTS", "").replace(",", " ").split()
+    if not endpoints:
+        endpoints = [f"opc.tcp://{d.host}:{d.port}/" for d in cell.devices]
+    options = DemoOptions(live=not args.no_live, output=Path(args.output), timeout=args.timeout,
+                          interactive=args.operator_value is None and sys.stdin.isatty())
+    if args.operator_value is not None:
+        options.operator_target = args.operator_value
+    outcome = asyncio.run(run_cell_task(endpoints, cell, options, simulate_operator=args.operator_value is not None,
+                                        inject_faults=False))
+    print(outcome.result)
+    return 0 if outcome.result.ok else 1
+
+
 def cmd_schema(args: argparse.Namespace) -> int:
     print(json.dumps(DeviceSpec.json_schema(), indent=2))
     return 0
@@ -204,6 +229,16 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument("--host", default=None, help="address to bind (default: the cell file's, 127.0.0.1)")
     up.add_argument("--free-ports", action="store_true", help="let the OS choose the ports")
     up.set_defaults(fn=cmd_cell_up)
+    run = cell_sub.add_parser("run", help="run a cell's task on devices served elsewhere")
+    run.add_argument("cell", help="cell file, e.g. devices/cell.yaml")
+    run.add_argument("--endpoint", action="append", help="a device server (repeat; default: "
+                     "$OPCUA_SKILLS_ENDPOINTS, else the cell file's hosts and ports)")
+    run.add_argument("--operator-value", type=float, help="answer the HMI's request with this value "
+                     "(default: wait for an operator on any OPC UA client, or ask at the prompt)")
+    run.add_argument("--timeout", type=float, default=3600.0)
+    run.add_argument("--output", default="cell-output", help="folder for the final tree (DOT, XML)")
+    run.add_argument("--no-live", action="store_true")
+    run.set_defaults(fn=cmd_cell_run)
 
     p = sub.add_parser("schema", help="print the JSON Schema of device files")
     p.set_defaults(fn=cmd_schema)

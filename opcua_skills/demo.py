@@ -40,7 +40,7 @@ from .model import CellSpec, DeviceSpec, load_cell
 from .server import DeviceServer
 from .statemachine import State, Transition
 
-__all__ = ["DemoOptions", "DemoSummary", "paper_tree", "run_demo"]
+__all__ = ["DemoOptions", "DemoSummary", "TaskOutcome", "paper_tree", "run_cell_task", "run_demo"]
 
 CELL_FILE = Path(__file__).resolve().parent / "devices" / "cell.yaml"
 
@@ -254,6 +254,50 @@ async def _live_view(module: Module, tree: Node, say: Callable[[str], None]) -> 
             await asyncio.sleep(0.5)
 
 
+@dataclass
+class TaskOutcome:
+    result: Any
+    final: dict[str, Any]
+    files: list[str]
+
+
+async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptions,
+                        stats: dict[str, int] | None = None, *, simulate_operator: bool = True,
+                        inject_faults: bool = True) -> TaskOutcome:
+    """Connect to the cell's running devices and run its task (the orchestrator's side)."""
+    say = options.print
+    stats = stats if stats is not None else {"injected": 0}
+    async with Module.connect(endpoints, name=cell.cell) as module:
+        tree = paper_tree(module, cell)
+        await _initial_values(module)
+        operator_changes, fault_changes = _Changes(module), _Changes(module)
+        helpers = []
+        if simulate_operator or options.interactive:
+            helpers.append(asyncio.create_task(_operator(module, operator_changes, options, say), name="operator"))
+        if inject_faults:
+            helpers.append(asyncio.create_task(_fault_injector(module, fault_changes, options, say, stats),
+                                               name="faults"))
+        if options.live:
+            helpers.append(asyncio.create_task(_live_view(module, tree, say), name="live view"))
+        try:
+            result = await module.run(tree, blackboard={"axis_target": -1.0}, timeout=options.timeout)
+        finally:
+            for h in helpers:
+                h.cancel()
+            await asyncio.gather(*helpers, return_exceptions=True)
+            operator_changes.close()
+            fault_changes.close()
+        say(render_text(tree))
+        say("\n".join(_device_lines(module)))
+        final = {
+            "axis position": f"{module.devices['Axis'].state['Position'].current:.4f} m",
+            "robot tcp": "[" + ", ".join(
+                f"{module.devices['Robot'].state[k].current:.4f}" for k in ("TcpX", "TcpY", "TcpZ")) + "] m",
+        }
+        files = _write_outputs(tree, result, options)
+    return TaskOutcome(result, final, files)
+
+
 async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
     """Start the cell, run its task, stop everything, and return the summary."""
     options = options or DemoOptions()
@@ -278,31 +322,9 @@ async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
         axis_server.state.listen(
             lambda names: max_velocity.__setitem__(0, max(max_velocity[0], abs(axis_server.state["Velocity"])))
             if "Velocity" in names else None)
-        async with Module.connect([s.endpoint for s in servers], name=cell.cell) as module:
-            tree = paper_tree(module, cell)
-            await _initial_values(module)
-            operator_changes, fault_changes = _Changes(module), _Changes(module)
-            helpers = [asyncio.create_task(_operator(module, operator_changes, options, say), name="operator"),
-                       asyncio.create_task(_fault_injector(module, fault_changes, options, say, stats), name="faults")]
-            if options.live:
-                helpers.append(asyncio.create_task(_live_view(module, tree, say), name="live view"))
-            try:
-                result = await module.run(tree, blackboard={"axis_target": -1.0}, timeout=options.timeout)
-            finally:
-                for h in helpers:
-                    h.cancel()
-                await asyncio.gather(*helpers, return_exceptions=True)
-                operator_changes.close()
-                fault_changes.close()
-            say(render_text(tree))
-            say("\n".join(_device_lines(module)))
-            final = {
-                "axis position": f"{module.devices['Axis'].state['Position'].current:.4f} m",
-                "robot tcp": "[" + ", ".join(
-                    f"{module.devices['Robot'].state[k].current:.4f}" for k in ("TcpX", "TcpY", "TcpZ")) + "] m",
-            }
-            files = _write_outputs(tree, result, options)
+        outcome = await run_cell_task([s.endpoint for s in servers], cell, options, stats)
         simulated = max(c.now() - sim0[n] for n, c in clocks.items())
+        result, final, files = outcome.result, outcome.final, outcome.files
         recovered = recorder.completed.get("Axis.Reset", 0) if stats["injected"] else 0
         return DemoSummary(
             outcome=result.status.name, failure_reason=result.failure_reason, simulated_s=simulated,
