@@ -55,22 +55,23 @@ for _name in ("asyncua", "asyncua.server", "asyncua.client", "asyncua.common", "
 
 
 class StateWatch:
-    """Subscription handler: remembers the latest StateCur and wakes waiters on each change."""
+    """StateCur notifications, read from the subscription's own queue (asyncua's iterator mode).
 
-    def __init__(self) -> None:
+    The iterator mode costs the client less than a handler (asyncua schedules one task per
+    notification for a handler), so the cycle figure is the server's cost, not the client's.
+    """
+
+    def __init__(self, sub: Any = None) -> None:
+        self.sub = sub
         self.values: list[int] = []
-        self._changed = asyncio.Event()
-
-    def datachange_notification(self, node: Any, val: Any, data: Any) -> None:
-        self.values.append(int(val))
-        self._changed.set()
 
     async def wait_for(self, value: int, start: int, timeout: float = 10.0) -> None:
         """Wait until ``value`` appears among the notifications from index ``start`` on."""
         async with asyncio.timeout(timeout):
             while value not in self.values[start:]:
-                self._changed.clear()
-                await self._changed.wait()
+                event = await self.sub.__anext__()
+                if getattr(event, "value", None) is not None:
+                    self.values.append(int(event.value))
 
 
 def subscription_parameters() -> ua.CreateSubscriptionParameters:
@@ -104,8 +105,8 @@ async def measure_cycles(device: DeviceServer, *, rounds: int, per_round_s: floa
         start = client.get_node(skill.nodes.methods["Start"])
         reset = client.get_node(skill.nodes.methods["Reset"])
         noop_node = client.get_node(noop_id)
-        watch = StateWatch()
-        sub = await client.create_subscription(subscription_parameters(), watch)
+        sub = await client.create_subscription(subscription_parameters())
+        watch = StateWatch(sub)
         await sub.subscribe_data_change(client.get_node(skill.nodes.state_cur), sampling_interval=0, queuesize=100)
         await watch.wait_for(IDLE, 0)
 
