@@ -2,7 +2,7 @@
 
 ::
 
-    python bench/skill_cycle.py            # full run (about a minute)
+    python bench/skill_cycle.py            # full run (about a minute and a half)
     python bench/skill_cycle.py --quick    # smoke run (a few seconds)
 
 **skill_cycle_ms**: one full cycle of a zero-duration skill (Station's ``Count`` with Duration 0)
@@ -11,7 +11,9 @@ Completed (131072), call ``Reset`` and wait for Idle (16). The subscription is c
 explicit parameters (publishing interval 0, so the server publishes each change at once;
 sampling interval 0). Nothing is polled. Baseline, in the same run and process, interleaved
 round by round with the cycles: a raw asyncua method call round trip to a trivial async method
-added to the same server's Objects folder by this script.
+added to the same server's Objects folder by this script. A third row, for reading the ratio:
+the "asyncua floor", two trivial methods that write a monitored variable through the same six
+states (no skill logic), cycled the same way from a second session.
 
 **rss_mb_per_device**: a fresh child process (``--rss-child``) imports everything and starts one
 warm-up DeviceServer (module imports and caches would otherwise be charged to the first device),
@@ -96,27 +98,86 @@ async def add_baseline_method(device: DeviceServer) -> ua.NodeId:
     return nid
 
 
+FLOOR_START = (8, 64, 65536, 131072)  # Starting, Execute, Completing, Completed
+FLOOR_RESET = (32768, 16)  # Resetting, Idle
+
+
+async def add_floor_skill(device: DeviceServer) -> tuple[ua.NodeId, ua.NodeId, ua.NodeId]:
+    """No skill logic at all: two trivial methods writing a monitored UInt32 through the same
+    six states as a cycle (Start writes the first and leaves the rest to a task, like a skill;
+    Reset writes both). What asyncua itself costs for the same calls and notifications."""
+    server, idx = device.server, device.idx
+    objects = server.nodes.objects
+    var = await objects.add_variable(ua.NodeId("Bench.FloorState", idx), ua.QualifiedName("BenchFloorState", idx),
+                                     ua.Variant(IDLE, ua.VariantType.UInt32))
+    tasks: set[asyncio.Task[None]] = set()
+
+    async def write(values: tuple[int, ...]) -> None:
+        for v in values:
+            await server.write_attribute_value(var.nodeid, ua.DataValue(ua.Variant(v, ua.VariantType.UInt32)))
+            await asyncio.sleep(0)
+
+    async def start(parent: ua.NodeId) -> list[ua.Variant]:
+        await write(FLOOR_START[:1])
+        task = asyncio.create_task(write(FLOOR_START[1:]))
+        tasks.add(task)
+        task.add_done_callback(tasks.discard)
+        return []
+
+    async def reset(parent: ua.NodeId) -> list[ua.Variant]:
+        await write(FLOOR_RESET)
+        return []
+
+    m_start = await objects.add_method(ua.NodeId("Bench.FloorStart", idx), ua.QualifiedName("BenchFloorStart", idx),
+                                       start, [], [])
+    m_reset = await objects.add_method(ua.NodeId("Bench.FloorReset", idx), ua.QualifiedName("BenchFloorReset", idx),
+                                       reset, [], [])
+    return var.nodeid, m_start.nodeid, m_reset.nodeid
+
+
+class Cycler:
+    """One client session: Start, wait for Completed, Reset, wait for Idle, by subscription."""
+
+    def __init__(self, client: Client, parent: ua.NodeId, start: ua.NodeId, reset: ua.NodeId,
+                 state: ua.NodeId) -> None:
+        self.client = client
+        self.parent = client.get_node(parent)
+        self.start, self.reset, self.state = start, reset, state
+        self.sub: Any = None
+        self.watch: StateWatch | None = None
+
+    async def open(self) -> None:
+        self.sub = await self.client.create_subscription(subscription_parameters())
+        self.watch = StateWatch(self.sub)
+        await self.sub.subscribe_data_change(self.client.get_node(self.state), sampling_interval=0, queuesize=100)
+        await self.watch.wait_for(IDLE, 0)
+
+    async def cycle(self) -> None:
+        watch = self.watch
+        assert watch is not None
+        mark = len(watch.values)
+        await self.parent.call_method(self.start)
+        await watch.wait_for(COMPLETED, mark)
+        mark = len(watch.values)
+        await self.parent.call_method(self.reset)
+        await watch.wait_for(IDLE, mark)
+
+    async def close(self) -> None:
+        await self.sub.delete()
+
+
 async def measure_cycles(device: DeviceServer, *, rounds: int, per_round_s: float) -> dict[str, Any]:
     noop_id = await add_baseline_method(device)
+    floor_state, floor_start, floor_reset = await add_floor_skill(device)
     skill = device.skills["Count"]
-    async with Client(device.endpoint, timeout=10) as client:
+    async with Client(device.endpoint, timeout=10) as client, Client(device.endpoint, timeout=10) as floor_client:
         objects = client.nodes.objects
-        skill_node = client.get_node(skill.nodes.root)
-        start = client.get_node(skill.nodes.methods["Start"])
-        reset = client.get_node(skill.nodes.methods["Reset"])
         noop_node = client.get_node(noop_id)
-        sub = await client.create_subscription(subscription_parameters())
-        watch = StateWatch(sub)
-        await sub.subscribe_data_change(client.get_node(skill.nodes.state_cur), sampling_interval=0, queuesize=100)
-        await watch.wait_for(IDLE, 0)
-
-        async def cycle() -> None:
-            mark = len(watch.values)
-            await skill_node.call_method(start)
-            await watch.wait_for(COMPLETED, mark)
-            mark = len(watch.values)
-            await skill_node.call_method(reset)
-            await watch.wait_for(IDLE, mark)
+        ours = Cycler(client, skill.nodes.root, skill.nodes.methods["Start"], skill.nodes.methods["Reset"],
+                      skill.nodes.state_cur)
+        floor = Cycler(floor_client, objects.nodeid, floor_start, floor_reset, floor_state)
+        await ours.open()
+        await floor.open()
 
         async def call() -> None:
             await objects.call_method(noop_node)
@@ -129,24 +190,25 @@ async def measure_cycles(device: DeviceServer, *, rounds: int, per_round_s: floa
             return elapsed / n, n
 
         for _ in range(20):  # warm-up
-            await cycle()
+            await ours.cycle()
+            await floor.cycle()
             await call()
-        raw_ms, cycle_ms = [], []
-        n_raw = n_cycles = 0
-        for _ in range(rounds):  # interleaved, so that machine noise hits both alike
-            per, n = await block(call)
-            raw_ms.append(per * 1e3)
-            n_raw += n
-            per, n = await block(cycle)
-            cycle_ms.append(per * 1e3)
-            n_cycles += n
-        await sub.delete()
+        per_op: dict[str, list[float]] = {"raw": [], "cycle": [], "floor": []}
+        count = dict.fromkeys(per_op, 0)
+        for _ in range(rounds):  # interleaved, so that machine noise hits all alike
+            for key, fn in (("raw", call), ("cycle", ours.cycle), ("floor", floor.cycle)):
+                per, n = await block(fn)
+                per_op[key].append(per * 1e3)
+                count[key] += n
+        await ours.close()
+        await floor.close()
     assert skill.state.value == IDLE
-    return {
-        "raw_ms": statistics.median(raw_ms), "cycle_ms": statistics.median(cycle_ms),
-        "raw_n": n_raw, "cycle_n": n_cycles, "rounds": rounds,
-        "raw_spread": (min(raw_ms), max(raw_ms)), "cycle_spread": (min(cycle_ms), max(cycle_ms)),
-    }
+    out: dict[str, Any] = {"rounds": rounds}
+    for key, values in per_op.items():
+        out[f"{key}_ms"] = statistics.median(values)
+        out[f"{key}_n"] = count[key]
+        out[f"{key}_spread"] = (min(values), max(values))
+    return out
 
 
 def vm_rss_kb() -> int:
@@ -215,8 +277,12 @@ def main(argv: list[str] | None = None) -> int:
           f"{cyc['cycle_n']:7d}  {cyc['cycle_spread'][0]:.3f}..{cyc['cycle_spread'][1]:.3f}")
     print(f"{'raw asyncua call (round trip)':34} {cyc['raw_ms']:9.3f} {1e3 / cyc['raw_ms']:9.1f} "
           f"{cyc['raw_n']:7d}  {cyc['raw_spread'][0]:.3f}..{cyc['raw_spread'][1]:.3f}")
+    print(f"{'asyncua floor (2 calls, 6 notifs)':34} {cyc['floor_ms']:9.3f} {1e3 / cyc['floor_ms']:9.1f} "
+          f"{cyc['floor_n']:7d}  {cyc['floor_spread'][0]:.3f}..{cyc['floor_spread'][1]:.3f}")
     verdict = "met" if ratio <= TARGET_RATIO else "MISSED"
-    print(f"ratio: one cycle = {ratio:.2f} raw calls (target <= {TARGET_RATIO:g}: {verdict})")
+    print(f"ratio: one cycle = {ratio:.2f} raw calls (target <= {TARGET_RATIO:g}: {verdict}); "
+          f"the same calls and notifications with no skill logic = {cyc['floor_ms'] / cyc['raw_ms']:.2f} raw calls; "
+          f"skill logic adds {cyc['cycle_ms'] - cyc['floor_ms']:.3f} ms per cycle")
     print(f"server RSS: {rss['mb_per_device']:.2f} MB per device (VmRSS {rss['rss_before_kb']} -> "
           f"{rss['rss_after_kb']} kB for {rss['devices']} more Station DeviceServers in a fresh process, "
           f"after one warm-up device)")
