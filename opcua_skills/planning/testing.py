@@ -28,7 +28,7 @@ from opcua_skills.bt.core import FAILURE, RUNNING, SUCCESS
 from .nodes import PredicateCondition
 from .skills import SkillDescription
 
-__all__ = ["Behaviour", "SimCondition", "SimSkill", "SimWorld"]
+__all__ = ["Behaviour", "SimCondition", "SimSkill", "SimWorld", "paper_library", "tick_table"]
 
 Value = Any | Callable[["SimWorld"], Any]
 
@@ -180,3 +180,48 @@ class SimWorld:
 
     def condition(self, predicate: str) -> Node:
         return SimCondition(self, predicate)
+
+
+def paper_library() -> list[SkillDescription]:
+    """The paper's module as descriptions (predicates as in ``opcua_skills/devices/*.yaml``):
+    Safety.Acknowledge, Axis.MoveAbsolute/Reset/PowerOn, HMI.GetAxisPosition (its result
+    Position reaches MoveAbsolute's Target through the blackboard key ``axis_target``) and
+    Robot.MoveTo."""
+    return [
+        SkillDescription("Safety", "Acknowledge", pre=("safety.estop_released",), post=("safety.ok",)),
+        SkillDescription(
+            "Axis",
+            "MoveAbsolute",
+            pre=("axis.target_set",),
+            inv=("axis.no_error", "axis.powered"),
+            post=("axis.at_target",),
+            consumes={"Target": "axis_target"},
+        ),
+        SkillDescription("Axis", "Reset", post=("axis.no_error",)),
+        SkillDescription("Axis", "PowerOn", pre=("axis.no_error",), post=("axis.powered",)),
+        SkillDescription("HMI", "GetAxisPosition", post=("axis.target_set",), provides={"Position": "axis_target"}),
+        SkillDescription("Robot", "MoveTo", pre=("robot.reachable",), post=("robot.at_target",)),
+    ]
+
+
+def tick_table(
+    root: Node,
+    world: SimWorld,
+    ticks: int,
+    before: Callable[[int], None] | None = None,
+    until_done: bool = False,
+) -> list[str]:
+    """Tick ``root`` up to ``ticks`` times; row i is ``"<status letter> | <world events of tick
+    i+1, comma-separated>"`` (``before(i)`` runs before tick i+1). ``until_done`` stops after
+    the first SUCCESS/FAILURE."""
+    rows = []
+    for i in range(ticks):
+        if before is not None:
+            before(i)
+        n = len(world.log)
+        s = root.tick()
+        events = ", ".join(world.log[n:])
+        rows.append(f"{s.value[0]} | {events}".rstrip())
+        if until_done and s is not RUNNING:
+            break
+    return rows
