@@ -201,6 +201,12 @@ class LinearAxis(Driver):
             self._motion = None
             self.sample()
 
+    def final_results(self, skill: str, ctx: SkillContext) -> dict[str, Any] | None:
+        """Results when the postcondition came true before the motion function returned."""
+        if skill in ("MoveAbsolute", "Home"):
+            return {"ReachedPosition": self.state["Position"]}
+        return None
+
     async def move_absolute(self, ctx: SkillContext) -> dict[str, Any]:
         """MoveAbsolute(Target, Velocity) -> ReachedPosition."""
         target = float(ctx.params.get("Target", -1.0))

@@ -215,6 +215,14 @@ class RobotArm(Driver):
             self._motion = None
             self.sample()
 
+    def final_results(self, skill: str, ctx: SkillContext) -> dict[str, Any] | None:
+        """Results when the postcondition came true before the motion function returned."""
+        if skill == "MoveTo":
+            return {"ReachedPosition": list(self.state["TcpPosition"])}
+        if skill == "MoveJoints":
+            return {"ReachedJoints": list(self.state["JointPositions"])}
+        return None
+
     async def move_to(self, ctx: SkillContext) -> dict[str, Any]:
         """MoveTo(X, Y, Z, Velocity) -> ReachedPosition [x, y, z]."""
         if self.ik is None:
