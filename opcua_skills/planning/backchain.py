@@ -224,6 +224,7 @@ class Refinement(ReactiveFallback):
             if s is RUNNING:
                 self._halt_others(c)
                 return RUNNING
+            self._cond_ok = True  # achieved: a later flip to false counts as undone
             self.failure_reason = ""
             return self._finish(SUCCESS)
         self.failure_reason = self.blocked or reason or f"{self.predicate} is false"

@@ -42,7 +42,8 @@ class Behaviour:
     ``achieves``: on success set the postconditions true. ``sets``: further predicates set on
     success (e.g. ``{"axis.no_error": False}`` to undo something); ``on_start``: predicates set
     when it starts. ``results``: result name -> value (or ``fn(world)``) for provided ports.
-    ``halt_ticks``: a halt takes this many ticks to be confirmed (0: immediate).
+    ``halt_ticks``: a halt is confirmed on the n-th poll (the engine polls in the tick of the
+    halt and in every tick after; 0: immediate).
     """
 
     ticks: int = 1
