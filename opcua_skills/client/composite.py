@@ -129,6 +129,8 @@ async def publish(module: Module, skills: Sequence[CompositeSkill], *, host: str
             for cname, expr, predicate in _condition_items(getattr(comp, kind), module):
                 compiled = compile_expression(expr)
                 for ref in compiled.names:
+                    if "." not in ref or ref in comp.parameters:
+                        continue  # the composite's own parameter
                     var = ref.replace(".", "__")
                     if var not in state_vars:
                         conn, nid = module.resolve(ref)

@@ -225,8 +225,11 @@ async def test_close_leaves_no_tasks(station: DeviceServer) -> None:
     before = {t for t in asyncio.all_tasks()}
     async with Module.connect([station.endpoint]) as m:
         assert (await m.run(m.skill("Station.Count"), timeout=5)).ok
-    await asyncio.sleep(0.2)
-    left = [t for t in asyncio.all_tasks() - before if not t.done() and not _server_side(t)]
+    for _ in range(50):  # cancelled tasks may take a few loop iterations to end
+        left = [t for t in asyncio.all_tasks() - before if not t.done() and not _server_side(t)]
+        if not left:
+            break
+        await asyncio.sleep(0.05)
     assert left == [], [(t.get_name(), t.get_coro(), [f.f_code.co_filename + ":" + str(f.f_lineno) for f in t.get_stack()]) for t in left]
 
 
