@@ -16,7 +16,7 @@ from typing import Any
 from opcua_skills.bt import Action, Condition, InputPort, Node, OutputPort, Status
 from opcua_skills.bt.xml import NodeRegistry
 
-from .skills import SkillDescription, SkillLibrary
+from .skills import BTFactory, SkillDescription, SkillLibrary
 
 __all__ = ["DescriptiveFactory", "PlannedSkill", "PredicateCondition", "planning_registry", "skill_node_type"]
 
@@ -78,10 +78,18 @@ class DescriptiveFactory:
 
 
 def planning_registry(
-    skills: SkillLibrary | Iterable[SkillDescription] = (), registry: NodeRegistry | None = None
+    skills: SkillLibrary | Iterable[SkillDescription] = (),
+    registry: NodeRegistry | None = None,
+    factory: BTFactory | None = None,
 ) -> NodeRegistry:
     """A NodeRegistry (the builtins plus ``Predicate`` and one action type per skill) for
-    ``dump_xml``/``load_xml`` of planned trees. Loaded skills are PlannedSkill placeholders."""
+    ``dump_xml``/``load_xml`` of planned trees. Loaded skills are PlannedSkill placeholders.
+
+    With a :class:`SkillLibrary` it also registers ``SkillLookup`` (a Decorator with the port
+    ``predicate``): a loaded lookup searches that library at tick time and builds through
+    ``factory`` (default: a DescriptiveFactory); a child saved in the XML is a snapshot of an
+    earlier lookup and is ignored on loading.
+    """
     reg = registry if registry is not None else NodeRegistry()
 
     def make_predicate(name: str | None, remap: dict[str, str]) -> Node:
@@ -90,4 +98,14 @@ def planning_registry(
     reg.register("Predicate", make_predicate, ports=PredicateCondition.ports, kind="Condition")
     for desc in skills:
         reg.register(desc.key, skill_node_type(desc))
+    if isinstance(skills, SkillLibrary):
+        from .lookup import SkillLookup
+
+        library = skills
+        fac: BTFactory = factory if factory is not None else DescriptiveFactory()
+
+        def make_lookup(name: str | None, remap: dict[str, str], children: list[Node]) -> Node:
+            return SkillLookup(remap["predicate"], library, fac, name=name)
+
+        reg.register("SkillLookup", make_lookup, ports=SkillLookup.ports, kind="Decorator")
     return reg
