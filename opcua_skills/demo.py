@@ -56,6 +56,8 @@ class DemoOptions:
     output: Path = Path("demo-output")
     operator_target: float = 0.6
     live: bool = True
+    planner: bool = True
+    """Compose the task by backchaining from the cell's goals (False: the hand-written paper_tree)."""
     timeout: float = 120.0
     emergency_stop_at: float | None = None
     """Trip the emergency stop when the axis passes this position (tests, and the curious)."""
@@ -121,6 +123,28 @@ def paper_tree(module: Module, cell: CellSpec) -> Node:
         module.condition("Safety.SafetyOk"),
         Sequence("Task", [Retry(axis, 3, name="RetryAxis"), robot_bt]),
     ])
+
+
+async def planned_tree(module: Module, cell: CellSpec) -> tuple[Node, dict[str, Any]]:
+    """The cell's task composed by backchaining from its goals (DESIGN section 8).
+
+    The fixed parameters of the cell file are written to the skills' ParameterSets first, so
+    that the devices' conditions (e.g. the robot's AtTarget) judge the task's real targets.
+    """
+    from asyncua import ua
+
+    from .client.planning import ModuleFactory, module_library
+    from .planning import Planner
+
+    factory = ModuleFactory(module, dataflow=cell.task.dataflow, parameters=cell.task.parameters)
+    for key, params in cell.task.parameters.items():
+        for pname, value in params.items():
+            conn, nid = module.resolve(f"{key}.{pname}")
+            await conn.write(nid, ua.Variant(float(value), ua.VariantType.Double)
+                             if isinstance(value, float | int) and not isinstance(value, bool) else ua.Variant(value))
+    await asyncio.sleep(0.05)
+    planner = Planner(module_library(module, factory), factory, cell.task.goals, name=cell.cell)
+    return planner.build(), factory.blackboard()
 
 
 class _Changes:
@@ -268,8 +292,11 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
     say = options.print
     stats = stats if stats is not None else {"injected": 0}
     async with Module.connect(endpoints, name=cell.cell) as module:
-        tree = paper_tree(module, cell)
         await _initial_values(module)
+        if options.planner and cell.task.goals:
+            tree, blackboard = await planned_tree(module, cell)
+        else:
+            tree, blackboard = paper_tree(module, cell), {"axis_target": -1.0}
         operator_changes, fault_changes = _Changes(module), _Changes(module)
         helpers = []
         if simulate_operator or options.interactive:
@@ -280,7 +307,7 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
         if options.live:
             helpers.append(asyncio.create_task(_live_view(module, tree, say), name="live view"))
         try:
-            result = await module.run(tree, blackboard={"axis_target": -1.0}, timeout=options.timeout)
+            result = await module.run(tree, blackboard=blackboard, timeout=options.timeout)
         finally:
             for h in helpers:
                 h.cancel()
@@ -355,8 +382,9 @@ def _write_outputs(tree: Node, result: Any, options: DemoOptions) -> list[str]:
     if options.trace is not None:
         with options.trace.open("w", encoding="utf-8") as fh:
             for entry in result.trace:
-                fh.write(json.dumps(dataclasses.asdict(entry) if dataclasses.is_dataclass(entry) else entry,
-                                    default=str) + "\n")
+                row = dataclasses.asdict(entry) if dataclasses.is_dataclass(entry) and not isinstance(entry, type) \
+                    else entry
+                fh.write(json.dumps(row, default=str) + "\n")
         files.append(str(options.trace))
     return files
 

@@ -297,6 +297,8 @@ class TaskSpec(_Strict):
     tree: str | None = None
     parameters: dict[str, dict[Identifier, Any]] = {}
     """Fixed skill parameters by skill key, e.g. ``Robot.MoveTo: {X: 0.5, Y: 0.0, Z: 0.6}``."""
+    dataflow: dict[str, str] = {}
+    """A result feeding a parameter: ``HMI.GetAxisPosition.Position: Axis.MoveAbsolute.Target``."""
 
 
 class CellSpec(_Strict):

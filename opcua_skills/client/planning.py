@@ -89,12 +89,12 @@ def describe(module: Module, factory: ModuleFactory) -> list[SkillDescription]:
     """SkillDescriptions of every discovered skill that has a postcondition."""
     out = []
     for key, handle in sorted(module.skills.items()):
-        post = [p for _name, p in handle.post]
+        post = tuple(p for _name, p in handle.post)
         if not post:
             continue
         out.append(SkillDescription(
             device=handle.device, name=handle.name, key=key,
-            pre=[p for _n, p in handle.pre], inv=[p for _n, p in handle.inv], post=post,
+            pre=tuple(p for _n, p in handle.pre), inv=tuple(p for _n, p in handle.inv), post=post,
             priority=handle.priority, cost=handle.cost,
             provides=factory.provides(key), consumes=factory.consumes(key)))
     return out

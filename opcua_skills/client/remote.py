@@ -127,10 +127,7 @@ class RemoteSkill(Action):
             self.stamps["running_seen"] = time.perf_counter()
         if state is State.COMPLETED:
             self.stamps.setdefault("final_seen", h.final_seen_at or time.perf_counter())
-            for rname in h.results:
-                value = h.cached(h.results[rname].nodeid)
-                if value is not None and self._bind is not None and rname in self._bind:
-                    self.set_output(rname, value)
+            self._publish_results()
             self.stamps["done"] = time.perf_counter()
             return SUCCESS
         if state in (State.STOPPED, State.ABORTED):
@@ -141,6 +138,14 @@ class RemoteSkill(Action):
             self.stamps["done"] = time.perf_counter()
             return FAILURE
         return RUNNING
+
+    def _publish_results(self) -> None:
+        """Write the skill's results (FinalResultData) to the connected output ports."""
+        h = self.handle
+        for rname in h.results:
+            value = h.cached(h.results[rname].nodeid)
+            if value is not None and self._bind is not None and rname in self._bind:
+                self.set_output(rname, value)
 
     def on_halted(self) -> bool | None:
         conn = self.handle.connection
@@ -205,6 +210,10 @@ class RemoteSkill(Action):
                         await conn.call(h.root, h.methods["Halt"])
                 while conn.connected and conn.generation == self._gen and h.state not in FINAL:
                     await h.changed()
+                if h.state is State.COMPLETED and h.start_epoch != self._epoch0:
+                    # halted because the postcondition came true as the skill completed (the
+                    # Fallback in Skill_BT): its results still belong to the tree
+                    self._publish_results()
                 if conn.connected and h.state in FINAL:
                     with contextlib.suppress(ua.UaStatusCodeError):
                         await conn.call(h.root, h.methods["Reset"])

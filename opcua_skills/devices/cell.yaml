@@ -13,3 +13,5 @@ task:
   goals: [safety.ok, axis.at_target, robot.at_target]
   parameters:
     Robot.MoveTo: {X: 0.45, Y: 0.1, Z: 0.55}
+  dataflow:
+    HMI.GetAxisPosition.Position: Axis.MoveAbsolute.Target

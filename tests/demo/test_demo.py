@@ -15,10 +15,11 @@ pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(120)
 DEVICES = Path(__file__).resolve().parents[2] / "opcua_skills" / "devices"
 
 
-async def test_demo_runs_the_task_and_recovers_from_the_fault(tmp_path: Path) -> None:
+@pytest.mark.parametrize("planner", [True, False], ids=["backchained", "hand-written"])
+async def test_demo_runs_the_task_and_recovers_from_the_fault(tmp_path: Path, planner: bool) -> None:
     lines: list[str] = []
     summary = await run_demo(DemoOptions(output=tmp_path, live=False, print=lines.append,
-                                         trace=tmp_path / "trace.jsonl"))
+                                         trace=tmp_path / "trace.jsonl", planner=planner))
     assert summary.ok, summary.text()
     assert summary.wall_s < 60
     assert abs(float(summary.final["axis position"].split()[0]) - 0.6) <= 0.001
@@ -41,7 +42,7 @@ async def test_emergency_stop_fails_safe(tmp_path: Path) -> None:
     summary = await run_demo(DemoOptions(output=tmp_path, live=False, print=lines.append, fault=False,
                                          emergency_stop_at=0.2))
     assert summary.outcome == "FAILURE"
-    assert "SafetyOk" in summary.failure_reason
+    assert "safety" in summary.failure_reason.lower()  # the safety goal failed, nothing else
     stopped_at = float(summary.final["axis position"].split()[0])
     assert 0.2 <= stopped_at < 0.6  # stopped on the way, not at the target
     assert "Axis.MoveAbsolute" not in summary.skills_run
