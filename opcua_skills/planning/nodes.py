@@ -54,10 +54,10 @@ _TYPES: dict[tuple[Any, ...], type[PlannedSkill]] = {}
 
 def skill_node_type(desc: SkillDescription) -> type[PlannedSkill]:
     """The PlannedSkill subclass for ``desc`` (ports: consumed inputs, provided outputs); cached."""
-    ports = tuple(InputPort(p) for p in desc.consumes) + tuple(OutputPort(r) for r in desc.provides)
-    sig = (desc.key, tuple(p.name for p in ports), tuple(p.direction for p in ports))
+    sig = (desc.key, tuple(desc.consumes), tuple(desc.provides))
     cls = _TYPES.get(sig)
     if cls is None:
+        ports = tuple(InputPort(p) for p in desc.consumes) + tuple(OutputPort(r) for r in desc.provides)
         cls = type(desc.key, (PlannedSkill,), {"ports": ports, "description": desc, "__slots__": ()})
         _TYPES[sig] = cls
     return cls
