@@ -8,28 +8,40 @@ condition that FAILS is expanded, in the tick in which it fails, into
 over the skills whose postcondition contains C's predicate (larger priority first, then lower
 cost, then key), each ``Skill_BT = skill_bt(pre, inv, post, factory.skill_leaf(s))``. The
 skills' pre- and invariant conditions are expandable in the same way, so expansion continues
-into whatever fails later, down to ``depth_cap``. With goals ``[safety.ok, axis.at_target]``,
-the axis target not set and the axis unpowered, the tree grows to::
+into whatever fails later, down to ``depth_cap``. Goals ``[safety.ok, axis.at_target]`` over
+the paper's skills, with the axis target not set and the axis unpowered, after the first tick
+(``render_text``; the HMI skill ran instantly, PowerOn is running)::
 
     [~] Plan (PlanRoot)
         [~] Goals (GoalSequence)
             [✓] safety.ok (Refinement)
                 [✓] safety.ok
             [~] axis.at_target (Refinement)
-                [✗] axis.at_target -- axis.at_target is false
+                [✗] axis.at_target
                 [~] Axis.MoveAbsolute (ReactiveFallback)
-                    [✗] axis.at_target -- axis.at_target is false
+                    [✗] axis.at_target
                     [~] Axis.MoveAbsolute.Run (SequenceWithMemory)
-                        [✓] axis.target_set (Refinement)                  # HMI skill ran
-                            [✗] axis.target_set -- ...                    # (statuses of
-                            [✓] HMI.GetAxisPosition (ReactiveFallback)    #  its last tick)
+                        [✓] axis.target_set (Refinement)
+                            [✗] axis.target_set
+                            [✓] HMI.GetAxisPosition (ReactiveFallback)
+                                [✗] axis.target_set
+                                [✓] HMI.GetAxisPosition.Run (SequenceWithMemory)
+                                    [✓] HMI.GetAxisPosition
                         [~] Axis.MoveAbsolute.Guarded (ReactiveSequence)
                             [~] Axis.MoveAbsolute.Inv (GoalSequence)
                                 [✓] axis.no_error (Refinement)
+                                    [✓] axis.no_error
                                 [~] axis.powered (Refinement)
                                     [✗] axis.powered
                                     [~] Axis.PowerOn (ReactiveFallback)
+                                        [✗] axis.powered
+                                        [~] Axis.PowerOn.Run (SequenceWithMemory)
+                                            [✓] axis.no_error (Refinement)
+                                                [✓] axis.no_error
+                                            [~] Axis.PowerOn
                             [ ] Axis.MoveAbsolute
+
+A Refinement that never failed keeps its single condition child (``safety.ok`` above).
 
 Rules beyond the expansion:
 
