@@ -8,7 +8,8 @@ import xmlschema
 
 from opcua_skills.server.typemodel import NODESET_PATH, generated_text
 
-XSD = Path(__file__).resolve().parents[3] / "shared" / "opcua-reference" / "UANodeSet.xsd"
+# The OPC Foundation's schema (MIT licensed, header intact), copied from shared/opcua-reference/.
+XSD = Path(__file__).resolve().parents[1] / "fixtures" / "UANodeSet.xsd"
 
 
 def test_committed_nodeset_is_current() -> None:
