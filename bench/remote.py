@@ -98,11 +98,18 @@ async def reaction_and_overhead(trials: int) -> dict[str, Any]:
             for i in range(trials):
                 a.state.set("Error", False)
                 await to_idle(b, "Move")
-                await asyncio.sleep(0.005)
+                async with asyncio.timeout(10):
+                    while module.conditions["Station.NoError"].value is not True or \
+                            module.skills["Other.Move"].state is not State.IDLE:
+                        await asyncio.sleep(0.001)
                 tree = ReactiveSequence("React", [module.condition("Station.NoError"),
                                                   module.skill("Other.Move", Target=float(10 + i % 50), Duration=60.0)])
                 run = asyncio.create_task(module.run(tree, timeout=30, trace=False))
-                await wait_state(b, "Move", State.EXECUTE)
+                async with asyncio.timeout(10):
+                    while b.skills["Move"].state is not State.EXECUTE and not run.done():
+                        await asyncio.sleep(0.001)
+                if run.done():
+                    continue  # did not start (a stale value); not a trial
                 await asyncio.sleep(0.002)
                 stopping.clear()
                 t0 = time.perf_counter()
@@ -131,6 +138,9 @@ async def reaction_and_overhead(trials: int) -> dict[str, Any]:
                 start = raw_client.get_node(rt.nodes.methods["Start"])
                 for _ in range(trials):
                     await to_idle(b, "Count")
+                    async with asyncio.timeout(10):
+                        while module.skills["Other.Count"].state is not State.IDLE:
+                            await asyncio.sleep(0.001)
                     t = time.perf_counter()
                     await root.call_method(start, ua.Variant(0.02, ua.VariantType.Double))
                     raw.append((time.perf_counter() - t) * 1000)
