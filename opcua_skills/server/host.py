@@ -39,6 +39,7 @@ class ServerHost:
         self.name = name
         self.host = host
         self.port = port or free_port(host)
+        self._auto_port = not port
         self.server = Server()
         self.types_idx = 0
         self.guards: dict[ua.NodeId, WriteGuard] = {}
@@ -87,7 +88,16 @@ class ServerHost:
     async def start(self) -> None:
         await self.init()
         if not self._started:
-            await self.server.start()
+            for attempt in range(5):
+                try:
+                    await self.server.start()
+                    break
+                except OSError:
+                    # a port chosen for us was taken before we bound it: choose again
+                    if not self._auto_port or attempt == 4:
+                        raise
+                    self.port = free_port(self.host)
+                    self.server.set_endpoint(self.endpoint)
             self._started = True
             if self.host not in ("127.0.0.1", "localhost", "::1"):
                 log.warning("serving %s without security on %s: use --secure on a plant network",
