@@ -39,7 +39,6 @@ class ServerHost:
         self.name = name
         self.host = host
         self.port = port or free_port(host)
-        self._auto_port = not port
         self.server = Server()
         self.types_idx = 0
         self.guards: dict[ua.NodeId, WriteGuard] = {}
@@ -88,16 +87,7 @@ class ServerHost:
     async def start(self) -> None:
         await self.init()
         if not self._started:
-            for attempt in range(5):
-                try:
-                    await self.server.start()
-                    break
-                except OSError:
-                    # a port chosen for us was taken before we bound it: choose again
-                    if not self._auto_port or attempt == 4:
-                        raise
-                    self.port = free_port(self.host)
-                    self.server.set_endpoint(self.endpoint)
+            await self.server.start()
             self._started = True
             if self.host not in ("127.0.0.1", "localhost", "::1"):
                 log.warning("serving %s without security on %s: use --secure on a plant network",
