@@ -267,6 +267,7 @@ class SimClock:
                 n += 1
             for _ in range(_WAKE_YIELDS if woken else 1):
                 await asyncio.sleep(0)
+            await _breathe()
 
     async def _run_paced(self) -> None:
         clock = time.perf_counter
@@ -289,6 +290,25 @@ class SimClock:
                 continue
             next_time = base_time + (self._steps + 1 - base_step) * period
             await asyncio.sleep(max(0.0, next_time - clock()))
+
+
+#: Accelerated clocks never leave the loop idle, and a loop that never waits keeps the GIL from
+#: other threads: asyncua builds a server's standard address space in a worker thread, which
+#: took 45 s instead of 1 s beside a running accelerated axis. Every ``_BREATH_EVERY`` seconds
+#: all accelerated clocks of the process sleep together for ``_BREATH`` seconds, so the loop waits
+#: in epoll and threads get the GIL (a worker keeps it for up to the 5 ms switch interval).
+_BREATH_EVERY = 0.01
+_BREATH = 0.0005
+_breath_window = [0.0, 0.0]  # start of the next window, end of the current one
+
+
+async def _breathe() -> None:
+    now = time.perf_counter()
+    if now >= _breath_window[0]:
+        _breath_window[0] = now + _BREATH_EVERY
+        _breath_window[1] = now + _BREATH
+    if now < _breath_window[1]:
+        await asyncio.sleep(_breath_window[1] - now)
 
 
 def parse_speed(value: Any) -> float:
