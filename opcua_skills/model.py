@@ -328,9 +328,7 @@ def load_yaml(text: str, file: str = "<string>") -> tuple[Any, dict[Path_, int]]
     try:
         root = yaml.compose(text, Loader=_LineLoader)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise SpecError(f"invalid YAML: {problem}", file, mark.line + 1 if mark else 0) from None
+        raise _yaml_error(exc, file) from None
     lines: dict[Path_, int] = {}
 
     def build(node: yaml.Node | None, path: Path_) -> Any:
@@ -354,7 +352,16 @@ def load_yaml(text: str, file: str = "<string>") -> tuple[Any, dict[Path_, int]]
             return [build(item, (*path, i)) for i, item in enumerate(node.value)]
         return _scalar(node)
 
-    return build(root, ()), lines
+    try:
+        return build(root, ()), lines
+    except yaml.YAMLError as exc:  # while constructing values: a bad tag, a malformed timestamp
+        raise _yaml_error(exc, file) from None
+
+
+def _yaml_error(exc: yaml.YAMLError, file: str) -> SpecError:
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    return SpecError(f"invalid YAML: {problem}", file, mark.line + 1 if mark else 0)
 
 
 def _scalar(node: yaml.Node) -> Any:

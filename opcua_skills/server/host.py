@@ -38,7 +38,7 @@ class ServerHost:
     def __init__(self, name: str, host: str = "127.0.0.1", port: int = 0) -> None:
         self.name = name
         self.host = host
-        self.port = port or free_port(host)
+        self.port = port  # 0: chosen in init(), just before binding (not when many hosts are built)
         self.server = Server()
         self.types_idx = 0
         self.guards: dict[ua.NodeId, WriteGuard] = {}
@@ -48,6 +48,7 @@ class ServerHost:
 
     @property
     def endpoint(self) -> str:
+        """The server's URL; an OS-chosen port is known once ``init()`` (or ``start()``) has run."""
         return f"opc.tcp://{self.host}:{self.port}/"
 
     async def init(self) -> None:
@@ -55,6 +56,8 @@ class ServerHost:
         if self._initialized:
             return
         self._initialized = True
+        if not self.port:
+            self.port = free_port(self.host)
         await self.server.init()
         self.server.set_endpoint(self.endpoint)
         self.server.set_server_name(f"opcua-skills {self.name}")

@@ -77,6 +77,9 @@ def test_broken_yaml_and_missing_file() -> None:
     with pytest.raises(SpecError) as info:
         load_device("x.yaml", text=GOOD + "  bad: [\n")
     assert info.value.line > 20 and "invalid YAML" in info.value.reason
+    for text in ("=", "device: !!python/object/apply:os.system [echo]"):
+        with pytest.raises(SpecError, match="invalid YAML"):  # a bad tag or value: no ConstructorError escapes
+            load_device("x.yaml", text=text)
     with pytest.raises(SpecError, match="cannot read"):
         load_device(Path("/nonexistent/device.yaml"))
 
