@@ -77,7 +77,7 @@ def test_broken_yaml_and_missing_file() -> None:
     with pytest.raises(SpecError) as info:
         load_device("x.yaml", text=GOOD + "  bad: [\n")
     assert info.value.line > 20 and "invalid YAML" in info.value.reason
-    for text in ("=", "device: !!python/object/apply:os.system [echo]"):
+    for text in ("=", "device: !!python/name:os.system"):
         with pytest.raises(SpecError, match="invalid YAML"):  # a bad tag or value: no ConstructorError escapes
             load_device("x.yaml", text=text)
     with pytest.raises(SpecError, match="cannot read"):
