@@ -225,7 +225,11 @@ async def test_close_leaves_no_tasks(station: DeviceServer) -> None:
     before = {t for t in asyncio.all_tasks()}
     async with Module.connect([station.endpoint]) as m:
         assert (await m.run(m.skill("Station.Count"), timeout=5)).ok
-    for _ in range(50):  # cancelled tasks may take a few loop iterations to end
+    # cancelled tasks may take a few loop iterations to end, and asyncua's health watchdog
+    # (a wait_for on its state queue; Python 3.11's wait_for can leave the inner task to its
+    # timeout) ends within its interval: nothing may be left after that
+    left: list[asyncio.Task[object]] = []
+    for _ in range(100):
         left = [t for t in asyncio.all_tasks() - before if not t.done() and not _server_side(t)]
         if not left:
             break
