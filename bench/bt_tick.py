@@ -13,7 +13,6 @@ Prints a table, then as its LAST line one JSON object (DESIGN section 11).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
@@ -23,6 +22,8 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from report import emit, figure  # noqa: E402  (bench/report.py)
 
 from opcua_skills.bt import (  # noqa: E402
     Action,
@@ -162,16 +163,7 @@ def main(argv: list[str] | None = None) -> int:
                 p = time_per_tick(pt_tree.tick_once, ticks, 1)
                 pt_us = p if pt_us is None else min(pt_us, p)
         assert ours_us is not None
-        figures.append(
-            {
-                "name": name,
-                "ours": round(ours_us, 3),
-                "baseline": None if pt_us is None else round(pt_us, 3),
-                "baseline_name": "py_trees",
-                "unit": "us",
-                "better": "lower",
-            }
-        )
+        figures.append(figure(name, ours_us, "us", baseline=pt_us, baseline_name="py_trees", digits=3))
         rows.append((name, nodes, ours_us, pt_us))
 
     print(
@@ -183,16 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, nodes, o, p in rows:
         ps = f"{p:18.2f}{p / nodes:9.3f}{p / o:8.1f}x" if p is not None else f"{'n/a':>18}{'':9}{'':9}"
         print(f"{name:<16}{nodes:>6}{o:14.2f}{o / nodes:9.3f}{ps}")
-    print(
-        json.dumps(
-            {
-                "bench": "bt_tick",
-                "python": platform.python_version(),
-                "cpus": os.cpu_count(),
-                "figures": figures,
-            }
-        )
-    )
+    emit("bt_tick", figures)
     return 0
 
 

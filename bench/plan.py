@@ -24,15 +24,14 @@ from __future__ import annotations
 
 import argparse
 import gc
-import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from report import emit, figure  # bench/report.py
 
 from opcua_skills.planning import Planner, SkillDescription, SkillLibrary, plan  # noqa: E402
 from opcua_skills.planning.testing import SimWorld  # noqa: E402
@@ -123,16 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         one_ms, _ = time_plan(descs, goals[:1], reps)
         rt_ms, ticks = time_runtime(descs, goals, reps)
         rows.append((n, len(goals), nodes, ms, ms * 1000.0 / n, one_ms, rt_ms, ticks))
-        figures.append(
-            {
-                "name": f"plan_ms_{n}",
-                "ours": round(ms, 3),
-                "baseline": None,
-                "baseline_name": None,
-                "unit": "ms",
-                "better": "lower",
-            }
-        )
+        figures.append(figure(f"plan_ms_{n}", ms, "ms", digits=3))
 
     print(f"plan(): all chain heads as goals, chains {DEPTH} deep, nothing known true; best of {reps}")
     print(f"{'skills':>7} {'goals':>6} {'nodes':>7} {'plan ms':>9} {'us/skill':>9} {'1 goal ms':>10} {'runtime ms':>11} {'ticks':>6}")
@@ -142,16 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     print("runtime ms: Planner.build() and ticks until done, instant simulated skills")
     ok = rows[-1][3] < 100.0
     print(f"target: 1000 skills planned in under 100 ms: {'met' if ok else 'NOT met'}")
-    print(
-        json.dumps(
-            {
-                "bench": "plan",
-                "python": platform.python_version(),
-                "cpus": os.cpu_count(),
-                "figures": figures,
-            }
-        )
-    )
+    emit("plan", figures)
     return 0
 
 

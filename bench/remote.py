@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import json
 import logging
 import os
 import platform
@@ -35,6 +34,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
+from report import emit, figure  # bench/report.py
 
 from opcua_skills.bt import Parallel, ReactiveSequence  # noqa: E402
 from opcua_skills.client import Module  # noqa: E402
@@ -244,20 +244,15 @@ async def main(quick: bool) -> None:
     ro = await reaction_and_overhead(trials)
     scaled = {n: await scale(n, 1 if quick else 3, 0.3 if quick else 1.0) for n in ns}
     raw_p50 = statistics.median(ro["raw"])
+    raw = "raw asyncua call_method round trip"
     figures = [
-        {"name": "reaction_p50_ms", "ours": round(pct(ro["reaction"], 50), 3), "baseline": None, "baseline_name": None,
-         "unit": "ms", "better": "lower"},
-        {"name": "reaction_p99_ms", "ours": round(pct(ro["reaction"], 99), 3), "baseline": None, "baseline_name": None,
-         "unit": "ms", "better": "lower"},
-        {"name": "remote_start_ms", "ours": round(statistics.median(ro["starts"]), 3), "baseline": round(raw_p50, 3),
-         "baseline_name": "raw asyncua call_method round trip", "unit": "ms", "better": "lower"},
-        {"name": "remote_complete_ms", "ours": round(statistics.median(ro["completes"]), 3),
-         "baseline": round(raw_p50, 3), "baseline_name": "raw asyncua call_method round trip", "unit": "ms",
-         "better": "lower"},
+        figure("reaction_p50_ms", pct(ro["reaction"], 50), "ms", digits=3),
+        figure("reaction_p99_ms", pct(ro["reaction"], 99), "ms", digits=3),
+        figure("remote_start_ms", statistics.median(ro["starts"]), "ms", baseline=raw_p50, baseline_name=raw, digits=3),
+        figure("remote_complete_ms", statistics.median(ro["completes"]), "ms", baseline=raw_p50, baseline_name=raw,
+               digits=3),
     ]
-    for n, s in scaled.items():
-        figures.append({"name": f"scale_tick_p99_ms_n{n}", "ours": round(s["tick_p99_ms"], 3), "baseline": None,
-                        "baseline_name": None, "unit": "ms", "better": "lower"})
+    figures += [figure(f"scale_tick_p99_ms_n{n}", s["tick_p99_ms"], "ms", digits=3) for n, s in scaled.items()]
     print(f"remote orchestration on loopback; python {platform.python_version()}, {os.cpu_count()} cpus"
           + (" (quick run: not a measurement)" if quick else ""))
     print(f"  (a) reaction A.NoError flips -> B.Move Stopping at B, {len(ro['reaction'])} trials: "
@@ -274,8 +269,7 @@ async def main(quick: bool) -> None:
     for f in figures:
         base = "-" if f["baseline"] is None else f"{f['baseline']:.3f}"
         print(f"{f['name']:<24} {f['ours']:>10.3f} {base:>10}  {f['unit']}")
-    print(json.dumps({"bench": "remote", "python": platform.python_version(), "cpus": os.cpu_count(),
-                      "figures": figures}))
+    emit("remote", figures)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
-import json
 import logging
 import math
 import os
@@ -34,6 +33,8 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from report import emit, figure  # bench/report.py
 
 from opcua_skills.drivers.base import DeviceState, SkillContext, SkillFailure  # noqa: E402
 from opcua_skills.drivers.linear_axis import LinearAxis  # noqa: E402
@@ -183,17 +184,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'realtime_factor (x)':<22}{r['ours']:12.1f}{r['baseline']:16.1f}{r['ours'] / r['baseline']:8.2f}")
     print(f"{'realtime_drift (%)':<22}{r['drift_pct']:12.3f}{'-':>16}")
     print(f"{'largest lag (ms)':<22}{r['lag_ms']:12.2f}{'-':>16}")
-    print(json.dumps({
-        "bench": "sim",
-        "python": platform.python_version(),
-        "cpus": os.cpu_count(),
-        "figures": [
-            {"name": "realtime_factor", "ours": round(r["ours"], 2), "baseline": round(r["baseline"], 2),
-             "baseline_name": "pybullet alone", "unit": "x", "better": "higher"},
-            {"name": "realtime_drift_pct", "ours": round(r["drift_pct"], 4), "baseline": None,
-             "baseline_name": None, "unit": "%", "better": "lower"},
-        ],
-    }))
+    emit("sim", [
+        figure("realtime_factor", r["ours"], "x", baseline=r["baseline"], baseline_name="pybullet alone",
+               better="higher", digits=2),
+        figure("realtime_drift_pct", r["drift_pct"], "%"),
+    ])
     return 0
 
 

@@ -33,8 +33,6 @@ import asyncio
 import gc
 import json
 import logging
-import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -43,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 from asyncua import Client, ua
+from report import emit, figure  # bench/report.py
 
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer
@@ -286,18 +285,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"server RSS: {rss['mb_per_device']:.2f} MB per device (VmRSS {rss['rss_before_kb']} -> "
           f"{rss['rss_after_kb']} kB for {rss['devices']} more Station DeviceServers in a fresh process, "
           f"after one warm-up device)")
-    out = {
-        "bench": "skill_cycle",
-        "python": platform.python_version(),
-        "cpus": os.cpu_count(),
-        "figures": [
-            {"name": "skill_cycle_ms", "ours": round(cyc["cycle_ms"], 4), "baseline": round(cyc["raw_ms"], 4),
-             "baseline_name": "raw asyncua call", "unit": "ms", "better": "lower"},
-            {"name": "rss_mb_per_device", "ours": round(rss["mb_per_device"], 2), "baseline": None,
-             "baseline_name": None, "unit": "MB", "better": "lower"},
-        ],
-    }
-    print(json.dumps(out))
+    emit("skill_cycle", [
+        figure("skill_cycle_ms", cyc["cycle_ms"], "ms", baseline=cyc["raw_ms"], baseline_name="raw asyncua call"),
+        figure("rss_mb_per_device", rss["mb_per_device"], "MB", digits=2),
+    ])
     return 0
 
 

@@ -1,0 +1,25 @@
+"""The benchmarks' common last line (DESIGN section 11): one JSON object of named figures.
+
+Scripts in bench/ are run as ``python bench/<name>.py``, so this module imports as ``report``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+from typing import Any
+
+
+def figure(name: str, ours: float, unit: str, *, baseline: float | None = None,
+           baseline_name: str | None = None, better: str = "lower", digits: int = 4) -> dict[str, Any]:
+    """One figure, measured side by side with its baseline (None where none applies)."""
+    return {"name": name, "ours": round(ours, digits),
+            "baseline": None if baseline is None else round(baseline, digits),
+            "baseline_name": baseline_name if baseline is not None else None, "unit": unit, "better": better}
+
+
+def emit(bench: str, figures: list[dict[str, Any]]) -> None:
+    """Print the JSON line; call it last."""
+    print(json.dumps({"bench": bench, "python": platform.python_version(), "cpus": os.cpu_count(),
+                      "figures": figures}))
