@@ -31,7 +31,6 @@ from .bt import (
     ReactiveSequence,
     Retry,
     Sequence,
-    Status,
     skill_bt,
 )
 from .bt.render import render_dot, render_text
@@ -190,8 +189,8 @@ def _prepare(specs: list[DeviceSpec], options: DemoOptions) -> list[DeviceSpec]:
         spec = spec.model_copy(deep=True)
         if "speed" in spec.sim or spec.driver in ("linear_axis", "robot_arm"):
             spec.sim["speed"] = 1.0 if options.realtime else "max"
-            if options.gui:
-                spec.sim["gui"] = True
+        if options.gui and spec.driver == "robot_arm":  # pybullet shows one window per process
+            spec.sim["gui"] = True
         out.append(spec)
     return out
 
@@ -394,5 +393,3 @@ def main(options: DemoOptions) -> int:
     options.print("\n" + summary.text())
     return 0 if summary.ok else 1
 
-
-_ = Status

@@ -29,7 +29,7 @@ from ..model import DeviceSpec, RangedSpec, ValueSpec
 from ..statemachine import METHOD_COMMANDS, Command, Transition
 from .host import ServerHost
 from .skill import SkillNodes, SkillRuntime
-from .typemodel import TYPES_URI
+from .typemodel import state_node_id
 from .values import VARIANT_TYPES, Refusal, check_variant, data_type_id, variant
 
 __all__ = ["DeviceServer"]
@@ -453,8 +453,6 @@ class DeviceServer:
     async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
         """Fire SkillTransitionEventType from the skill and the Server object."""
         types = self.types_idx
-        from .typemodel import state_node_id
-
         for emitter, gen in self._events:
             if emitter not in ("server", skill.name):
                 continue
@@ -502,5 +500,3 @@ def _version() -> str:
 
     return __version__
 
-
-_ = TYPES_URI

@@ -24,7 +24,7 @@ from ..bt.skill import skill_bt
 from ..conditions import CompiledExpression
 from ..drivers.base import SkillContext, SkillFailure
 from ..model import SkillSpec
-from ..statemachine import METHOD_COMMANDS, Command, IllegalTransition, SkillStateMachine, State, Transition
+from ..statemachine import METHOD_COMMANDS, Command, SkillStateMachine, State, Transition
 from .typemodel import state_node_id, transition_node_id
 from .values import BAD_CONDITION_NOT_SATISFIED, Refusal, check_variant, variant
 
@@ -116,7 +116,6 @@ class SkillRuntime:
         self._stop_cause: str | None = None
         self._conditions: dict[str, CompiledExpression] = device.conditions
         self._executable: dict[str, bool] = {}
-        self.transitions = 0
 
     # -- state -------------------------------------------------------------------------------
 
@@ -350,7 +349,6 @@ class SkillRuntime:
     # -- publishing --------------------------------------------------------------------------
 
     async def _move(self, transition: Transition) -> None:
-        self.transitions += 1
         await self._write_state(transition)
         await self.device.transition_happened(self, transition)
 
@@ -412,8 +410,6 @@ class SkillRuntime:
         spec = self.spec.results[name]
         return variant(spec, check_variant(spec, variant(spec, value), f"{self.name} result {name}"))
 
-    def illegal(self, exc: IllegalTransition) -> ua.StatusCode:
-        return self._refuse(ua.StatusCodes.BadInvalidState, str(exc))
 
 
 def install_wake(tree: Node, wake: Callable[[], None]) -> None:

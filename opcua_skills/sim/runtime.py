@@ -39,7 +39,7 @@ class SimRuntime:
         """Connect this device's pybullet client (gravity from ``sim.gravity``) and step it."""
         if self.world is None:
             gravity = self.options.get("gravity", (0.0, 0.0, -9.81))
-            self.world = SimWorld(self.clock.dt, gravity)
+            self.world = SimWorld(self.clock.dt, gravity, gui=bool(self.options.get("gui", False)))
             self._removers.append(self.world.attach(self.clock))
         return self.world
 

@@ -1,4 +1,5 @@
-"""SimWorld: one pybullet DIRECT client (one per device), never the global client.
+"""SimWorld: one pybullet DIRECT client (one per device), never the global client; ``gui=True``
+opens pybullet's window instead for the first world of a process that has a display.
 
 Every pybullet call made through a world passes ``physicsClientId``. ``pb`` is the pybullet
 module, imported with its banner suppressed (pybullet prints from C on connect and when loading
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import logging
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -16,6 +18,8 @@ from types import ModuleType
 from typing import Any
 
 from .clock import PHYSICS, SimClock
+
+log = logging.getLogger(__name__)
 
 __all__ = ["SimWorld", "pb", "pybullet_data_path", "quiet_stdout"]
 
@@ -76,9 +80,24 @@ class SimWorld:
     ``close()`` disconnects (idempotent); afterwards every call raises RuntimeError.
     """
 
-    def __init__(self, dt: float = 1.0 / 240.0, gravity: Sequence[float] = (0.0, 0.0, -9.81)) -> None:
-        with quiet_stdout():
-            self._client: int | None = pb.connect(pb.DIRECT)
+    def __init__(self, dt: float = 1.0 / 240.0, gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                 gui: bool = False) -> None:
+        self._client: int | None = None
+        self.gui = False
+        if gui:  # pybullet allows one GUI client per process and needs a display
+            if not os.environ.get("DISPLAY"):
+                log.warning("no display: the simulation runs without its window")
+            else:
+                try:
+                    self._client = pb.connect(pb.GUI)
+                    self.gui = self._client is not None and self._client >= 0
+                except pb.error:  # "Only one local in-process GUI connection allowed"
+                    self._client = None
+                if not self.gui:
+                    log.warning("pybullet's window is already open in this process: this world runs without one")
+        if not self.gui:
+            with quiet_stdout():
+                self._client = pb.connect(pb.DIRECT)
         if self._client is None or self._client < 0:
             raise RuntimeError("pybullet could not connect a DIRECT client")
         self.dt = float(dt)

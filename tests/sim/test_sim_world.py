@@ -108,3 +108,14 @@ def test_arm_model_holds_its_pose_under_gravity() -> None:
             world.step()
         q, _ = arm.joint_positions()
         assert max(abs(a - b) for a, b in zip(q, pose, strict=True)) < 1e-3
+
+
+def test_gui_without_a_display_falls_back_to_direct(monkeypatch: pytest.MonkeyPatch,
+                                                    caplog: pytest.LogCaptureFixture) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    world = SimWorld(gui=True)
+    try:
+        assert world.gui is False and world.client >= 0
+        assert "no display" in caplog.text
+    finally:
+        world.close()
