@@ -102,8 +102,6 @@ def paper_tree(module: Module, cell: CellSpec) -> Node:
     PowerOn)`` around Axis.MoveAbsolute; the operator's answer reaches the axis through the
     blackboard key ``axis_target``.
     """
-    robot = cell.task.parameters.get("Robot.MoveTo", {})
-    x, y, z = (float(robot.get(k, d)) for k, d in (("X", 0.45), ("Y", 0.1), ("Z", 0.55)))
     ensure_target = Fallback("EnsureAxisTarget", [
         ExpressionCondition("axis_target >= 0", name="AxisTargetKnown"),
         module.skill("HMI.GetAxisPosition", Position="{axis_target}"),
@@ -114,34 +112,35 @@ def paper_tree(module: Module, cell: CellSpec) -> Node:
     ])
     axis = skill_bt([ensure_target], [ensure_inv], [module.condition("Axis.AtTarget")],
                     module.skill("Axis.MoveAbsolute", Target="{axis_target}"), name="MoveAxisToPos")
-    at_pose = module.condition(
-        f"abs(Robot.TcpX - {x}) <= 0.001 and abs(Robot.TcpY - {y}) <= 0.001 and abs(Robot.TcpZ - {z}) <= 0.001",
-        name="RobotAtPose")
-    robot_bt = skill_bt([], [], [at_pose], module.skill("Robot.MoveTo", X=x, Y=y, Z=z), name="MoveRobotToPose")
+    robot_bt = skill_bt([], [], [module.condition("Robot.AtTarget")],
+                        module.skill("Robot.MoveTo", **cell.task.parameters.get("Robot.MoveTo", {})),
+                        name="MoveRobotToPose")
     return ReactiveSequence(cell.cell, [
         module.condition("Safety.SafetyOk"),
         Sequence("Task", [Retry(axis, 3, name="RetryAxis"), robot_bt]),
     ])
 
 
-async def planned_tree(module: Module, cell: CellSpec) -> tuple[Node, dict[str, Any]]:
-    """The cell's task composed by backchaining from its goals (DESIGN section 8).
-
-    The fixed parameters of the cell file are written to the skills' ParameterSets first, so
-    that the devices' conditions (e.g. the robot's AtTarget) judge the task's real targets.
-    """
+async def write_task_parameters(module: Module, cell: CellSpec) -> None:
+    """Write the cell file's fixed parameters to the skills' ParameterSets before the task runs,
+    so that the devices' conditions (e.g. the robot's AtTarget) judge the task's real targets."""
     from asyncua import ua
 
+    for key, params in cell.task.parameters.items():
+        for pname, value in params.items():
+            conn, nid = module.resolve(f"{key}.{pname}")
+            number = isinstance(value, float | int) and not isinstance(value, bool)
+            await conn.write(nid, ua.Variant(float(value), ua.VariantType.Double) if number else ua.Variant(value))
+    if cell.task.parameters:
+        await asyncio.sleep(0.05)  # the conditions that read them are re-published by subscription
+
+
+async def planned_tree(module: Module, cell: CellSpec) -> tuple[Node, dict[str, Any]]:
+    """The cell's task composed by backchaining from its goals (DESIGN section 8)."""
     from .client.planning import ModuleFactory, module_library
     from .planning import Planner
 
     factory = ModuleFactory(module, dataflow=cell.task.dataflow, parameters=cell.task.parameters)
-    for key, params in cell.task.parameters.items():
-        for pname, value in params.items():
-            conn, nid = module.resolve(f"{key}.{pname}")
-            await conn.write(nid, ua.Variant(float(value), ua.VariantType.Double)
-                             if isinstance(value, float | int) and not isinstance(value, bool) else ua.Variant(value))
-    await asyncio.sleep(0.05)
     planner = Planner(module_library(module, factory), factory, cell.task.goals, name=cell.cell)
     return planner.build(), factory.blackboard()
 
@@ -291,6 +290,7 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
     say = options.print
     stats = stats if stats is not None else {"injected": 0}
     async with Module.connect(endpoints, name=cell.cell) as module:
+        await write_task_parameters(module, cell)
         await _initial_values(module)
         if options.planner and cell.task.goals:
             tree, blackboard = await planned_tree(module, cell)
