@@ -74,6 +74,8 @@ class DemoSummary:
     faults_recovered: int = 0
     final: dict[str, Any] = field(default_factory=dict)
     max_axis_velocity: float = 0.0
+    estop_reaction_ms: float | None = None
+    """Emergency stop pressed -> the first running skill in Stopping at its server."""
     files: list[str] = field(default_factory=list)
 
     @property
@@ -88,6 +90,8 @@ class DemoSummary:
             "skills run        " + ", ".join(f"{k} x{v}" for k, v in sorted(self.skills_run.items())),
             f"faults recovered  {self.faults_recovered} of {self.faults_injected} injected",
         ]
+        if self.estop_reaction_ms is not None:
+            lines.append(f"emergency stop    running skill stopping after {self.estop_reaction_ms:.1f} ms")
         lines += [f"{k:<17} {v}" for k, v in self.final.items()]
         lines += [f"wrote             {f}" for f in self.files]
         return "\n".join(lines)
@@ -169,15 +173,21 @@ async def _initial_values(module: Module, timeout: float = 5.0) -> None:
 
 
 class _Recorder:
-    """Counts completed skills and recovered faults from the device servers' transitions."""
+    """Counts completed skills, and times the first stop after an emergency stop, from the
+    device servers' transitions (the server side, where the halt really lands)."""
 
-    def __init__(self) -> None:
+    def __init__(self, stats: dict[str, float]) -> None:
         self.completed: Counter[str] = Counter()
+        self.stats = stats  # the fault injector writes "tripped_at" (perf_counter) into it
+        self.stopped_after_trip: float | None = None
 
     def listen(self, device: DeviceServer) -> None:
         def heard(skill: Any, transition: Transition) -> None:
             if transition.target is State.COMPLETED:
                 self.completed[f"{device.name}.{skill.name}"] += 1
+            if (transition.target is State.STOPPING and "tripped_at" in self.stats
+                    and self.stopped_after_trip is None):
+                self.stopped_after_trip = time.perf_counter()
 
         device.transition_listeners.append(heard)
 
@@ -220,7 +230,7 @@ async def _operator(module: Module, changes: _Changes, options: DemoOptions, say
 
 
 async def _fault_injector(module: Module, changes: _Changes, options: DemoOptions, say: Callable[[str], None],
-                          stats: dict[str, int]) -> None:
+                          stats: dict[str, float]) -> None:
     """Inject one drive fault halfway through the first axis move; trip the e-stop if asked."""
     axis = module.devices["Axis"]
     position, moving = axis.state["Position"], axis.state["Moving"]
@@ -239,6 +249,7 @@ async def _fault_injector(module: Module, changes: _Changes, options: DemoOption
         if options.emergency_stop_at is not None and pos >= options.emergency_stop_at:
             options.emergency_stop_at = None
             say(f"EMERGENCY STOP at {pos:.3f} m")
+            stats["tripped_at"] = time.perf_counter()
             await module.devices["Safety"].call("TriggerEmergencyStop")
 
 
@@ -284,11 +295,11 @@ class TaskOutcome:
 
 
 async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptions,
-                        stats: dict[str, int] | None = None, *, simulate_operator: bool = True,
+                        stats: dict[str, float] | None = None, *, simulate_operator: bool = True,
                         inject_faults: bool = True) -> TaskOutcome:
     """Connect to the cell's running devices and run its task (the orchestrator's side)."""
     say = options.print
-    stats = stats if stats is not None else {"injected": 0}
+    stats = stats if stats is not None else {"injected": 0.0}
     async with Module.connect(endpoints, name=cell.cell) as module:
         await write_task_parameters(module, cell)
         await _initial_values(module)
@@ -331,8 +342,8 @@ async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
     cell, specs = load_cell(options.cell)
     specs = _prepare(specs, options)
     servers = [DeviceServer(spec) for spec in specs]
-    recorder = _Recorder()
-    stats = {"injected": 0}
+    stats: dict[str, float] = {"injected": 0.0}
+    recorder = _Recorder(stats)
     wall0 = time.perf_counter()
     started: list[DeviceServer] = []
     try:
@@ -351,11 +362,14 @@ async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
         outcome = await run_cell_task([s.endpoint for s in servers], cell, options, stats)
         simulated = max(c.now() - sim0[n] for n, c in clocks.items())
         result, final, files = outcome.result, outcome.final, outcome.files
-        recovered = recorder.completed.get("Axis.Reset", 0) if stats["injected"] else 0
+        injected = int(stats["injected"])
+        recovered = recorder.completed.get("Axis.Reset", 0) if injected else 0
+        reaction = (None if recorder.stopped_after_trip is None
+                    else (recorder.stopped_after_trip - stats["tripped_at"]) * 1000.0)
         return DemoSummary(
             outcome=result.status.name, failure_reason=result.failure_reason, simulated_s=simulated,
             wall_s=time.perf_counter() - wall0, skills_run=dict(recorder.completed),
-            faults_injected=stats["injected"], faults_recovered=min(recovered, stats["injected"]),
+            faults_injected=injected, faults_recovered=min(recovered, injected), estop_reaction_ms=reaction,
             final=final, max_axis_velocity=max_velocity[0], files=files)
     finally:
         for server in reversed(started):

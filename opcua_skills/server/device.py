@@ -50,6 +50,17 @@ def eu_information(unit: str) -> ua.EUInformation:
                             Description=ua.LocalizedText(description))
 
 
+class _QuietInstantiation(logging.Filter):
+    """Instantiating a variable of our ConditionVariableType makes asyncua warn that the type has
+    no AccessLevel (VariableTypes have none); the instance gets its defaults, so drop the noise."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith("Instantiate: while copying attributes")
+
+
+logging.getLogger("asyncua.common.copy_node_util").addFilter(_QuietInstantiation())
+
+
 class DeviceServer:
     """Publishes one device. Use as an async context manager, or ``start()``/``stop()``."""
 

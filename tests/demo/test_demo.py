@@ -46,4 +46,5 @@ async def test_emergency_stop_fails_safe(tmp_path: Path) -> None:
     stopped_at = float(summary.final["axis position"].split()[0])
     assert 0.2 <= stopped_at < 0.6  # stopped on the way, not at the target
     assert "Axis.MoveAbsolute" not in summary.skills_run
+    assert summary.estop_reaction_ms is not None  # measured, not judged: see the summary and bench/remote.py
     await asyncio.sleep(0)
