@@ -7,6 +7,7 @@ that timeouts measure simulated time.
 
 from __future__ import annotations
 
+import asyncio
 import time
 from typing import Protocol, runtime_checkable
 
@@ -21,12 +22,15 @@ class Clock(Protocol):
 
 
 class WallClock:
-    """The monotonic wall clock (``time.monotonic``)."""
+    """The monotonic wall clock (``time.monotonic``); ``sleep`` waits in it (asyncio)."""
 
     __slots__ = ()
 
     def now(self) -> float:
         return time.monotonic()
+
+    async def sleep(self, seconds: float) -> None:
+        await asyncio.sleep(seconds)
 
     def __repr__(self) -> str:
         return "WallClock()"

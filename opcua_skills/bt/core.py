@@ -342,7 +342,7 @@ class Node:
         """Build the tree for ticking: give every node the blackboard (scoped below SubTrees)
         and the clock, bind ports and check their types (BlackboardError on a mismatch), and
         check structural rules (BTError). Returns self."""
-        bb = blackboard if blackboard is not None else (self.blackboard or Blackboard())
+        bb = blackboard if blackboard is not None else (self.blackboard if self.blackboard is not None else Blackboard())
         self._setup(bb, clock)
         return self
 

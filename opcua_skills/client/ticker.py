@@ -1,6 +1,6 @@
 """TickLoop: ticks a tree when something changes, and at least every ``period``.
 
-Wake-ups come from ``request_tick()`` (leaves whose calls finished, halts confirmed) and from
+The loop is the bt :class:`~opcua_skills.bt.runner.Runner`; wake-ups come from ``request_tick()`` (leaves whose calls finished, halts confirmed) and from
 whoever calls :meth:`TickLoop.wake` (the module, on every subscribed data change and every
 connection change), so a condition flip is acted upon within one notification plus one tick.
 Several wake-ups before the loop runs give one tick. Cancelling ``run()`` halts the tree and
@@ -10,14 +10,14 @@ waits for the halt to complete (bounded by the nodes' halt timeouts) before re-r
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..bt.blackboard import Blackboard
-from ..bt.core import FAILURE, RUNNING, Node, Status
+from ..bt.core import FAILURE, Node, Status
+from ..bt.runner import Runner
 
 __all__ = ["RunResult", "TickLoop", "TraceEntry"]
 
@@ -64,8 +64,22 @@ class RunResult:
         return f"{self.status}{why} after {self.duration:.3f} s, {self.ticks} ticks"
 
 
+class _TimedRunner(Runner):
+    """The bt Runner, timing every tick."""
+
+    def __init__(self, *args: Any, **kw: Any) -> None:
+        super().__init__(*args, **kw)
+        self.durations: list[float] = []
+
+    def tick_once(self) -> Status:
+        ts = time.perf_counter()
+        status = super().tick_once()
+        self.durations.append(time.perf_counter() - ts)
+        return status
+
+
 class TickLoop:
-    """Event-driven tick loop for one tree (see module docstring)."""
+    """One run of a tree on the bt :class:`Runner`, with a trace and timing (see module doc)."""
 
     def __init__(self, tree: Node, *, blackboard: Blackboard | None = None, period: float = 0.1,
                  timeout: float | None = None, trace: bool = True,
@@ -76,16 +90,24 @@ class TickLoop:
         self.timeout = timeout
         self.trace_enabled = trace
         self.on_tick = on_tick
-        self._event = asyncio.Event()
+        self.runner: _TimedRunner | None = None
         self._previous: dict[int, tuple[Status, str]] = {}
+        self._t0 = 0.0
         self.result = RunResult(Status.IDLE)
 
     def wake(self) -> None:
         """Ask for a tick soon (safe to call from any callback on the loop)."""
-        self._event.set()
+        if self.runner is not None:
+            self.runner.wake()
 
-    def _trace(self, t0: float) -> None:
-        now = time.perf_counter() - t0
+    def _visit(self, tree: Node) -> None:
+        if self.trace_enabled:
+            self._trace()
+        if self.on_tick is not None:
+            self.on_tick(tree, tree.status)
+
+    def _trace(self) -> None:
+        now = time.perf_counter() - self._t0
         prev = self._previous
         for n in self.tree.iterate():
             key = id(n)
@@ -103,52 +125,32 @@ class TickLoop:
     async def run(self) -> RunResult:
         """Tick until the root returns SUCCESS or FAILURE (or the timeout); returns the result."""
         tree = self.tree
-        if tree.blackboard is None or self.blackboard is not None:
-            tree.setup(self.blackboard)
-        tree._wake = self.wake
+        blackboard = self.blackboard if self.blackboard is not None else tree.blackboard
+        runner = self.runner = _TimedRunner(tree, self.period, blackboard=blackboard)
+        runner.add_visitor(self._visit)
         res = self.result = RunResult(Status.IDLE)
-        t0 = time.perf_counter()
-        deadline = None if self.timeout is None else t0 + self.timeout
+        self._t0 = time.perf_counter()
         try:
-            while True:
-                self._event.clear()
-                ts = time.perf_counter()
-                status = tree.tick()
-                res.tick_durations.append(time.perf_counter() - ts)
-                res.ticks += 1
-                if self.trace_enabled:
-                    self._trace(t0)
-                if self.on_tick is not None:
-                    self.on_tick(tree, status)
-                if status is not RUNNING and not tree.is_halting:
-                    res.status = status
-                    res.failure_reason = tree.failure_reason if status is FAILURE else ""
-                    break
-                if deadline is not None and time.perf_counter() >= deadline:
-                    await self.halt()
-                    res.status = FAILURE
-                    res.failure_reason = f"{tree.name}: timed out after {self.timeout:g} s"
-                    break
-                wait = self.period if deadline is None else max(0.0, min(self.period, deadline - time.perf_counter()))
-                with contextlib.suppress(TimeoutError):
-                    await asyncio.wait_for(self._event.wait(), wait)
+            res.status = await runner.run_until_done(self.timeout)
+            res.failure_reason = tree.failure_reason if res.status is FAILURE else ""
+        except TimeoutError:
+            res.status = FAILURE
+            res.failure_reason = f"{tree.name}: timed out after {self.timeout:g} s"
         except asyncio.CancelledError:
-            await asyncio.shield(self.halt())
+            await asyncio.shield(runner.halt())
             raise
         finally:
-            res.duration = time.perf_counter() - t0
+            res.duration = time.perf_counter() - self._t0
+            res.ticks = runner.ticks
+            res.tick_durations = runner.durations
             res.halt_timeouts = [f"{n.path}: {n.last_halt_reason}" for n in tree.iterate() if n.last_halt_timed_out]
             if self.trace_enabled:
-                self._trace(t0)
-            tree._wake = None
+                self._trace()
+            runner.close()
+            self.runner = None
         return res
 
     async def halt(self) -> None:
         """Halt the tree and wait until every pending halt is confirmed or timed out."""
-        tree = self.tree
-        tree._wake = self.wake
-        tree.halt()
-        while tree.is_halting and not tree.poll_halt():
-            self._event.clear()
-            with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._event.wait(), 0.02)
+        if self.runner is not None:
+            await self.runner.halt()

@@ -158,3 +158,15 @@ def test_expression_condition_rejects_syntax_at_construction() -> None:
 
     with pytest.raises(ConditionError):
         ExpressionCondition("__import__('os')")
+
+
+def test_setup_keeps_an_empty_blackboard_it_already_has() -> None:
+    """Regression: an empty Blackboard is falsy (it has __len__), and setup() replaced it."""
+    from opcua_skills.bt import Blackboard, Sequence
+    from opcua_skills.bt.testing import ScriptedLeaf
+
+    bb = Blackboard()
+    tree = Sequence("T", [ScriptedLeaf("S")])
+    tree.setup(bb)
+    tree.setup()
+    assert tree.blackboard is bb
