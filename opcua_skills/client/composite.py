@@ -80,19 +80,29 @@ class ModuleDriver(Driver):
         super().__init__(spec, state)
         self.module = module
         self.composites = dict(skills)
+        self._blackboards: dict[str, Blackboard] = {}
+
+    def _results(self, skill: str) -> dict[str, Any]:
+        bb = self._blackboards.get(skill)
+        results = self.composites[skill].results
+        return {} if bb is None else {r: bb[r] for r in results if r in bb}
 
     def skill_function(self, skill: str) -> SkillFunction:
         comp = self.composites[skill]
 
         async def run(ctx: SkillContext) -> Mapping[str, Any] | None:
-            bb = Blackboard(dict(ctx.params))
+            bb = self._blackboards[skill] = Blackboard(dict(ctx.params))
             tree = comp.build(self.module, dict(ctx.params))
             result = await self.module.run(tree, blackboard=bb)  # cancelled: halts the tree first
             if not result.ok:
                 raise SkillFailure(result.failure_reason or f"{comp.name} failed")
-            return {r: bb[r] for r in comp.results if r in bb}
+            return self._results(skill)
 
         return run
+
+    def final_results(self, skill: str, ctx: SkillContext) -> Mapping[str, Any] | None:
+        """The postcondition came true and halted the tree: what it wrote to the blackboard so far."""
+        return self._results(skill)
 
     def method_function(self, method: str) -> Any:
         raise AttributeError(method)

@@ -1,16 +1,24 @@
 """The skill contract of DESIGN section 4 from a real asyncua client, by browse names only.
 
-Every rejection is checked with its status code and the state read back unchanged.
+Every rejection is checked with its status code and the state read back unchanged. The suite
+runs twice: against the Station's device skills, and against composite skills that a module
+orchestrator publishes over them (DESIGN section 7: the same contract at every level).
 """
 
 from __future__ import annotations
 
 import asyncio
+from collections.abc import AsyncIterator, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import pytest
+import pytest_asyncio
 from asyncua import Client, Node, ua
 
+from opcua_skills.bt import Node as TreeNode
+from opcua_skills.client import Module
+from opcua_skills.client.composite import CompositeSkill
 from opcua_skills.server import DeviceServer
 from opcua_skills.server.values import BAD_CONDITION_NOT_SATISFIED
 
@@ -67,16 +75,54 @@ class Skill:
         await self.wait_state(IDLE)
 
 
-async def find_skill(client: Client, name: str) -> Skill:
+@dataclass
+class Target:
+    """Where the skills under test live, and the Station behind them."""
+
+    server: DeviceServer  # the server that runs the skills (its state holds their parameters)
+    client: Client  # connected to ``server``
+    device: str  # the object under Objects that carries the skills
+    station_client: Client  # connected to the Station (for its SetError method)
+
+
+def move_tree(module: Module, params: Mapping[str, Any]) -> TreeNode:
+    return module.skill("Station.Move", Target="{Target}", Duration="{Duration}", Reached="{Reached}")
+
+
+COMPOSITES = [
+    CompositeSkill(
+        "Move", move_tree,
+        parameters={"Target": {"type": "Double", "unit": "mm", "min": 0.0, "max": 100.0, "default": -1.0,
+                               "unset": -1.0},
+                    "Duration": {"type": "Double", "unit": "s", "min": 0.0, "max": 60.0, "default": 0.0}},
+        results={"Reached": {"type": "Double", "unit": "mm"}},
+        pre={"TargetSet": "Target >= 0"}, inv=["Station.NoError"],
+        post={"AtTarget": "abs(Station.Position - Target) <= 0.001"}),
+    CompositeSkill("Fail", lambda module, params: module.skill("Station.Fail"), inv=["Station.NoError"]),
+]
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module", params=["device", "composite"])
+async def target(request: pytest.FixtureRequest, station: DeviceServer, client: Client) -> AsyncIterator[Target]:
+    if request.param == "device":
+        yield Target(station, client, "Station", client)
+        return
+    async with Module.connect([station.endpoint], name="Module1") as module:
+        published = await module.publish(COMPOSITES)
+        async with Client(published.endpoint) as module_client:
+            yield Target(published, module_client, "Module1", client)
+
+
+async def find_skill(client: Client, name: str, device: str = "Station") -> Skill:
     tidx = await client.get_namespace_index("urn:opcua-skills:types")
-    didx = await client.get_namespace_index("urn:opcua-skills:Station")
-    node = await client.nodes.objects.get_child([f"{didx}:Station", f"{tidx}:Skills", f"{didx}:{name}"])
+    didx = await client.get_namespace_index(f"urn:opcua-skills:{device}")
+    node = await client.nodes.objects.get_child([f"{didx}:{device}", f"{tidx}:Skills", f"{didx}:{name}"])
     return Skill(client, node, tidx, didx)
 
 
 @pytest.fixture
-async def move(client: Client) -> Skill:
-    skill = await find_skill(client, "Move")
+async def move(target: Target) -> Skill:
+    skill = await find_skill(target.client, "Move", target.device)
     await skill.to_idle()
     return skill
 
@@ -187,10 +233,10 @@ async def test_start_rejections_change_nothing(move: Skill, args: tuple[Any, ...
     await expect_refusal(move, code, "Start", *args)
 
 
-async def test_precondition_refusal_names_the_condition(client: Client, station: DeviceServer) -> None:
-    fresh = await find_skill(client, "Move")
+async def test_precondition_refusal_names_the_condition(target: Target) -> None:
+    fresh = await find_skill(target.client, "Move", target.device)
     await fresh.to_idle()
-    station.state.set("Move.Target", -1.0)
+    target.server.state.set("Move.Target", -1.0)
     await asyncio.sleep(0.05)
     await expect_refusal(fresh, BAD_CONDITION_NOT_SATISFIED, "Start")
     assert "TargetSet" in await fresh.value(f"{fresh.t}:LastRefusal")
@@ -248,20 +294,24 @@ async def test_suspend_resume_and_abort(move: Skill) -> None:
     await move.wait_state(IDLE)
 
 
-async def test_skill_failure_goes_to_stopped_with_reason(client: Client) -> None:
-    fail = await find_skill(client, "Fail")
+async def test_skill_failure_goes_to_stopped_with_reason(target: Target) -> None:
+    fail = await find_skill(target.client, "Fail", target.device)
     await fail.to_idle()
     await fail.call("Start")
     await fail.wait_state(STOPPED)
     assert await fail.value(f"{fail.t}:Result") == "Failure"
-    assert await fail.value(f"{fail.t}:FailureReason") == "Fail always fails"
+    assert await fail.value(f"{fail.t}:FailureReason") in (
+        "Fail always fails",  # the device's own reason
+        "Station.Fail stopped: Fail always fails")  # the composite names the failing leaf
     await fail.call("Reset")
 
 
-async def test_invariant_violation_halts_the_skill(client: Client, move: Skill, station: DeviceServer) -> None:
+async def test_invariant_violation_halts_the_skill(target: Target, move: Skill) -> None:
     await move.call("Start", 70.0, 30.0)
     await move.wait_state(EXECUTE)
-    set_error = await client.nodes.objects.get_child([f"{move.d}:Station", f"{move.t}:Methods", f"{move.d}:SetError"])
+    station = await find_skill(target.station_client, "Move")  # for the Station's namespace indexes
+    set_error = await target.station_client.nodes.objects.get_child(
+        [f"{station.d}:Station", f"{station.t}:Methods", f"{station.d}:SetError"])
     await (await set_error.get_parent()).call_method(set_error, True)
     await move.wait_state(STOPPED)
     assert await move.value(f"{move.t}:Result") == "Failure"
@@ -272,7 +322,8 @@ async def test_invariant_violation_halts_the_skill(client: Client, move: Skill, 
     assert await move.value(f"{move.t}:FailureReason") == ""
 
 
-async def test_transition_events_arrive_with_from_and_to_state(client: Client, move: Skill) -> None:
+async def test_transition_events_arrive_with_from_and_to_state(target: Target, move: Skill) -> None:
+    client = target.client
     received: list[Any] = []
 
     class Handler:
