@@ -195,7 +195,25 @@ def cmd_discovery(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .client.commands import run_main
 
-    return run_main(args.tree, args.endpoint, args.discovery, live=not args.quiet, timeout=args.timeout)
+    if bool(args.tree) == bool(args.goal):
+        print("error: give a tree file or --goal (not both)", file=sys.stderr)
+        return 2
+    try:
+        return run_main(args.tree, args.endpoint, args.discovery, live=not args.quiet, timeout=args.timeout,
+                        goals=args.goal, dataflow=args.dataflow)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from .client.commands import plan_main
+
+    try:
+        return plan_main(args.goal, args.endpoint, args.discovery, args.output, args.dataflow)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -261,8 +279,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=4840)
     p.set_defaults(fn=cmd_discovery)
 
-    p = sub.add_parser("run", help="run a BehaviorTree.CPP XML tree of remote skills")
-    p.add_argument("tree", help="tree file (XML)")
+    p = sub.add_parser("plan", help="compose a tree by backchaining from goal predicates")
+    p.add_argument("--goal", action="append", required=True, help="goal predicate, highest priority first "
+                   "(repeat), e.g. axis.at_target")
+    p.add_argument("--endpoint", action="append", default=[], help="device server (repeatable)")
+    p.add_argument("--discovery", metavar="URL", help="find the device servers here")
+    p.add_argument("--dataflow", action="append", default=[], metavar="DEV.SKILL.RESULT=DEV.SKILL.PARAM",
+                   help="a result that feeds a parameter through the blackboard (repeatable)")
+    p.add_argument("--output", default="plan-output", help="folder for plan.dot and plan.xml")
+    p.set_defaults(fn=cmd_plan)
+
+    p = sub.add_parser("run", help="run a BehaviorTree.CPP XML tree of remote skills, or plan one with --goal")
+    p.add_argument("tree", nargs="?", help="tree file (XML)")
+    p.add_argument("--goal", action="append", default=[], help="plan from these goal predicates instead (repeat)")
+    p.add_argument("--dataflow", action="append", default=[], metavar="DEV.SKILL.RESULT=DEV.SKILL.PARAM",
+                   help="with --goal: a result that feeds a parameter (repeatable)")
     p.add_argument("--endpoint", action="append", default=[], help="device server (repeatable)")
     p.add_argument("--discovery", metavar="URL", help="find the device servers here")
     p.add_argument("--timeout", type=float, help="halt and fail after this many seconds")

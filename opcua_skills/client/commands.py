@@ -1,4 +1,4 @@
-"""The orchestrator's command-line verbs: ``browse``, ``discovery`` and ``run`` (see cli.py)."""
+"""The orchestrator's command-line verbs: ``browse``, ``discovery``, ``plan`` and ``run`` (see cli.py)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,11 @@ import sys
 from collections.abc import Sequence
 from typing import Any, TextIO
 
+from ..bt.core import Node
 from .browse import DeviceHandle, ValueInfo
 from .module import Module
 
-__all__ = ["browse_main", "describe", "discovery_main", "run_main"]
+__all__ = ["browse_main", "describe", "discovery_main", "plan_main", "run_main"]
 
 
 def _value(info: ValueInfo) -> str:
@@ -85,21 +86,95 @@ def discovery_main(host: str, port: int) -> int:
     return asyncio.run(run_until_signalled(main))
 
 
-def run_main(tree_file: str, endpoints: Sequence[str], discovery: str | None = None, live: bool = True,
-             timeout: float | None = None, blackboard: dict[str, Any] | None = None) -> int:
-    """Load a BT.CPP XML tree naming remote skills and run it; prints the live tree and the outcome."""
+def parse_dataflow(items: Sequence[str]) -> dict[str, str]:
+    """``HMI.GetAxisPosition.Position=Axis.MoveAbsolute.Target`` items as a mapping."""
+    flow = {}
+    for item in items:
+        source, sep, target = item.partition("=")
+        if not sep or source.count(".") != 2 or target.count(".") != 2:
+            raise ValueError(f"--dataflow {item!r}: expected Device.Skill.Result=Device.Skill.Parameter")
+        flow[source.strip()] = target.strip()
+    return flow
+
+
+def world_state(module: Module) -> dict[str, bool]:
+    """Each predicate's current truth: true when any condition carrying it is true."""
+    state: dict[str, bool] = {}
+    for cond in module.conditions.values():
+        if cond.predicate:
+            state[cond.predicate] = state.get(cond.predicate, False) or bool(cond.value)
+    return state
+
+
+async def _settle(module: Module, timeout: float = 5.0) -> None:
+    """Wait until every condition's first notification has arrived."""
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + timeout
+    while any(c.value is None for c in module.conditions.values()) and loop.time() < deadline:
+        await asyncio.sleep(0.01)
+
+
+def plan_main(goals: Sequence[str], endpoints: Sequence[str], discovery: str | None = None,
+              output: str = "plan-output", dataflow: Sequence[str] = ()) -> int:
+    """Backchain ``goals`` over the discovered skills from the current state; print the tree and
+    write it as DOT and BehaviorTree.CPP XML."""
+    from pathlib import Path
+
+    from ..bt.render import render_dot, render_text
+    from ..bt.xml import dump_xml
+    from ..planning import plan
+    from .planning import ModuleFactory, module_library
+
+    flow = parse_dataflow(dataflow)
+
+    async def main() -> int:
+        async with Module.connect(endpoints, discovery=discovery) as module:
+            await _settle(module)
+            library = module_library(module, ModuleFactory(module, flow))
+            tree = plan(goals, library, world_state(module))
+        out = Path(output)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "plan.dot").write_text(render_dot(tree), encoding="utf-8")
+        (out / "plan.xml").write_text(dump_xml(tree), encoding="utf-8")
+        print(render_text(tree, ascii=not sys.stdout.isatty()))
+        print(f"wrote {out / 'plan.dot'} and {out / 'plan.xml'}")
+        return 0
+
+    try:
+        return asyncio.run(main())
+    except ConnectionError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+
+
+def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | None = None, live: bool = True,
+             timeout: float | None = None, blackboard: dict[str, Any] | None = None,
+             goals: Sequence[str] = (), dataflow: Sequence[str] = ()) -> int:
+    """Run a BT.CPP XML tree naming remote skills, or plan one from ``goals`` (backchaining at
+    run time); prints the live tree and the outcome."""
     from ..bt.blackboard import Blackboard
     from ..bt.render import render_text
     from ..bt.xml import XMLTreeError, load_xml
+    from ..planning import Planner
+    from .planning import ModuleFactory, module_library
+
+    flow = parse_dataflow(dataflow)
 
     async def main() -> int:
         async with Module.connect(endpoints, discovery=discovery) as module:
             bb = Blackboard(blackboard or {})
-            try:
-                tree = load_xml(tree_file, module.registry(), bb)
-            except XMLTreeError as exc:
-                print(f"error: {exc}", file=sys.stderr)
-                return 2
+            if goals:
+                await _settle(module)
+                factory = ModuleFactory(module, flow)
+                for key, value in factory.blackboard().items():
+                    bb.set(key, value)
+                tree: Node = Planner(module_library(module, factory), factory, goals, name="Plan").build()
+            else:
+                try:
+                    tree = load_xml(str(tree_file), module.registry(), bb)
+                except XMLTreeError as exc:
+                    print(f"error: {exc}", file=sys.stderr)
+                    return 2
             painter: asyncio.Task[None] | None = None
             if live:
                 tty = sys.stdout.isatty()
