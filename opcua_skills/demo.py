@@ -165,13 +165,6 @@ class _Changes:
             off()
 
 
-async def _initial_values(module: Module, timeout: float = 5.0) -> None:
-    """Wait until every condition's first notification has arrived."""
-    deadline = time.monotonic() + timeout
-    while any(c.value is None for c in module.conditions.values()) and time.monotonic() < deadline:
-        await asyncio.sleep(0.01)
-
-
 class _Recorder:
     """Counts completed skills, and times the first stop after an emergency stop, from the
     device servers' transitions (the server side, where the halt really lands)."""
@@ -302,7 +295,6 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
     stats = stats if stats is not None else {"injected": 0.0}
     async with Module.connect(endpoints, name=cell.cell) as module:
         await write_task_parameters(module, cell)
-        await _initial_values(module)
         if options.planner and cell.task.goals:
             tree, blackboard = await planned_tree(module, cell)
         else:

@@ -56,7 +56,6 @@ def describe(devices: Sequence[DeviceHandle]) -> str:
 
 async def browse(endpoints: Sequence[str], discovery: str | None, as_json: bool, out: TextIO) -> int:
     async with Module.connect(endpoints, discovery=discovery) as module:
-        await asyncio.sleep(0.05)  # initial values of the subscription
         devices = list(module.devices.values())
         if as_json:
             out.write(json.dumps([d.to_json() for d in devices], indent=2) + "\n")
@@ -106,14 +105,6 @@ def world_state(module: Module) -> dict[str, bool]:
     return state
 
 
-async def _settle(module: Module, timeout: float = 5.0) -> None:
-    """Wait until every condition's first notification has arrived."""
-    loop = asyncio.get_running_loop()
-    deadline = loop.time() + timeout
-    while any(c.value is None for c in module.conditions.values()) and loop.time() < deadline:
-        await asyncio.sleep(0.01)
-
-
 def plan_main(goals: Sequence[str], endpoints: Sequence[str], discovery: str | None = None,
               output: str = "plan-output", dataflow: Sequence[str] = ()) -> int:
     """Backchain ``goals`` over the discovered skills from the current state; print the tree and
@@ -129,7 +120,6 @@ def plan_main(goals: Sequence[str], endpoints: Sequence[str], discovery: str | N
 
     async def main() -> int:
         async with Module.connect(endpoints, discovery=discovery) as module:
-            await _settle(module)
             library = module_library(module, ModuleFactory(module, flow))
             tree = plan(goals, library, world_state(module))
         out = Path(output)
@@ -164,7 +154,6 @@ def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | N
         async with Module.connect(endpoints, discovery=discovery) as module:
             bb = Blackboard(blackboard or {})
             if goals:
-                await _settle(module)
                 factory = ModuleFactory(module, flow)
                 for key, value in factory.blackboard().items():
                     bb.set(key, value)

@@ -202,10 +202,19 @@ class Connection:
             self._pending_watch = asyncio.create_task(add())
 
     async def watch_now(self, nodeids: Iterable[ua.NodeId]) -> None:
-        """Like ``watch`` but waits until the items are subscribed (and initial values cached)."""
+        """Like ``watch`` but waits until the items are subscribed and their values are cached.
+
+        The subscription's first notifications arrive on their own schedule, so the values still
+        missing are read once (a notification that came meanwhile wins)."""
+        nodeids = list(nodeids)
         self.watch(nodeids)
         if self._pending_watch is not None:
             await asyncio.gather(self._pending_watch, return_exceptions=True)
+        missing = [n for n in dict.fromkeys(nodeids) if n not in self.values]
+        if missing and self.connected:
+            for nid, value in zip(missing, await self.read_many(missing), strict=True):
+                if nid not in self.values and value is not None:
+                    self._changed(self.to_server(nid), value)
 
     def value(self, nodeid: ua.NodeId, default: Any = None) -> Any:
         return self.values.get(nodeid, default)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from asyncua import ua
@@ -41,7 +41,8 @@ class Module:
     """Connections, device handles and tree runs of one module orchestrator."""
 
     def __init__(self, endpoints: Iterable[str] = (), *, discovery: str | None = None, name: str = "Module",
-                 connect_timeout: float = 5.0, **connection_options: Any) -> None:
+                 connect_timeout: float = 5.0, follow_discovery: float | None = None,
+                 **connection_options: Any) -> None:
         self.name = name
         self.endpoints = list(endpoints)
         self.discovery = discovery
@@ -55,6 +56,9 @@ class Module:
         self._loops: set[TickLoop] = set()
         self._unsubscribe: list[Any] = []
         self._published: list[Any] = []
+        self._topology: list[Callable[[], None]] = []
+        self.follow_discovery = follow_discovery
+        self._follower: asyncio.Task[None] | None = None
 
     @classmethod
     def connect(cls, endpoints: Iterable[str] | str = (), **kw: Any) -> Module:
@@ -86,6 +90,38 @@ class Module:
         except BaseException:
             await self.close()
             raise
+        if self.discovery and self.follow_discovery:
+            self._follower = asyncio.create_task(self._follow(self.discovery, self.follow_discovery),
+                                                 name=f"{self.name}: follow discovery")
+
+    async def _follow(self, url: str, period: float) -> None:
+        """Ask the discovery server every ``period`` seconds and add the servers that appeared."""
+        from .discovery import find_endpoints
+
+        while True:
+            await asyncio.sleep(period)
+            try:
+                found = await find_endpoints(url, timeout=self.connect_timeout)
+            except (OSError, TimeoutError, ConnectionError, ua.UaError) as exc:
+                log.info("%s: discovery at %s did not answer: %s", self.name, url, exc)
+                continue
+            for ep in found:
+                if ep not in self.connections:
+                    try:
+                        await self.add_endpoint(ep)
+                    except (OSError, TimeoutError, ConnectionError, ua.UaError, ValueError) as exc:
+                        log.warning("%s: could not add %s: %s", self.name, ep, exc)
+                        self.connections.pop(ep, None)
+
+    def on_topology(self, fn: Callable[[], None]) -> Callable[[], None]:
+        """Call ``fn()`` when devices appear (a new endpoint) or a connection is lost or back;
+        returns a function that removes it."""
+        self._topology.append(fn)
+        return lambda: self._topology.remove(fn) if fn in self._topology else None
+
+    def _topology_changed(self) -> None:
+        for fn in list(self._topology):
+            fn()
 
     async def add_endpoint(self, endpoint: str) -> list[DeviceHandle]:
         """Connect one more server (idempotent) and add its devices; returns them."""
@@ -116,10 +152,15 @@ class Module:
         self._unsubscribe.append(conn.on_change(changed))
         self._unsubscribe.append(conn.on_state(self._link_changed))
         await conn.watch_now(nodes)
+        self._topology_changed()
         return devices
 
     async def close(self) -> None:
         """Halt running trees, withdraw published skills, close every connection."""
+        if self._follower is not None:
+            self._follower.cancel()
+            await asyncio.gather(self._follower, return_exceptions=True)
+            self._follower = None
         for loop in list(self._loops):
             await loop.halt()
         for pub in reversed(self._published):
@@ -142,6 +183,8 @@ class Module:
     def _link_changed(self, conn: Connection, state: LinkState) -> None:
         for h in self._state_nodes.get(conn, {}).values():
             h.state_changed(None)
+        if state in (LinkState.LOST, LinkState.CONNECTED):
+            self._topology_changed()
         for loop in self._loops:
             loop.wake()
 

@@ -22,7 +22,7 @@ from ..bt.core import Node
 from ..planning import SkillDescription, SkillLibrary
 from .module import Module
 
-__all__ = ["ModuleFactory", "module_library", "refresh_library"]
+__all__ = ["ModuleFactory", "describe", "module_library", "refresh_library"]
 
 
 def _key(target: str) -> str:
@@ -68,7 +68,8 @@ class ModuleFactory:
         return self.module.skill(desc.key, **params)
 
     def condition(self, predicate: str) -> Node:
-        names = sorted(c.qualified_name for c in self.module.conditions.values() if c.predicate == predicate)
+        names = sorted(c.qualified_name for c in self.module.conditions.values()
+                       if c.predicate == predicate and c.connection is not None and c.connection.connected)
         if not names:
             return _unknown(predicate)
         if len(names) == 1:
@@ -86,11 +87,11 @@ def _unknown(predicate: str) -> Node:
 
 
 def describe(module: Module, factory: ModuleFactory) -> list[SkillDescription]:
-    """SkillDescriptions of every discovered skill that has a postcondition."""
+    """SkillDescriptions of the skills with a postcondition on the devices connected now."""
     out = []
     for key, handle in sorted(module.skills.items()):
         post = tuple(p for _name, p in handle.post)
-        if not post:
+        if not post or not handle.connection.connected:
             continue
         out.append(SkillDescription(
             device=handle.device, name=handle.name, key=key,
@@ -100,9 +101,14 @@ def describe(module: Module, factory: ModuleFactory) -> list[SkillDescription]:
     return out
 
 
-def module_library(module: Module, factory: ModuleFactory) -> SkillLibrary:
-    """A library of the module's skills (call ``refresh_library`` after devices come or go)."""
-    return SkillLibrary(describe(module, factory))
+def module_library(module: Module, factory: ModuleFactory, *, live: bool = True) -> SkillLibrary:
+    """A library of the module's skills. ``live``: kept in line with the module as devices
+    appear (new endpoints, discovery) or disappear (lost connections), so that a running
+    Planner re-plans and SkillLookup finds the newcomers; ``module.close()`` ends that."""
+    library = SkillLibrary(describe(module, factory))
+    if live:
+        module.on_topology(lambda: refresh_library(library, module, factory))
+    return library
 
 
 def refresh_library(library: SkillLibrary, module: Module, factory: ModuleFactory) -> None:

@@ -180,7 +180,12 @@ class RemoteSkill(Action):
         what = f"{h.qualified_name}.Start"
         try:
             if h.state in FINAL:
-                await conn.call(h.root, h.methods["Reset"])
+                try:
+                    await conn.call(h.root, h.methods["Reset"])
+                except ua.UaStatusCodeError as exc:
+                    # the cache lags: someone (e.g. the halt of a replaced subtree) reset it already
+                    if exc.code != ua.StatusCodes.BadInvalidState:
+                        raise
             await conn.call(h.root, h.methods["Start"], *args)
         except ua.UaStatusCodeError as exc:
             code = ua.StatusCode(exc.code)
