@@ -744,15 +744,21 @@ class ExpressionCondition(Condition):
         if bb is None:
             self.root.setup()
             bb = self.blackboard
-        try:
-            if self.compiled(bb):  # type: ignore[arg-type]
-                self.failure_reason = ""
-                return SUCCESS
-        except KeyError as exc:
-            self.failure_reason = f"{self.name}: {exc.args[0] if exc.args else exc} is not set"
-            return FAILURE
-        except (TypeError, ValueError, ArithmeticError) as exc:
-            self.failure_reason = f"{self.name}: {exc}"
-            return FAILURE
-        self.failure_reason = f"{self.name} is false"
+        return judge(self, self.compiled, bb, lambda key: f"{self.name}: {key} is not set")
+
+
+def judge(node: Node, expression: Callable[[Any], Any], env: Any, missing: Callable[[str], str]) -> Status:
+    """Evaluate a condition expression for ``node``: SUCCESS when true; FAILURE otherwise, with
+    ``node.failure_reason`` saying why (false, a value missing from ``env``, or a type error)."""
+    try:
+        if expression(env):
+            node.failure_reason = ""
+            return SUCCESS
+    except KeyError as exc:
+        node.failure_reason = missing(str(exc.args[0]) if exc.args else "")
         return FAILURE
+    except (TypeError, ValueError, ArithmeticError) as exc:
+        node.failure_reason = f"{node.name}: {exc}"
+        return FAILURE
+    node.failure_reason = f"{node.name} is false"
+    return FAILURE

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 from asyncua import ua
 
 from ..bt.blackboard import InputPort, OutputPort, Port
-from ..bt.core import FAILURE, RUNNING, SUCCESS, Action, Condition, Status
+from ..bt.core import FAILURE, RUNNING, SUCCESS, Action, Condition, Status, judge
 from ..conditions import compile_expression
 from ..statemachine import State
 from .browse import ConditionHandle, SkillHandle, python_type
@@ -300,20 +300,10 @@ class RemoteCondition(Condition):
             conn.watch([nid])
 
     def _tick(self) -> Status:
-        try:
-            if self._eval(self._env):
-                self.failure_reason = ""
-                return SUCCESS
-        except KeyError as exc:
-            key = exc.args[0] if exc.args else ""
-            src = self.sources.get(key)
-            if src is not None and not src[0].connected:
-                self.failure_reason = _lost_reason(src[0], self.name)
-            else:
-                self.failure_reason = f"{self.name}: {key} is unknown"
-            return FAILURE
-        except (TypeError, ValueError, ArithmeticError) as exc:
-            self.failure_reason = f"{self.name}: {exc}"
-            return FAILURE
-        self.failure_reason = f"{self.name} is false"
-        return FAILURE
+        return judge(self, self._eval, self._env, self._missing)
+
+    def _missing(self, key: str) -> str:
+        src = self.sources.get(key)
+        if src is not None and not src[0].connected:
+            return _lost_reason(src[0], self.name)
+        return f"{self.name}: {key} is unknown"
