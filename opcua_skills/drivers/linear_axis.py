@@ -31,8 +31,8 @@ from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
 from ..sim.models import AxisModel, build_linear_axis
 from ..sim.profile import Ramp
-from ..sim.runtime import SimRuntime
-from .base import DeviceState, Driver, MethodRefused, SkillContext, SkillFailure
+from .base import DeviceState, MethodRefused, SkillContext, SkillFailure
+from .simulated import SimulatedDriver
 
 __all__ = ["DRIVER", "DRIVE_FAULT", "FOLLOWING_ERROR", "LinearAxis"]
 
@@ -40,16 +40,13 @@ FOLLOWING_ERROR = 1
 DRIVE_FAULT = 2
 
 
-class LinearAxis(Driver):
+class LinearAxis(SimulatedDriver):
     """The driver behind ``devices/axis.yaml`` (see the module docstring)."""
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:
-        super().__init__(spec, state, None)
-        opts: dict[str, Any] = {**spec.sim, **(sim or {})}
-        self.runtime = SimRuntime(opts, clock)
-        self.sim_clock = self.runtime.clock
-        self.clock = self.sim_clock
+        super().__init__(spec, state, clock, sim=sim)
+        opts = self.sim_options
         self.stroke = float(opts.get("stroke_m", 1.0))
         self.max_velocity = float(opts.get("max_velocity_m_s", 0.5))
         self.max_acceleration = float(opts.get("max_acceleration_m_s2", 2.0))

@@ -31,8 +31,8 @@ from ..sim.clock import CONTROL, SAMPLE
 from ..sim.kinematics import IkSolver
 from ..sim.models import ArmModel, load_arm
 from ..sim.profile import Ramp
-from ..sim.runtime import SimRuntime
-from .base import DeviceState, Driver, SkillContext, SkillFailure
+from .base import DeviceState, SkillContext, SkillFailure
+from .simulated import SimulatedDriver
 
 __all__ = ["DRIVER", "RobotArm"]
 
@@ -40,16 +40,13 @@ DEFAULT_HOME = [0.0, 0.5, 0.0, -1.2, 0.0, 1.0, 0.0]
 IK_ACCEPT_M = 0.0005
 
 
-class RobotArm(Driver):
+class RobotArm(SimulatedDriver):
     """The driver behind ``devices/robot.yaml`` (see the module docstring)."""
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:
-        super().__init__(spec, state, None)
-        opts: dict[str, Any] = {**spec.sim, **(sim or {})}
-        self.runtime = SimRuntime(opts, clock)
-        self.sim_clock = self.runtime.clock
-        self.clock = self.sim_clock
+        super().__init__(spec, state, clock, sim=sim)
+        opts = self.sim_options
         self.home_pose = [float(v) for v in opts.get("home_pose_rad", DEFAULT_HOME)]
         self.max_velocity = float(opts.get("max_joint_velocity_rad_s", 1.5))
         self.max_acceleration = float(opts.get("max_joint_acceleration_rad_s2", 3.0))
