@@ -184,11 +184,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'realtime_factor (x)':<22}{r['ours']:12.1f}{r['baseline']:16.1f}{r['ours'] / r['baseline']:8.2f}")
     print(f"{'realtime_drift (%)':<22}{r['drift_pct']:12.3f}{'-':>16}")
     print(f"{'largest lag (ms)':<22}{r['lag_ms']:12.2f}{'-':>16}")
-    emit("sim", [
+    figures = [
         figure("realtime_factor", r["ours"], "x", baseline=r["baseline"], baseline_name="pybullet alone",
                better="higher", digits=2),
         figure("realtime_drift_pct", r["drift_pct"], "%"),
-    ])
+    ]
+    emit("sim", figures)  # the figures JSON (DESIGN section 11), last line
     return 0
 
 
