@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import logging
+import os
+import tempfile
 from collections.abc import AsyncIterator
 from pathlib import Path
 
@@ -12,6 +14,9 @@ from asyncua import Client
 
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer
+
+# Journals, certificates and users of the suite go to one temporary folder (subprocesses inherit it).
+os.environ.setdefault("OPCUA_SKILLS_STATE_DIR", tempfile.mkdtemp(prefix="opcua-skills-state-"))
 
 DEVICES = Path(__file__).resolve().parent.parent / "opcua_skills" / "devices"
 
