@@ -130,12 +130,28 @@ def cmd_demo(args: argparse.Namespace) -> int:
     options = DemoOptions(cell=Path(args.cell) if args.cell else CELL_FILE, realtime=args.realtime,
                           interactive=args.interactive, fault=not args.no_fault, gui=args.gui,
                           trace=Path(args.trace) if args.trace else None, output=Path(args.output),
-                          live=not args.no_live)
+                          live=not args.no_live and not args.web)
+    if args.web:
+        import math
+
+        from .web.command import check_host
+        from .web.serve import WebOptions
+
+        options.web = WebOptions(host=args.host, port=args.port, allow_remote=check_host(args.host), linger_s=math.inf)
     try:
         return main(options)
     except SpecError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+
+
+def cmd_dashboard(args: argparse.Namespace) -> int:
+    """The dashboard of devices served elsewhere (see opcua_skills/web/command.py)."""
+    from .web.command import check_host, dashboard_main
+    from .web.serve import WebOptions
+
+    return dashboard_main(args.endpoint, args.discovery,
+                          WebOptions(host=args.host, port=args.port, allow_remote=check_host(args.host)))
 
 
 def cmd_cell_run(args: argparse.Namespace) -> int:
@@ -238,7 +254,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output", default="demo-output", help="folder for the final tree (DOT, XML)")
     p.add_argument("--no-live", action="store_true", help="no live tree view, only the summary")
     p.add_argument("--cell", help="another cell file (default: the paper's module)")
+    p.add_argument("--web", action="store_true", help="serve the dashboard; the operator answers on the page")
+    p.add_argument("--host", default="127.0.0.1", help="with --web: address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8080, help="with --web: port (default 8080; 0: the OS chooses)")
     p.set_defaults(fn=cmd_demo)
+
+    p = sub.add_parser("dashboard", help="the live dashboard and operator panel of running devices")
+    p.add_argument("--endpoint", action="append", default=[], help="device server (repeatable)")
+    p.add_argument("--discovery", metavar="URL", help="also the servers registered here (followed)")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: the OS chooses)")
+    p.set_defaults(fn=cmd_dashboard)
 
     p = sub.add_parser("cell", help="serve a cell's devices")
     cell_sub = p.add_subparsers(dest="cell_command", required=True)

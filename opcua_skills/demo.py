@@ -22,7 +22,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .bt import (
     ExpressionCondition,
@@ -38,6 +38,9 @@ from .client import Module
 from .model import CellSpec, DeviceSpec, load_cell
 from .server import DeviceServer
 from .statemachine import State, Transition
+
+if TYPE_CHECKING:
+    from .web.serve import WebOptions
 
 __all__ = ["DemoOptions", "DemoSummary", "TaskOutcome", "paper_tree", "run_cell_task", "run_demo"]
 
@@ -60,6 +63,8 @@ class DemoOptions:
     timeout: float = 120.0
     emergency_stop_at: float | None = None
     """Trip the emergency stop when the axis passes this position (tests, and the curious)."""
+    web: WebOptions | None = None
+    """Serve the dashboard beside the module; the operator then answers on the page."""
     print: Callable[[str], None] = print
 
 
@@ -301,6 +306,11 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
             tree, blackboard = paper_tree(module, cell), {"axis_target": -1.0}
         operator_changes, fault_changes = _Changes(module), _Changes(module)
         helpers = []
+        dashboard = await options.web.start(module) if options.web is not None else None
+        if dashboard is not None:
+            dashboard.show(tree)
+            say(f"dashboard at {dashboard.url}")
+            simulate_operator = False  # the operator answers on the page
         if simulate_operator or options.interactive:
             helpers.append(asyncio.create_task(_operator(module, operator_changes, options, say), name="operator"))
         if inject_faults:
@@ -310,12 +320,17 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
             helpers.append(asyncio.create_task(_live_view(module, tree, say), name="live view"))
         try:
             result = await module.run(tree, blackboard=blackboard, timeout=options.timeout)
+            if dashboard is not None and options.web is not None and options.web.linger_s:
+                say(f"{result}; the dashboard stays at {dashboard.url} (Ctrl-C ends)")
+                await options.web.linger()
         finally:
             for h in helpers:
                 h.cancel()
             await asyncio.gather(*helpers, return_exceptions=True)
             operator_changes.close()
             fault_changes.close()
+            if dashboard is not None:
+                await dashboard.stop()
         say(render_text(tree))
         say("\n".join(_device_lines(module)))
         final = {

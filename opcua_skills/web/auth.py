@@ -1,0 +1,107 @@
+"""Sessions of the dashboard: open mode (everyone is "local") or secure mode (login with roles).
+
+Secure mode checks name and password with a verifier - ``verify(name, password) -> role | None``
+(``opcua_skills.security.users.UserStore`` is one) - and gives a random session token, sent as
+an HttpOnly, SameSite=Strict cookie, that expires after ``idle_s`` seconds without a request.
+Roles are compared by name in the order OBSERVER < OPERATOR < ENGINEER < ADMIN: an Observer
+sees, an Operator (and above) acts.
+"""
+
+from __future__ import annotations
+
+import secrets
+import time
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+__all__ = ["ROLE_ORDER", "Session", "Sessions", "Verifier", "role_name"]
+
+ROLE_ORDER = ("OBSERVER", "OPERATOR", "ENGINEER", "ADMIN")
+COOKIE = "opcua_skills_session"
+
+
+class Verifier(Protocol):
+    def verify(self, name: str, password: str) -> Any | None:
+        """The user's role (an enum member or its name), or None for a wrong name or password."""
+
+
+def role_name(role: Any) -> str:
+    """``Role.OPERATOR`` or ``"operator"`` -> ``"OPERATOR"`` (ValueError for an unknown role)."""
+    name = str(getattr(role, "name", role)).upper()
+    if name not in ROLE_ORDER:
+        raise ValueError(f"unknown role {role!r}; roles are {', '.join(ROLE_ORDER)}")
+    return name
+
+
+@dataclass
+class Session:
+    """Who is looking: the user's name, role name, and when the session was last used."""
+
+    user: str
+    role: str
+    token: str = ""
+    last_seen: float = 0.0
+
+    def at_least(self, role: str) -> bool:
+        return ROLE_ORDER.index(self.role) >= ROLE_ORDER.index(role)
+
+    @property
+    def can_act(self) -> bool:
+        return self.at_least("OPERATOR")
+
+
+LOCAL = Session("local", "ADMIN")
+
+
+class Sessions:
+    """Open mode (``verifier`` None: every request is the session ``local``) or secure mode."""
+
+    def __init__(self, verifier: Verifier | None = None, *, idle_s: float = 1800.0, max_sessions: int = 256) -> None:
+        self.verifier = verifier
+        self.idle_s = idle_s
+        self.max_sessions = max_sessions
+        self._sessions: dict[str, Session] = {}
+
+    @property
+    def secure(self) -> bool:
+        return self.verifier is not None
+
+    def login(self, name: str, password: str) -> Session | None:
+        """A new session for a right name and password, else None."""
+        assert self.verifier is not None
+        role = self.verifier.verify(name, password)
+        if role is None:
+            return None
+        self._expire()
+        if len(self._sessions) >= self.max_sessions:  # drop the least recently used
+            oldest = min(self._sessions.values(), key=lambda s: s.last_seen)
+            self._sessions.pop(oldest.token, None)
+        session = Session(name, role_name(role), secrets.token_urlsafe(32), time.monotonic())
+        self._sessions[session.token] = session
+        return session
+
+    def logout(self, token: str | None) -> None:
+        if token:
+            self._sessions.pop(token, None)
+
+    def get(self, token: str | None, *, touch: bool = True) -> Session | None:
+        """The session of this cookie value (open mode: ``local``); None if unknown or expired."""
+        if not self.secure:
+            return LOCAL
+        if not token:
+            return None
+        session = self._sessions.get(token)
+        if session is None:
+            return None
+        now = time.monotonic()
+        if now - session.last_seen > self.idle_s:
+            self._sessions.pop(token, None)
+            return None
+        if touch:
+            session.last_seen = now
+        return session
+
+    def _expire(self) -> None:
+        now = time.monotonic()
+        for token in [t for t, s in self._sessions.items() if now - s.last_seen > self.idle_s]:
+            del self._sessions[token]

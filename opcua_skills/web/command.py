@@ -1,0 +1,55 @@
+"""``opcua-skills dashboard``: the dashboard of devices served elsewhere, until Ctrl-C.
+
+Connects a Module to the endpoints (and the servers registered with the discovery server,
+followed while it runs) and serves the page: devices, skills, the event log and the operator
+panel (e.g. beside ``opcua-skills cell run``, whose task waits for an operator on any client).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import sys
+
+from ..client.module import Module
+from .serve import WebOptions
+
+__all__ = ["check_host", "dashboard_main"]
+
+
+def check_host(host: str) -> bool:
+    """Allow a non-loopback host only because it was asked for; say so on stderr."""
+    from .server import is_loopback
+
+    if is_loopback(host):
+        return False
+    print(f"warning: serving the dashboard on {host}: anyone who can reach this address sees the cell"
+          " and, in open mode, can act on it (use secure mode with --users)", file=sys.stderr)
+    return True
+
+
+def dashboard_main(endpoints: list[str], discovery: str | None, web: WebOptions) -> int:
+    if not endpoints and not discovery:
+        print("error: give --endpoint (repeatable) or --discovery", file=sys.stderr)
+        return 2
+
+    async def main() -> int:
+        follow = 1.0 if discovery else None
+        async with Module.connect(endpoints, discovery=discovery, follow_discovery=follow,
+                                  name="Dashboard") as module:
+            dashboard = await web.start(module)
+            try:
+                print(f"dashboard at {dashboard.url} for {', '.join(sorted(module.devices))}; Ctrl-C stops",
+                      flush=True)
+                web.linger_s = math.inf
+                await web.linger()
+            finally:
+                await dashboard.stop()
+        print("stopped", flush=True)
+        return 0
+
+    try:
+        return asyncio.run(main())
+    except OSError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1

@@ -1,0 +1,67 @@
+"""WebOptions: how a command (``demo --web``, ``dashboard``) serves the dashboard beside its module.
+
+``await options.start(module)`` returns a started :class:`Dashboard` (and calls ``ready`` with
+it, so that tests learn the URL); ``await options.linger()`` keeps serving after the task
+ended, for ``linger_s`` seconds (``math.inf``: until Ctrl-C or SIGTERM).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+import signal
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from ..client.module import Module
+from .auth import Verifier
+from .server import Dashboard
+
+__all__ = ["WebOptions", "wait_for_interrupt"]
+
+
+@dataclass
+class WebOptions:
+    host: str = "127.0.0.1"
+    port: int = 8080
+    allow_remote: bool = False
+    users: Verifier | None = None
+    """Secure mode: check logins with this (e.g. ``security.users.UserStore``); None is open mode."""
+    linger_s: float | None = None
+    """Keep serving after the task for this long (``math.inf``: until interrupted); None: stop."""
+    ready: Callable[[Dashboard], Any] | None = None
+
+    async def start(self, module: Module) -> Dashboard:
+        dashboard = Dashboard(module, host=self.host, port=self.port, allow_remote=self.allow_remote,
+                              users=self.users)
+        await dashboard.start()
+        if self.ready is not None:
+            self.ready(dashboard)
+        return dashboard
+
+    async def linger(self) -> None:
+        if self.linger_s is None or self.linger_s <= 0:
+            return
+        if math.isinf(self.linger_s):
+            await wait_for_interrupt()
+        else:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(wait_for_interrupt(), self.linger_s)
+
+
+async def wait_for_interrupt() -> None:
+    """Return on SIGINT or SIGTERM (the handlers are removed afterwards)."""
+    loop = asyncio.get_running_loop()
+    stop = asyncio.Event()
+    installed = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+            loop.add_signal_handler(sig, stop.set)
+            installed.append(sig)
+    try:
+        await stop.wait()
+    finally:
+        for sig in installed:
+            loop.remove_signal_handler(sig)

@@ -1,0 +1,301 @@
+"""Dashboard: the module's live page and operator panel, served by aiohttp beside the orchestrator.
+
+::
+
+    async with Module.connect(endpoints) as module, Dashboard(module, port=0) as dash:
+        print(dash.url)                  # http://127.0.0.1:<port>/
+        dash.show(tree)
+        await module.run(tree)
+
+HTTP API (JSON; the page in ``static/`` uses nothing else):
+
+- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``log``, coalesced (see feed.py)
+- ``GET /api/state``   the current ``devices``, ``tree`` and ``log`` at once
+- ``GET /api/session`` ``{secure, user, role, can_act}``; ``POST /api/login`` ``{name, password}``;
+  ``POST /api/logout``
+- ``POST /api/answer`` ``{device, value}``; ``POST /api/call`` ``{device, method, args}``;
+  ``POST /api/skill`` ``{skill, command}`` - 403 for an Observer, 409 with ``{error, status}``
+  when the server refuses
+
+Binds 127.0.0.1 unless ``allow_remote=True``; on loopback, requests naming another Host are
+refused (DNS rebinding). POSTs must be JSON and, when the browser says where they come from
+(``Origin``), come from the page itself.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import ipaddress
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from aiohttp import web
+
+from ..bt.core import Node
+from ..client.module import Module
+from .actions import ActionRefused, Actions
+from .auth import COOKIE, Session, Sessions, Verifier
+from .feed import Feed
+from .observer import ModuleObserver
+
+__all__ = ["Dashboard", "is_loopback"]
+
+log = logging.getLogger(__name__)
+
+STATIC = Path(__file__).resolve().parent / "static"
+_HEADERS = {
+    "Content-Security-Policy": "default-src 'self'; img-src 'self' data:; frame-ancestors 'none'",
+    "X-Content-Type-Options": "nosniff",
+    "X-Frame-Options": "DENY",
+    "Referrer-Policy": "no-referrer",
+    "Cache-Control": "no-store",
+}
+_LOOPBACK_NAMES = {"localhost", "127.0.0.1", "::1", "[::1]"}
+
+
+def is_loopback(host: str) -> bool:
+    """True for localhost and loopback addresses."""
+    if host in _LOOPBACK_NAMES:
+        return True
+    with contextlib.suppress(ValueError):
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    return False
+
+
+class Dashboard:
+    """The web server of one module (see the module docstring)."""
+
+    def __init__(self, module: Module | None, *, host: str = "127.0.0.1", port: int = 8080,
+                 allow_remote: bool = False, users: Verifier | None = None, session_idle_s: float = 1800.0,
+                 min_interval: float = 0.033, sample_s: float = 0.01, title: str | None = None) -> None:
+        if not is_loopback(host) and not allow_remote:
+            raise ValueError(f"refusing to serve the dashboard on {host!r}, which is not a loopback address; "
+                             "pass allow_remote=True (--host on the command line) to serve the network")
+        self.module = module
+        self.host = host
+        self.port = port
+        self.title = title or (module.name if module is not None else "opcua-skills")
+        self.feed = Feed(min_interval=min_interval)
+        self.observer = ModuleObserver(module, self.feed, sample_s=sample_s)
+        self.actions = Actions(module, self.feed) if module is not None else None
+        self.sessions = Sessions(users, idle_s=session_idle_s)
+        self._runner: web.AppRunner | None = None
+        self._streams: set[asyncio.Task[Any]] = set()
+
+    # -- lifecycle ------------------------------------------------------------------------------
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}/"
+
+    async def start(self) -> Dashboard:
+        """Start serving; ``port`` 0 lets the OS choose (``url`` tells which)."""
+        app = web.Application(middlewares=[self._guard], client_max_size=64 * 1024)
+        app.router.add_get("/", self._index)
+        app.router.add_get("/favicon.ico", lambda request: web.Response(status=204))
+        app.router.add_static("/static/", STATIC, show_index=False)
+        app.router.add_get("/api/events", self._events)
+        app.router.add_get("/api/state", self._state)
+        app.router.add_get("/api/session", self._session)
+        app.router.add_post("/api/login", self._login)
+        app.router.add_post("/api/logout", self._logout)
+        app.router.add_post("/api/answer", self._answer)
+        app.router.add_post("/api/call", self._call)
+        app.router.add_post("/api/skill", self._skill)
+        self.feed.topic("session", lambda: {"secure": self.sessions.secure, "title": self.title})
+        self._runner = web.AppRunner(app, access_log=None, handle_signals=False)
+        await self._runner.setup()
+        site = web.TCPSite(self._runner, self.host, self.port, shutdown_timeout=1.0)
+        await site.start()
+        sockets = getattr(site._server, "sockets", None) or []
+        if sockets:
+            self.port = sockets[0].getsockname()[1]
+        self.observer.start()
+        mode = "secure (login)" if self.sessions.secure else "open"
+        self.feed.add("info", "dashboard", f"serving at {self.url} ({mode} mode)")
+        return self
+
+    async def stop(self) -> None:
+        """End every stream and stop serving."""
+        self.feed.close()
+        for task in list(self._streams):
+            task.cancel()
+        await self.observer.stop()
+        if self._runner is not None:
+            await self._runner.cleanup()
+            self._runner = None
+
+    async def __aenter__(self) -> Dashboard:
+        return await self.start()
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.stop()
+
+    def show(self, tree: Node | None) -> None:
+        """Show this tree live (the one the module runs)."""
+        self.observer.show(tree)
+
+    # -- plumbing -------------------------------------------------------------------------------
+
+    @web.middleware
+    async def _guard(self, request: web.Request, handler: Any) -> web.StreamResponse:
+        host = (request.host or "").rsplit(":", 1)[0] if not (request.host or "").startswith("[") \
+            else (request.host or "").split("]")[0] + "]"
+        if is_loopback(self.host) and not is_loopback(host):
+            return web.json_response({"error": f"unknown host {request.host!r}"}, status=421)
+        if request.method == "POST":
+            origin = request.headers.get("Origin")
+            if origin is not None and origin.rstrip("/") != f"{request.scheme}://{request.host}":
+                return web.json_response({"error": "cross-origin request refused"}, status=403)
+            if request.content_type != "application/json":
+                return web.json_response({"error": "send JSON (Content-Type: application/json)"}, status=415)
+        try:
+            response: web.StreamResponse = await handler(request)
+        except web.HTTPException as exc:
+            response = exc
+        for k, v in _HEADERS.items():
+            response.headers.setdefault(k, v)
+        return response
+
+    def _who(self, request: web.Request, *, touch: bool = True) -> Session | None:
+        return self.sessions.get(request.cookies.get(COOKIE), touch=touch)
+
+    def _viewer(self, request: web.Request) -> Session:
+        session = self._who(request)
+        if session is None:
+            raise web.HTTPUnauthorized(text=json.dumps({"error": "log in first"}), content_type="application/json")
+        return session
+
+    def _actor(self, request: web.Request) -> Session:
+        session = self._viewer(request)
+        if not session.can_act:
+            self.feed.add("refusal", "dashboard", f"{session.user} ({session.role.lower()}) may not act", session.user)
+            raise web.HTTPForbidden(text=json.dumps({"error": f"{session.user} is an {session.role.lower()}: "
+                                                              "seeing only, no actions"}),
+                                    content_type="application/json")
+        return session
+
+    @staticmethod
+    async def _body(request: web.Request) -> dict[str, Any]:
+        try:
+            body = await request.json()
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            raise web.HTTPBadRequest(text=json.dumps({"error": "the body is not JSON"}),
+                                     content_type="application/json") from None
+        if not isinstance(body, dict):
+            raise web.HTTPBadRequest(text=json.dumps({"error": "the body must be a JSON object"}),
+                                     content_type="application/json")
+        return body
+
+    def _need_module(self) -> Actions:
+        if self.actions is None:
+            raise web.HTTPConflict(text=json.dumps({"error": "no module connected"}), content_type="application/json")
+        return self.actions
+
+    @staticmethod
+    def _refused(exc: ActionRefused) -> web.Response:
+        return web.json_response({"error": exc.reason, "status": exc.status}, status=exc.http)
+
+    # -- pages ----------------------------------------------------------------------------------
+
+    async def _index(self, request: web.Request) -> web.StreamResponse:
+        return web.FileResponse(STATIC / "index.html")
+
+    async def _session(self, request: web.Request) -> web.Response:
+        s = self._who(request)
+        return web.json_response({"secure": self.sessions.secure, "title": self.title,
+                                  "user": s.user if s else None, "role": s.role if s else None,
+                                  "can_act": bool(s and s.can_act)})
+
+    async def _login(self, request: web.Request) -> web.Response:
+        if not self.sessions.secure:
+            return web.json_response({"error": "open mode: no login needed"}, status=400)
+        body = await self._body(request)
+        name, password = str(body.get("name", "")), str(body.get("password", ""))
+        session = self.sessions.login(name, password)
+        if session is None:
+            await asyncio.sleep(0.3)  # slow down guessing
+            self.feed.add("refusal", "dashboard", f"login refused for {name!r}")
+            return web.json_response({"error": "wrong name or password"}, status=401)
+        self.feed.add("info", "dashboard", f"{session.user} logged in as {session.role.lower()}", session.user)
+        response = web.json_response({"user": session.user, "role": session.role, "can_act": session.can_act})
+        response.set_cookie(COOKIE, session.token, httponly=True, samesite="Strict", path="/",
+                            max_age=int(self.sessions.idle_s), secure=request.secure)
+        return response
+
+    async def _logout(self, request: web.Request) -> web.Response:
+        s = self._who(request, touch=False)
+        self.sessions.logout(request.cookies.get(COOKIE))
+        if s is not None and self.sessions.secure:
+            self.feed.add("info", "dashboard", f"{s.user} logged out", s.user)
+        response = web.json_response({"ok": True})
+        response.del_cookie(COOKIE, path="/")
+        return response
+
+    async def _state(self, request: web.Request) -> web.Response:
+        self._viewer(request)
+        body = {name: json.loads(topic.payload()[1]) for name, topic in self.feed.topics.items()}
+        body["log"] = [e.to_json() for e in self.feed.log]
+        return web.json_response(body)
+
+    async def _events(self, request: web.Request) -> web.StreamResponse:
+        token = request.cookies.get(COOKIE)
+        self._viewer(request)
+        response = web.StreamResponse(headers={"Content-Type": "text/event-stream", "Cache-Control": "no-store",
+                                               "X-Accel-Buffering": "no"})
+        await response.prepare(request)
+        task = asyncio.current_task()
+        if task is not None:
+            self._streams.add(task)
+        try:
+            await response.write(b"retry: 1000\n\n")
+            async for event, data in self.feed.stream():
+                if self.sessions.get(token, touch=False) is None:
+                    await response.write(b"event: expired\ndata: {}\n\n")
+                    break
+                await response.write(f"event: {event}\ndata: {data}\n\n".encode())
+        except ConnectionResetError:
+            pass
+        finally:
+            if task is not None:
+                self._streams.discard(task)
+        return response
+
+    # -- actions --------------------------------------------------------------------------------
+
+    async def _answer(self, request: web.Request) -> web.Response:
+        who = self._actor(request)
+        actions = self._need_module()
+        body = await self._body(request)
+        try:
+            await actions.answer(who.user, str(body.get("device", "")), body.get("value"))
+        except ActionRefused as exc:
+            return self._refused(exc)
+        return web.json_response({"ok": True})
+
+    async def _call(self, request: web.Request) -> web.Response:
+        who = self._actor(request)
+        actions = self._need_module()
+        body = await self._body(request)
+        args = body.get("args") or []
+        if not isinstance(args, list):
+            return web.json_response({"error": "args must be a list"}, status=400)
+        try:
+            out = await actions.call(who.user, str(body.get("device", "")), str(body.get("method", "")), args)
+        except ActionRefused as exc:
+            return self._refused(exc)
+        return web.json_response({"ok": True, "outputs": json.loads(json.dumps(out, default=str))})
+
+    async def _skill(self, request: web.Request) -> web.Response:
+        who = self._actor(request)
+        actions = self._need_module()
+        body = await self._body(request)
+        try:
+            await actions.command(who.user, str(body.get("skill", "")), str(body.get("command", "")))
+        except ActionRefused as exc:
+            return self._refused(exc)
+        return web.json_response({"ok": True})
