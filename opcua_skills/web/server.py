@@ -96,7 +96,7 @@ class Dashboard:
         """Start serving; ``port`` 0 lets the OS choose (``url`` tells which)."""
         app = web.Application(middlewares=[self._guard], client_max_size=64 * 1024)
         app.router.add_get("/", self._index)
-        app.router.add_get("/favicon.ico", lambda request: web.Response(status=204))
+        app.router.add_get("/favicon.ico", self._no_icon)
         app.router.add_static("/static/", STATIC, show_index=False)
         app.router.add_get("/api/events", self._events)
         app.router.add_get("/api/state", self._state)
@@ -204,6 +204,9 @@ class Dashboard:
 
     async def _index(self, request: web.Request) -> web.StreamResponse:
         return web.FileResponse(STATIC / "index.html")
+
+    async def _no_icon(self, request: web.Request) -> web.Response:
+        return web.Response(status=204)
 
     async def _session(self, request: web.Request) -> web.Response:
         s = self._who(request)
