@@ -2,7 +2,7 @@
 
 ``await options.start(module)`` returns a started :class:`Dashboard` (and calls ``ready`` with
 it, so that tests learn the URL); ``await options.linger()`` keeps serving after the task
-ended, for ``linger_s`` seconds (``math.inf``: until Ctrl-C or SIGTERM).
+ended, for ``linger_s`` seconds (``math.inf``: until Ctrl-C or SIGTERM) or until ``release()``.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import contextlib
 import math
 import signal
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from ..client.module import Module
@@ -32,6 +32,11 @@ class WebOptions:
     linger_s: float | None = None
     """Keep serving after the task for this long (``math.inf``: until interrupted); None: stop."""
     ready: Callable[[Dashboard], Any] | None = None
+    _released: asyncio.Event = field(default_factory=asyncio.Event, repr=False)
+
+    def release(self) -> None:
+        """End ``linger()`` now."""
+        self._released.set()
 
     async def start(self, module: Module) -> Dashboard:
         dashboard = Dashboard(module, host=self.host, port=self.port, allow_remote=self.allow_remote,
@@ -42,13 +47,16 @@ class WebOptions:
         return dashboard
 
     async def linger(self) -> None:
-        if self.linger_s is None or self.linger_s <= 0:
+        if self.linger_s is None or self.linger_s <= 0 or self._released.is_set():
             return
-        if math.isinf(self.linger_s):
-            await wait_for_interrupt()
-        else:
-            with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(wait_for_interrupt(), self.linger_s)
+        waits = [asyncio.ensure_future(wait_for_interrupt()), asyncio.ensure_future(self._released.wait())]
+        try:
+            await asyncio.wait(waits, timeout=None if math.isinf(self.linger_s) else self.linger_s,
+                               return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            for w in waits:
+                w.cancel()
+            await asyncio.gather(*waits, return_exceptions=True)
 
 
 async def wait_for_interrupt() -> None:

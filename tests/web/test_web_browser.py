@@ -1,0 +1,158 @@
+"""The dashboard in a real browser, beside the demo's module (accelerated): headless Chromium.
+
+Two runs of the paper's cell with ``DemoOptions(web=...)``: the operator answers on the page (an
+out-of-range value first, refused with the server's reason) and the axis moves to the answer,
+read back over OPC UA; then the emergency stop button stops the running move.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import pytest_asyncio
+from asyncua import Client
+
+from opcua_skills.demo import DemoOptions, DemoSummary, run_demo
+from opcua_skills.web import Dashboard
+from opcua_skills.web.serve import WebOptions
+
+pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(90)]
+
+
+class DemoRun:
+    """run_demo in the background with the dashboard; the test talks to both."""
+
+    def __init__(self, tmp: Path, **kw: Any) -> None:
+        self.ready: asyncio.Future[Dashboard] = asyncio.get_running_loop().create_future()
+        self.web = WebOptions(port=0, linger_s=60.0, ready=self.ready.set_result)
+        self.lines: list[str] = []
+        options = DemoOptions(output=tmp, live=False, print=self.lines.append, web=self.web, **kw)
+        self.task: asyncio.Task[DemoSummary] = asyncio.create_task(run_demo(options))
+
+    async def dashboard(self) -> Dashboard:
+        done, _ = await asyncio.wait({self.ready, self.task}, timeout=30, return_when=asyncio.FIRST_COMPLETED)
+        if self.task in done:
+            raise AssertionError(f"the demo ended before serving: {self.task.result()!r}\n" + "\n".join(self.lines))
+        assert self.ready in done, "the dashboard did not start within 30 s"
+        return self.ready.result()
+
+    async def finish(self) -> DemoSummary:
+        self.web.release()
+        return await asyncio.wait_for(self.task, 30)
+
+
+async def read_state(dashboard: Dashboard, device: str, var: str) -> Any:
+    """A device's state variable read over OPC UA by a client of its own (not the dashboard's cache)."""
+    assert dashboard.module is not None
+    async with Client(dashboard.module.devices[device].endpoint) as client:
+        idx = await client.get_namespace_index(f"urn:opcua-skills:{device}")
+        return await client.get_node(f"ns={idx};s={device}.State.{var}").read_value()
+
+
+@pytest_asyncio.fixture(loop_scope="module")
+async def page(browser: Any) -> AsyncIterator[Any]:
+    context = await browser.new_context(viewport={"width": 1400, "height": 1000}, bypass_csp=True)  # the page keeps its CSP; this lets the tests evaluate expressions
+    p = await context.new_page()
+    errors: list[str] = []
+    p.on("pageerror", lambda exc: errors.append(str(exc)))
+    yield p
+    await context.close()
+    assert not errors, f"the page raised: {errors}"
+
+
+async def skill_state(page: Any, skill: str) -> str:
+    return str(await page.text_content(f'[data-skill-state="{skill}"]'))
+
+
+async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, tmp_path: Path,
+                                                                     artifacts: Path) -> None:
+    run = DemoRun(tmp_path, fault=True)
+    dashboard = await run.dashboard()
+    await page.goto(dashboard.url)
+    # the page shows the tree, the four devices and a live link - an empty page fails here
+    await page.wait_for_selector("#tree .node", timeout=10_000)
+    await page.wait_for_function("document.querySelectorAll('#devices .device').length === 4", timeout=10_000)
+    assert await page.locator("#tree .node").count() >= 10
+    assert await page.text_content("#link") == "live"
+    assert await page.text_content("#title") == "PaperModule"
+
+    # the HMI asks: the request shows as a form with unit and range, the HMI skill on the running path
+    await page.wait_for_selector("#request", state="visible", timeout=20_000)
+    assert "axis target position" in (await page.text_content("#req-prompt") or "").lower()
+    assert await page.text_content("#req-unit") == "m"
+    assert await page.text_content("#req-range") == "allowed 0 to 1 m"
+    await page.wait_for_selector('.node.path[data-status="RUNNING"] >> text=HMI.GetAxisPosition', timeout=5_000)
+    assert await skill_state(page, "HMI.GetAxisPosition") == "Execute"
+    updates_before = await page.evaluate("window.dashboard.treeUpdates")
+
+    # out of range: the HMI server refuses, the page says why, the request keeps waiting
+    await page.fill("#req-value", "1.5")
+    await page.click("#req-confirm")
+    await page.wait_for_function("document.getElementById('req-error').textContent.includes('BadOutOfRange')",
+                                 timeout=5_000)
+    assert "allowed 0 to 1 m" in (await page.text_content("#req-error") or "")
+    assert await page.is_visible("#request")
+    assert await read_state(dashboard, "HMI", "Waiting") is True
+
+    # a good answer: through OPC UA (Entry + Confirm), the tree runs the move, the axis gets there
+    await page.fill("#req-value", "0.45")
+    await page.click("#req-confirm")
+    await page.wait_for_selector("#request", state="hidden", timeout=5_000)
+    await page.wait_for_selector('.node.path >> text=Axis.MoveAbsolute', timeout=15_000)
+    await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
+                                 timeout=40_000)
+    assert await page.evaluate("window.dashboard.treeUpdates") > updates_before + 5
+    assert abs(await read_state(dashboard, "Axis", "Position") - 0.45) <= 0.001
+    await page.wait_for_function("document.querySelector('[data-device=Axis] td[data-var=Position]')"
+                                 ".textContent.startsWith('0.45')", timeout=5_000)
+
+    # the event log: the refusal, the answer attributed to the user, transitions, the fault
+    log = await page.inner_text("#log")
+    assert "answer 1.5 m refused: BadOutOfRange" in log
+    assert "answered 0.45 m\tlocal" in log
+    assert "Axis.MoveAbsolute" in log and "Execute → Completing" in log
+    assert "Axis.ErrorText" in log  # the injected drive fault
+    await page.screenshot(path=str(artifacts / "dashboard.png"), full_page=True)
+    summary = await run.finish()
+    assert summary.ok, summary.text()
+    assert abs(float(summary.final["axis position"].split()[0]) - 0.45) <= 0.001
+
+
+async def test_emergency_stop_button_stops_the_running_move(page: Any, tmp_path: Path, artifacts: Path) -> None:
+    run = DemoRun(tmp_path, fault=False)
+    dashboard = await run.dashboard()
+    await page.goto(dashboard.url)
+    await page.wait_for_selector("#request", state="visible", timeout=20_000)
+    await page.fill("#req-value", "0.9")
+    await page.click("#req-confirm")
+    await page.wait_for_function("document.querySelector('[data-skill-state=\"Axis.MoveAbsolute\"]')"
+                                 ".textContent === 'Execute'", timeout=15_000)
+    await page.click("#estop")
+    await page.wait_for_function("['Stopping', 'Stopped', 'Resetting', 'Idle'].includes(document.querySelector("
+                                 "'[data-skill-state=\"Axis.MoveAbsolute\"]').textContent)", timeout=5_000)
+    await page.wait_for_function("document.getElementById('safety-state').textContent.includes('EMERGENCY STOP')",
+                                 timeout=5_000)
+    assert await read_state(dashboard, "Safety", "EmergencyStop") is True
+    await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'FAILURE'",
+                                 timeout=10_000)
+    stopped_at = await read_state(dashboard, "Axis", "Position")
+    assert stopped_at < 0.89, f"the axis went on to {stopped_at}"
+    log = await page.inner_text("#log")
+    assert "TriggerEmergencyStop()\tlocal" in log
+    assert "Execute → Stopping" in log
+    await page.screenshot(path=str(artifacts / "dashboard-estop.png"), full_page=True)
+
+    # release and acknowledge from the page: the safety base is ok again
+    await page.click("#release")
+    await page.wait_for_function("document.getElementById('safety-state').textContent.includes('acknowledge')",
+                                 timeout=5_000)
+    await page.click("#ack")
+    await page.wait_for_function("document.getElementById('safety-state').textContent === 'safety ok'",
+                                 timeout=5_000)
+    assert await read_state(dashboard, "Safety", "Acknowledged") is True
+    summary = await run.finish()
+    assert summary.outcome == "FAILURE" and "safety" in summary.failure_reason.lower()
