@@ -1,0 +1,206 @@
+"""The dashboard's HTTP side without a browser: access rules, sessions, actions, coalescing.
+
+Real device servers (Station, HMI) on 127.0.0.1 with OS ports, a real Module, a real aiohttp
+server; the HTTP client is aiohttp's.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+from collections.abc import AsyncIterator
+from pathlib import Path
+from typing import Any
+
+import aiohttp
+import pytest
+import pytest_asyncio
+
+from opcua_skills.client import Module
+from opcua_skills.model import load_device
+from opcua_skills.server import DeviceServer
+from opcua_skills.web import Dashboard, Feed
+
+pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(30)]
+
+
+class Users:
+    """A verifier with the protocol of security.users.UserStore: verify(name, password) -> role."""
+
+    table = {"olga": ("observer-pw", "OBSERVER"), "otto": ("operator-pw", "OPERATOR")}
+
+    def verify(self, name: str, password: str) -> str | None:
+        entry = self.table.get(name)
+        return entry[1] if entry is not None and entry[0] == password else None
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def module(devices_dir: Path) -> AsyncIterator[Module]:
+    async with DeviceServer(load_device(devices_dir / "station.yaml")) as station, \
+            DeviceServer(load_device(devices_dir / "hmi.yaml")) as hmi:
+        async with Module.connect([station.endpoint, hmi.endpoint], name="TestCell") as m:
+            yield m
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def open_dash(module: Module) -> AsyncIterator[Dashboard]:
+    async with Dashboard(module, port=0) as d:
+        yield d
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def secure_dash(module: Module) -> AsyncIterator[Dashboard]:
+    async with Dashboard(module, port=0, users=Users(), session_idle_s=1.0) as d:
+        yield d
+
+
+async def post(http: aiohttp.ClientSession, url: str, body: Any) -> tuple[int, dict[str, Any]]:
+    async with http.post(url, json=body) as r:
+        return r.status, await r.json()
+
+
+async def test_a_non_loopback_host_is_refused_unless_asked() -> None:
+    with pytest.raises(ValueError, match="not a loopback address"):
+        Dashboard(None, host="0.0.0.0")
+    Dashboard(None, host="0.0.0.0", allow_remote=True)  # asked explicitly
+    Dashboard(None, host="::1")
+
+
+async def test_open_mode_serves_the_page_the_state_and_the_stream(open_dash: Dashboard) -> None:
+    async with aiohttp.ClientSession() as http:
+        async with http.get(open_dash.url) as r:
+            assert r.status == 200
+            assert "<script src=\"/static/app.js\">" in await r.text()
+            assert "default-src 'self'" in r.headers["Content-Security-Policy"]
+        for name in ("app.js", "style.css"):
+            async with http.get(open_dash.url + "static/" + name) as r:
+                assert r.status == 200 and len(await r.read()) > 1000
+        async with http.get(open_dash.url + "api/session") as r:
+            assert await r.json() == {"secure": False, "title": "TestCell", "user": "local", "role": "ADMIN",
+                                      "can_act": True}
+        async with http.get(open_dash.url + "api/state") as r:
+            state = await r.json()
+        names = [d["device"] for d in state["devices"]]
+        assert names == ["Station", "HMI"]
+        hmi = state["devices"][1]
+        assert hmi["panel"] == {"waiting": False, "request": "", "unit": "m", "range": [0.0, 1.0], "entry": 0.0}
+        move = next(s for s in state["devices"][0]["skills"] if s["name"] == "Move")
+        assert move["state"] == "Idle" and [p["name"] for p in move["parameters"]] == ["Target", "Duration"]
+        assert [c["name"] for c in move["pre"]] == ["TargetSet"]
+        events: list[str] = []
+        async with http.get(open_dash.url + "api/events") as r:
+            assert r.headers["Content-Type"].startswith("text/event-stream")
+            async with asyncio.timeout(5):
+                async for line in r.content:
+                    if line.startswith(b"event: "):
+                        events.append(line[7:].strip().decode())
+                    if {"devices", "tree", "session", "log"} <= set(events):
+                        break
+    assert {"devices", "tree", "session", "log"} <= set(events)
+
+
+async def test_requests_naming_another_host_or_origin_or_not_json_are_refused(open_dash: Dashboard) -> None:
+    async with aiohttp.ClientSession() as http:
+        async with http.get(open_dash.url, headers={"Host": "attacker.example"}) as r:
+            assert r.status == 421  # DNS rebinding: a loopback dashboard answers loopback names only
+        body = {"device": "Station", "method": "SetError", "args": [True]}
+        async with http.post(open_dash.url + "api/call", json=body, headers={"Origin": "http://attacker.example"}) as r:
+            assert r.status == 403
+        async with http.post(open_dash.url + "api/call", data="device=Station") as r:
+            assert r.status == 415
+
+
+async def test_actions_go_over_opc_ua_and_refusals_carry_the_servers_reason(open_dash: Dashboard,
+                                                                           module: Module) -> None:
+    url = open_dash.url
+    async with aiohttp.ClientSession() as http:
+        status, body = await post(http, url + "api/call", {"device": "Station", "method": "SetError", "args": [True]})
+        assert status == 200, body
+        async with asyncio.timeout(5):
+            while module.devices["Station"].state["Error"].current is not True:
+                await asyncio.sleep(0.01)
+        await post(http, url + "api/call", {"device": "Station", "method": "SetError", "args": [False]})
+        # nothing waits for the operator: Confirm is refused by the HMI server, which says why
+        status, body = await post(http, url + "api/answer", {"device": "HMI", "value": 0.5})
+        assert status == 409 and body["status"] == "BadInvalidState"
+        status, body = await post(http, url + "api/answer", {"device": "HMI", "value": 7.0})
+        assert status == 409 and body["status"] == "BadOutOfRange" and "allowed 0 to 1 m" in body["error"]
+        status, body = await post(http, url + "api/answer", {"device": "HMI", "value": "abc"})
+        assert status == 400
+        status, body = await post(http, url + "api/answer", {"device": "Station", "value": 1.0})
+        assert status == 404
+        status, body = await post(http, url + "api/skill", {"skill": "Station.Move", "command": "Reset"})
+        assert status == 409 and body["status"] == "BadInvalidState"  # Reset in Idle: not now
+        status, body = await post(http, url + "api/skill", {"skill": "Station.Move", "command": "Start"})
+        assert status == 400  # the tree starts skills, not the page
+        status, body = await post(http, url + "api/skill", {"skill": "Nope.Move", "command": "Reset"})
+        assert status == 404
+    texts = [(e.kind, e.source, e.text, e.user) for e in open_dash.feed.log]
+    assert ("action", "Station", "SetError(True)", "local") in texts
+    assert any(k == "action" and t.startswith("answer 7 m refused: BadOutOfRange") for k, _s, t, _u in texts)
+    assert any(k == "state" and s == "Station.Error" and t == "True" for k, s, t, _u in texts)
+
+
+async def test_secure_mode_observer_sees_operator_acts_sessions_expire(secure_dash: Dashboard) -> None:
+    url = secure_dash.url
+    call = {"device": "Station", "method": "SetError", "args": [False]}
+    async with aiohttp.ClientSession() as anonymous:
+        for path in ("api/state", "api/events"):
+            async with anonymous.get(url + path) as r:
+                assert r.status == 401
+        status, _ = await post(anonymous, url + "api/call", call)
+        assert status == 401
+        status, body = await post(anonymous, url + "api/login", {"name": "otto", "password": "wrong"})
+        assert status == 401 and body["error"] == "wrong name or password"
+
+    async with aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as olga:  # cookies for 127.0.0.1
+        async with olga.post(url + "api/login", json={"name": "olga", "password": "observer-pw"}) as r:
+            assert r.status == 200 and (await r.json())["can_act"] is False
+            cookie = r.headers["Set-Cookie"]
+        assert "HttpOnly" in cookie and "SameSite=Strict" in cookie and "Path=/" in cookie
+        async with olga.get(url + "api/state") as r:
+            assert r.status == 200 and len((await r.json())["devices"]) == 2
+        for path, body in (("api/call", call), ("api/answer", {"device": "HMI", "value": 0.5}),
+                           ("api/skill", {"skill": "Station.Move", "command": "Reset"})):
+            status, answer = await post(olga, url + path, body)
+            assert status == 403, (path, answer)
+
+    async with aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as otto:
+        status, body = await post(otto, url + "api/login", {"name": "otto", "password": "operator-pw"})
+        assert status == 200 and body == {"user": "otto", "role": "OPERATOR", "can_act": True}
+        status, body = await post(otto, url + "api/call", call)
+        assert status == 200, body
+        await asyncio.sleep(1.2)  # idle longer than session_idle_s
+        status, body = await post(otto, url + "api/call", call)
+        assert status == 401
+    texts = [(e.kind, e.text, e.user) for e in secure_dash.feed.log]
+    assert ("action", "SetError(False)", "otto") in texts
+    assert any(k == "refusal" and "olga (observer) may not act" in t for k, t, _u in texts)
+
+
+async def test_a_fast_topic_is_coalesced_and_the_latest_value_always_arrives() -> None:
+    feed = Feed(min_interval=0.04)
+    value = {"n": 0}
+    feed.topic("tree", lambda: dict(value))
+    received: list[tuple[float, int]] = []
+
+    async def consume() -> None:
+        async for event, text in feed.stream(("tree",)):
+            if event == "tree":
+                received.append((time.monotonic(), json.loads(text)["n"]))
+
+    task = asyncio.create_task(consume())
+    t0 = time.monotonic()
+    for n in range(1, 101):  # 100 changes at about 200 Hz
+        value["n"] = n
+        feed.touch("tree")
+        await asyncio.sleep(0.005)
+    await asyncio.sleep(0.1)
+    feed.close()
+    await asyncio.wait_for(task, 2)
+    elapsed = time.monotonic() - t0
+    assert received[-1][1] == 100  # the latest value is never lost
+    assert len(received) <= elapsed / 0.04 + 2  # at most one per min_interval
+    gaps = [b[0] - a[0] for a, b in zip(received, received[1:], strict=False)]
+    assert min(gaps) >= 0.035
