@@ -238,6 +238,8 @@ class DeviceSpec(_Strict):
     device: Identifier
     driver: Identifier = "testdouble"
     description: str = ""
+    secure: bool = Field(default=False, description="serve only signed and encrypted endpoints, with users and "
+                         "roles (DESIGN section 10); the CLI's --secure sets it too")
     identification: IdentificationSpec = IdentificationSpec()
     sim: dict[str, Any] = {}
     options: dict[str, Any] = {}
@@ -306,6 +308,7 @@ class CellSpec(_Strict):
 
     cell: Identifier
     description: str = ""
+    secure: bool = Field(default=False, description="every device and the orchestrator in secure mode")
     devices: list[CellDeviceSpec]
     task: TaskSpec = TaskSpec()
 

@@ -32,6 +32,9 @@ from typing import Any
 from asyncua import Client, ua
 from asyncua.common.subscription import DataChangeNotif, Subscription
 
+from ..security.client import secure_client
+from ..security.config import SecurityConfig
+
 __all__ = ["Connection", "ConnectionLost", "LinkState", "subscription_parameters"]
 
 log = logging.getLogger(__name__)
@@ -94,8 +97,10 @@ class Connection:
         max_backoff: float = 2.0,
         publishing_interval_ms: float = 0.0,
         queue_size: int = 32,
+        security: SecurityConfig | None = None,
     ) -> None:
         self.endpoint = endpoint
+        self.security = security or SecurityConfig()
         self.name = name or endpoint
         self.request_timeout = request_timeout
         self.watchdog_interval = watchdog_interval
@@ -358,6 +363,8 @@ class Connection:
         client.session_timeout = 60_000
         client.name = client.description = "opcua-skills orchestrator"
         client.application_uri = "urn:opcua-skills:orchestrator"
+        if self.security.secure:
+            await asyncio.wait_for(secure_client(client, self.security), self.request_timeout * 2)
         self.client = client
         await asyncio.wait_for(client.connect(), self.request_timeout * 2)
         gen = self.generation + 1

@@ -26,6 +26,8 @@ from asyncua.crypto.permission_rules import User
 
 from ..drivers.base import Clock, DeviceState, Driver, MethodRefused, WallClock, load_driver
 from ..model import DeviceSpec, RangedSpec, ValueSpec
+from ..security.config import SecurityConfig
+from ..security.roles import Permission
 from ..statemachine import METHOD_COMMANDS, Command, Transition
 from .host import ServerHost
 from .skill import SkillNodes, SkillRuntime
@@ -73,6 +75,7 @@ class DeviceServer:
         port: int = 0,
         clock: Clock | None = None,
         shared: ServerHost | None = None,
+        security: SecurityConfig | None = None,
     ) -> None:
         self.spec = spec
         self.name = spec.device
@@ -82,7 +85,9 @@ class DeviceServer:
         missing = list(self.driver.missing_functions())
         if missing:
             raise ValueError(f"{spec.device}: " + "; ".join(missing))
-        self.host = shared or ServerHost(spec.device, host, port)
+        if security is None and spec.secure:
+            security = SecurityConfig(secure=True)
+        self.host = shared or ServerHost(spec.device, host, port, security)
         self._owns_host = shared is None
         self.conditions = spec.compiled_conditions()
         self.condition_values: dict[str, bool] = {}
@@ -187,6 +192,7 @@ class DeviceServer:
             self._value_nodes[name] = node.nodeid
             if var.writable:
                 self.host.guards[node.nodeid] = self._state_write_guard(name, var)
+                self.host.authorizer.protect_write(node.nodeid, Permission.CONFIGURE)
         cond_folder = server.get_node(self._nid("Conditions"))
         for cname in self.spec.conditions:
             nid = await self._add_condition(cond_folder, f"Conditions.{cname}", cname)
@@ -253,6 +259,7 @@ class DeviceServer:
                           handler: Any) -> Node:
         args = [_argument(n, s) for n, s in inputs.items()]
         node = await parent.add_method(self._nid(path), self._qn(name), handler, args, [])
+        self.host.authorizer.protect_call(node.nodeid, Permission.COMMAND)
         return node
 
     async def _build_skill(self, sname: str, sspec: Any) -> None:
@@ -276,6 +283,7 @@ class DeviceServer:
             nodes.parameters[pname] = node.nodeid
             self._value_nodes[f"{sname}.{pname}"] = node.nodeid
             self.host.guards[node.nodeid] = self._parameter_write_guard(skill, pname)
+            self.host.authorizer.protect_write(node.nodeid, Permission.WRITE_PARAMETER)
         frd = server.get_node(self._nid(f"Skills.{sname}.FinalResultData"))
         for rname, rspec in sspec.results.items():
             node = await self._add_value(frd, f"Skills.{sname}.FinalResultData.{rname}", rname, rspec, rspec.zero(), False)
@@ -295,7 +303,10 @@ class DeviceServer:
             await prop.write_array_dimensions([0])
         for method in METHOD_COMMANDS:
             server.link_method(server.get_node(nodes.methods[method]), self._skill_method(skill, method))
+            self.host.authorizer.protect_call(nodes.methods[method], Permission.COMMAND)
+        self.host.authorizer.protect_call(nodes.methods["Start"], _start_permission)
         self.host.guards[nodes.command_op] = self._command_op_guard(skill)
+        self.host.authorizer.protect_write(nodes.command_op, Permission.COMMAND)
 
     # -- handlers ----------------------------------------------------------------------------
 
@@ -489,6 +500,11 @@ class DeviceServer:
             await gen.trigger()
         for listener in self.transition_listeners:
             listener(skill, transition)
+
+
+def _start_permission(args: list[ua.Variant]) -> Permission:
+    """Start alone is a command; Start with arguments also writes the skill's parameters."""
+    return Permission.WRITE_PARAMETER if args else Permission.COMMAND
 
 
 def _argument(name: str, spec: ValueSpec) -> ua.Argument:

@@ -3,7 +3,9 @@
 The host loads our type model from NodeSet2 XML, binds to 127.0.0.1 unless told otherwise, and
 routes client writes through per-node guards: asyncua itself checks neither ranges nor skill
 states on a write, so ``guard_writes`` replaces the write service's entry point with one that
-asks the node's guard first and answers with the guard's status code.
+asks the node's guard first and answers with the guard's status code. In secure mode
+(``security=SecurityConfig(secure=True)``) the host offers only signed and encrypted endpoints,
+and its ``authorizer`` checks the caller's role on every call and write (DESIGN section 10).
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from typing import Any
 from asyncua import Server, ua
 from asyncua.crypto.permission_rules import User
 
+from ..security.config import SecurityConfig
+from ..security.server import Authorizer, secure_server
 from .typemodel import load_type_model
 
 __all__ = ["ServerHost", "WriteGuard", "free_port"]
@@ -35,8 +39,11 @@ def free_port(host: str = "127.0.0.1") -> int:
 class ServerHost:
     """An asyncua server for our devices: type model loaded, writes guarded, started on demand."""
 
-    def __init__(self, name: str, host: str = "127.0.0.1", port: int = 0) -> None:
+    def __init__(self, name: str, host: str = "127.0.0.1", port: int = 0,
+                 security: SecurityConfig | None = None) -> None:
         self.name = name
+        self.security = security or SecurityConfig()
+        self.authorizer = Authorizer()
         self.host = host
         self.port = port  # 0: chosen in init(), just before binding (not when many hosts are built)
         self.server = Server()
@@ -51,6 +58,10 @@ class ServerHost:
         """The server's URL; an OS-chosen port is known once ``init()`` (or ``start()``) has run."""
         return f"opc.tcp://{self.host}:{self.port}/"
 
+    @property
+    def application_uri(self) -> str:
+        return f"urn:opcua-skills:{self.name}"
+
     async def init(self) -> None:
         """Initialise the address space and load the type model (idempotent)."""
         if self._initialized:
@@ -61,8 +72,12 @@ class ServerHost:
         await self.server.init()
         self.server.set_endpoint(self.endpoint)
         self.server.set_server_name(f"opcua-skills {self.name}")
-        await self.server.set_application_uri(f"urn:opcua-skills:{self.name}")
-        self.server.set_security_policy([ua.SecurityPolicyType.NoSecurity])
+        await self.server.set_application_uri(self.application_uri)
+        if self.security.secure:
+            await secure_server(self.server, self.name, self.application_uri, self.security, self.authorizer)
+        else:
+            self.server.set_security_policy([ua.SecurityPolicyType.NoSecurity])
+        self.authorizer.install(self.server)
         self.types_idx = await load_type_model(self.server)
         self._guard_writes()
 
@@ -71,18 +86,19 @@ class ServerHost:
         original = service.write
 
         async def write(params: ua.WriteParameters, user: User | None = None) -> list[ua.StatusCode]:
-            user = user if user is not None else User()
             results: list[ua.StatusCode] = []
             for item in params.NodesToWrite:
                 guard = self.guards.get(item.NodeId) if item.AttributeId == ua.AttributeIds.Value else None
-                if guard is None:
+                if not self.authorizer.may_write(user, item.NodeId):
+                    results.append(ua.StatusCode(ua.StatusCodes.BadUserAccessDenied))
+                elif guard is None:
                     one = ua.WriteParameters()
                     one.NodesToWrite = [item]
-                    results.extend(await original(one, user))
+                    results.extend(await original(one, user if user is not None else User()))
                 elif item.Value is None or item.Value.Value is None:
                     results.append(ua.StatusCode(ua.StatusCodes.BadTypeMismatch))
                 else:
-                    results.append(await guard(item.Value.Value, user))
+                    results.append(await guard(item.Value.Value, user if user is not None else User()))
             return results
 
         service.write = write  # type: ignore[method-assign]
@@ -92,7 +108,7 @@ class ServerHost:
         if not self._started:
             await self.server.start()
             self._started = True
-            if self.host not in ("127.0.0.1", "localhost", "::1"):
+            if self.host not in ("127.0.0.1", "localhost", "::1") and not self.security.secure:
                 log.warning("serving %s without security on %s: use --secure on a plant network",
                             self.name, self.endpoint)
 

@@ -1,0 +1,175 @@
+"""Secure mode on a server: endpoints, certificates, users, and authorization per call and write.
+
+asyncua authenticates but authorizes nothing per method or node, and its method handlers never see
+the caller. ``secure_server`` therefore (1) offers only the Sign and SignAndEncrypt endpoints,
+(2) accepts only UserName tokens, checked against the user file, (3) validates client certificates
+against the trust folder, and (4) wraps every session's Call so that each method is checked against
+the caller's role before it runs; writes are checked by the host's write path, which sees the user.
+A refusal is BadUserAccessDenied for that item alone, and nothing changes.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from asyncua import Server, ua
+from asyncua.common.utils import ServiceError
+from asyncua.crypto.permission_rules import ADMIN_TYPES, USER_TYPES, PermissionRuleset, User, UserRole
+from cryptography import x509
+
+from .config import SECURE_POLICIES, SecurityConfig
+from .pki import TrustList, ensure_certificate
+from .roles import Permission, Role, allows
+from .users import UserStore
+
+__all__ = ["SkillUser", "CallPermission", "Authorizer", "secure_server", "role_of"]
+
+log = logging.getLogger(__name__)
+
+CallPermission = Callable[[Sequence[ua.Variant]], Permission]
+
+
+@dataclass
+class SkillUser(User):
+    """asyncua's User with our role attached (``access``)."""
+
+    access: Role | None = None
+
+
+def role_of(user: User | None) -> Role | None:
+    return getattr(user, "access", None)
+
+
+class _UserManager:
+    """asyncua's user manager: a UserName token checked against the user file; nothing else."""
+
+    def __init__(self, store: UserStore) -> None:
+        self.store = store
+
+    def get_user(self, iserver: Any, username: str | None = None, password: str | None = None,
+                 certificate: Any = None) -> User | None:
+        if not username:
+            return None
+        role = self.store.verify(username, password)
+        if role is None:
+            log.warning("rejected user %r: wrong name or password", username)
+            return None
+        return SkillUser(role=UserRole.User, name=username, access=role)
+
+
+class _Ruleset(PermissionRuleset):
+    """Request types: any authenticated user may use the session services; nobody edits the model."""
+
+    def __init__(self) -> None:
+        self._allowed = {ua.NodeId(t) for t in USER_TYPES} - {ua.NodeId(t) for t in ADMIN_TYPES}
+
+    def check_validity(self, user: User, action_type: ua.NodeId, body: Any) -> bool:
+        return role_of(user) is not None and action_type in self._allowed
+
+
+class Authorizer:
+    """The permission each protected method and writable node needs; open mode allows everything."""
+
+    def __init__(self) -> None:
+        self.enforce = False
+        self.calls: dict[ua.NodeId, CallPermission] = {}
+        self.writes: dict[ua.NodeId, Permission] = {}
+
+    def protect_call(self, method: ua.NodeId, permission: Permission | CallPermission) -> None:
+        if isinstance(permission, Permission):
+            fixed = permission
+            self.calls[method] = lambda _args: fixed
+        else:
+            self.calls[method] = permission
+
+    def protect_write(self, node: ua.NodeId, permission: Permission) -> None:
+        self.writes[node] = permission
+
+    def may_call(self, user: User | None, request: ua.CallMethodRequest) -> bool:
+        if not self.enforce:
+            return True
+        need = self.calls.get(request.MethodId)
+        permission = need(request.InputArguments or []) if need else Permission.CONFIGURE
+        return self._check(user, permission, f"call {request.MethodId.to_string()}")
+
+    def may_write(self, user: User | None, node: ua.NodeId) -> bool:
+        if not self.enforce:
+            return True
+        return self._check(user, self.writes.get(node, Permission.CONFIGURE), f"write {node.to_string()}")
+
+    def _check(self, user: User | None, permission: Permission, what: str) -> bool:
+        if user is None or (user.role is UserRole.Admin and not isinstance(user, SkillUser)):
+            return True  # the server itself (its internal session); remote users are always SkillUsers
+        role = role_of(user)
+        if allows(role, permission):
+            return True
+        log.warning("denied: %s (%s) may not %s (needs %s)", getattr(user, "name", None) or "anonymous",
+                    role.label if role else "no role", what, Role(int(permission)).label)
+        return False
+
+    def install(self, server: Server) -> None:
+        """Check every Call of every session against the caller's role before it runs."""
+        iserver = server.iserver
+        create_session = iserver.create_session
+
+        def create(*args: Any, **kwargs: Any) -> Any:
+            session = create_session(*args, **kwargs)
+            call = session.call
+
+            async def authorized_call(requests: list[ua.CallMethodRequest]) -> list[ua.CallMethodResult]:
+                allowed = [r for r in requests if self.may_call(session.user, r)]
+                done = iter(await call(allowed) if allowed else [])
+                return [next(done) if r in allowed else
+                        ua.CallMethodResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadUserAccessDenied))
+                        for r in requests]
+
+            session.call = authorized_call
+            return session
+
+        iserver.create_session = create
+
+
+async def secure_server(server: Server, name: str, application_uri: str, config: SecurityConfig,
+                        authorizer: Authorizer) -> None:
+    """Turn an initialised asyncua server into a secure one (before ``start()``)."""
+    own = ensure_certificate(config.own_dir(name), application_uri)
+    await server.load_certificate(str(own.cert))
+    await server.load_private_key(str(own.key))
+    server.set_security_policy(list(SECURE_POLICIES), permission_ruleset=_Ruleset())  # type: ignore[arg-type]
+    server.set_identity_tokens([ua.UserNameIdentityToken])
+    server.iserver.set_user_manager(_UserManager(UserStore(config.users_path)))
+    trust = TrustList(config.trust_folder)
+    server.set_certificate_validator(trust)
+    _require_trusted_channel(server, trust)
+    authorizer.enforce = True
+
+
+def _require_trusted_channel(server: Server, trust: TrustList) -> None:
+    """Activate a session only over a signed channel whose own certificate is trusted.
+
+    asyncua accepts a None secure channel for discovery even when no None endpoint is offered,
+    and checks only the certificate a client names in CreateSession: without this, a password
+    could travel in clear, or a session be activated over a channel of an untrusted certificate.
+    """
+    iserver = server.iserver
+    create_session = iserver.create_session
+
+    def create(*args: Any, **kwargs: Any) -> Any:
+        session = create_session(*args, **kwargs)
+        activate = session.activate_session
+
+        def activate_trusted(params: ua.ActivateSessionParameters, peer_certificate: bytes | None) -> Any:
+            if not peer_certificate:
+                log.warning("refused a session over an unsecured channel")
+                raise ServiceError(ua.StatusCodes.BadSecurityModeRejected)
+            if not trust.trusts(x509.load_der_x509_certificate(peer_certificate)):
+                raise ServiceError(ua.StatusCodes.BadCertificateUntrusted)
+            return activate(params, peer_certificate)
+
+        session.activate_session = activate_trusted
+        return session
+
+    iserver.create_session = create
