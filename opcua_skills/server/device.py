@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from datetime import UTC, datetime
 from typing import Any
 
@@ -502,7 +502,7 @@ class DeviceServer:
             listener(skill, transition)
 
 
-def _start_permission(args: list[ua.Variant]) -> Permission:
+def _start_permission(args: Sequence[ua.Variant]) -> Permission:
     """Start alone is a command; Start with arguments also writes the skill's parameters."""
     return Permission.WRITE_PARAMETER if args else Permission.COMMAND
 
