@@ -147,11 +147,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_dashboard(args: argparse.Namespace) -> int:
     """The dashboard of devices served elsewhere (see opcua_skills/web/command.py)."""
-    from .web.command import check_host, dashboard_main
+    from .web.command import check_host, dashboard_main, secure_options
     from .web.serve import WebOptions
 
-    return dashboard_main(args.endpoint, args.discovery,
-                          WebOptions(host=args.host, port=args.port, allow_remote=check_host(args.host)))
+    users, connection = secure_options(args.users, args.user) if args.secure else (None, {})
+    return dashboard_main(args.endpoint, args.discovery, WebOptions(host=args.host, port=args.port,
+                          allow_remote=check_host(args.host), users=users), connection)
 
 
 def cmd_cell_run(args: argparse.Namespace) -> int:
@@ -264,6 +265,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--discovery", metavar="URL", help="also the servers registered here (followed)")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: the OS chooses)")
+    p.add_argument("--secure", action="store_true", help="log in on the page; connect to the servers securely")
+    p.add_argument("--users", metavar="FILE", help="with --secure: the users file (default: the cell's)")
+    p.add_argument("--user", help="with --secure: the dashboard's OPC UA user ($OPCUA_SKILLS_PASSWORD)")
     p.set_defaults(fn=cmd_dashboard)
 
     p = sub.add_parser("cell", help="serve a cell's devices")

@@ -1,56 +1,48 @@
 """Sessions of the dashboard: open mode (everyone is "local") or secure mode (login with roles).
 
-Secure mode checks name and password with a verifier - ``verify(name, password) -> role | None``
-(``opcua_skills.security.users.UserStore`` is one) - and gives a random session token, sent as
-an HttpOnly, SameSite=Strict cookie, that expires after ``idle_s`` seconds without a request.
-Roles are compared by name in the order OBSERVER < OPERATOR < ENGINEER < ADMIN: an Observer
-sees, an Operator (and above) acts.
+Secure mode checks name and password with a verifier - ``verify(name, password) -> Role | None``,
+as ``opcua_skills.security.users.UserStore`` does with the cell's users file, the same users and
+roles as the OPC UA servers - and gives a random session token, sent as an HttpOnly,
+SameSite=Strict cookie, that expires after ``idle_s`` seconds without a request. An Observer
+sees; an Operator (and above: the ``COMMAND`` permission) acts.
 """
 
 from __future__ import annotations
 
+import asyncio
 import secrets
 import time
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol
 
-__all__ = ["ROLE_ORDER", "Session", "Sessions", "Verifier", "role_name"]
+from ..security.roles import Permission, Role, allows
 
-ROLE_ORDER = ("OBSERVER", "OPERATOR", "ENGINEER", "ADMIN")
+__all__ = ["COOKIE", "Session", "Sessions", "Verifier"]
+
 COOKIE = "opcua_skills_session"
 
 
 class Verifier(Protocol):
-    def verify(self, name: str, password: str) -> Any | None:
-        """The user's role (an enum member or its name), or None for a wrong name or password."""
-
-
-def role_name(role: Any) -> str:
-    """``Role.OPERATOR`` or ``"operator"`` -> ``"OPERATOR"`` (ValueError for an unknown role)."""
-    name = str(getattr(role, "name", role)).upper()
-    if name not in ROLE_ORDER:
-        raise ValueError(f"unknown role {role!r}; roles are {', '.join(ROLE_ORDER)}")
-    return name
+    def verify(self, name: str, password: str) -> Role | None:
+        """The user's role, or None for a wrong name or password."""
 
 
 @dataclass
 class Session:
-    """Who is looking: the user's name, role name, and when the session was last used."""
+    """Who is looking: the user's name and role, and when the session was last used."""
 
     user: str
-    role: str
+    role: Role
     token: str = ""
     last_seen: float = 0.0
 
-    def at_least(self, role: str) -> bool:
-        return ROLE_ORDER.index(self.role) >= ROLE_ORDER.index(role)
-
     @property
     def can_act(self) -> bool:
-        return self.at_least("OPERATOR")
+        """Operator and above: skill commands, device methods, answers."""
+        return allows(self.role, Permission.COMMAND)
 
 
-LOCAL = Session("local", "ADMIN")
+LOCAL = Session("local", Role.ADMIN)
 
 
 class Sessions:
@@ -66,17 +58,18 @@ class Sessions:
     def secure(self) -> bool:
         return self.verifier is not None
 
-    def login(self, name: str, password: str) -> Session | None:
-        """A new session for a right name and password, else None."""
+    async def login(self, name: str, password: str) -> Session | None:
+        """A new session for a right name and password, else None (the check runs in a thread:
+        password hashes are slow on purpose)."""
         assert self.verifier is not None
-        role = self.verifier.verify(name, password)
+        role = await asyncio.to_thread(self.verifier.verify, name, password)
         if role is None:
             return None
         self._expire()
         if len(self._sessions) >= self.max_sessions:  # drop the least recently used
             oldest = min(self._sessions.values(), key=lambda s: s.last_seen)
             self._sessions.pop(oldest.token, None)
-        session = Session(name, role_name(role), secrets.token_urlsafe(32), time.monotonic())
+        session = Session(name, Role(role), secrets.token_urlsafe(32), time.monotonic())
         self._sessions[session.token] = session
         return session
 

@@ -3,6 +3,11 @@
 Connects a Module to the endpoints (and the servers registered with the discovery server,
 followed while it runs) and serves the page: devices, skills, the event log and the operator
 panel (e.g. beside ``opcua-skills cell run``, whose task waits for an operator on any client).
+
+``--secure``: the page asks for a login checked against the cell's users file (the same users
+and roles as the OPC UA servers), and the dashboard connects to the servers in secure mode as
+``--user`` (password from ``$OPCUA_SKILLS_PASSWORD``, else asked for); the servers then see
+that user's calls, and the dashboard's event log names the person who clicked.
 """
 
 from __future__ import annotations
@@ -10,6 +15,7 @@ from __future__ import annotations
 import asyncio
 import math
 import sys
+from typing import Any
 
 from ..client.module import Module
 from .serve import WebOptions
@@ -28,7 +34,25 @@ def check_host(host: str) -> bool:
     return True
 
 
-def dashboard_main(endpoints: list[str], discovery: str | None, web: WebOptions) -> int:
+def secure_options(users_file: str | None, user: str | None) -> tuple[Any, dict[str, Any]]:
+    """Secure mode: the users to check logins with, and the Module's connection options."""
+    import getpass
+    import os
+    from pathlib import Path
+
+    from ..security.config import SecurityConfig
+    from ..security.users import UserStore
+
+    password = os.environ.get("OPCUA_SKILLS_PASSWORD")
+    if user and password is None:
+        password = getpass.getpass(f"OPC UA password of {user}: ")
+    config = SecurityConfig(secure=True, users_file=Path(users_file) if users_file else None, user=user,
+                            password=password)
+    return UserStore(config.users_path), {"security": config}
+
+
+def dashboard_main(endpoints: list[str], discovery: str | None, web: WebOptions,
+                   connection_options: dict[str, Any] | None = None) -> int:
     if not endpoints and not discovery:
         print("error: give --endpoint (repeatable) or --discovery", file=sys.stderr)
         return 2
@@ -36,7 +60,7 @@ def dashboard_main(endpoints: list[str], discovery: str | None, web: WebOptions)
     async def main() -> int:
         follow = 1.0 if discovery else None
         async with Module.connect(endpoints, discovery=discovery, follow_discovery=follow,
-                                  name="Dashboard") as module:
+                                  name="Dashboard", **(connection_options or {})) as module:
             dashboard = await web.start(module)
             try:
                 print(f"dashboard at {dashboard.url} for {', '.join(sorted(module.devices))}; Ctrl-C stops",

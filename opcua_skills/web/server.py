@@ -173,8 +173,8 @@ class Dashboard:
     def _actor(self, request: web.Request) -> Session:
         session = self._viewer(request)
         if not session.can_act:
-            self.feed.add("refusal", "dashboard", f"{session.user} ({session.role.lower()}) may not act", session.user)
-            raise web.HTTPForbidden(text=json.dumps({"error": f"{session.user} is an {session.role.lower()}: "
+            self.feed.add("refusal", "dashboard", f"{session.user} ({session.role.label}) may not act", session.user)
+            raise web.HTTPForbidden(text=json.dumps({"error": f"{session.user} is an {session.role.label}: "
                                                               "seeing only, no actions"}),
                                     content_type="application/json")
         return session
@@ -211,7 +211,7 @@ class Dashboard:
     async def _session(self, request: web.Request) -> web.Response:
         s = self._who(request)
         return web.json_response({"secure": self.sessions.secure, "title": self.title,
-                                  "user": s.user if s else None, "role": s.role if s else None,
+                                  "user": s.user if s else None, "role": s.role.name if s else None,
                                   "can_act": bool(s and s.can_act)})
 
     async def _login(self, request: web.Request) -> web.Response:
@@ -219,13 +219,13 @@ class Dashboard:
             return web.json_response({"error": "open mode: no login needed"}, status=400)
         body = await self._body(request)
         name, password = str(body.get("name", "")), str(body.get("password", ""))
-        session = self.sessions.login(name, password)
+        session = await self.sessions.login(name, password)
         if session is None:
             await asyncio.sleep(0.3)  # slow down guessing
             self.feed.add("refusal", "dashboard", f"login refused for {name!r}")
             return web.json_response({"error": "wrong name or password"}, status=401)
-        self.feed.add("info", "dashboard", f"{session.user} logged in as {session.role.lower()}", session.user)
-        response = web.json_response({"user": session.user, "role": session.role, "can_act": session.can_act})
+        self.feed.add("info", "dashboard", f"{session.user} logged in as {session.role.label}", session.user)
+        response = web.json_response({"user": session.user, "role": session.role.name, "can_act": session.can_act})
         response.set_cookie(COOKIE, session.token, httponly=True, samesite="Strict", path="/",
                             max_age=int(self.sessions.idle_s), secure=request.secure)
         return response

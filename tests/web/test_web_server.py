@@ -19,20 +19,21 @@ import pytest_asyncio
 
 from opcua_skills.client import Module
 from opcua_skills.model import load_device
+from opcua_skills.security.roles import Role
+from opcua_skills.security.users import UserStore
 from opcua_skills.server import DeviceServer
 from opcua_skills.web import Dashboard, Feed
 
 pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(30)]
 
 
-class Users:
-    """A verifier with the protocol of security.users.UserStore: verify(name, password) -> role."""
-
-    table = {"olga": ("observer-pw", "OBSERVER"), "otto": ("operator-pw", "OPERATOR")}
-
-    def verify(self, name: str, password: str) -> str | None:
-        entry = self.table.get(name)
-        return entry[1] if entry is not None and entry[0] == password else None
+@pytest.fixture(scope="module")
+def users(tmp_path_factory: pytest.TempPathFactory) -> UserStore:
+    """The cell's user file, as the OPC UA servers use it in secure mode."""
+    store = UserStore(tmp_path_factory.mktemp("users") / "users.json")
+    store.add("olga", "observer-pw", Role.OBSERVER)
+    store.add("otto", "operator-pw", Role.OPERATOR)
+    return store
 
 
 @pytest_asyncio.fixture(loop_scope="module", scope="module")
@@ -50,8 +51,8 @@ async def open_dash(module: Module) -> AsyncIterator[Dashboard]:
 
 
 @pytest_asyncio.fixture(loop_scope="module", scope="module")
-async def secure_dash(module: Module) -> AsyncIterator[Dashboard]:
-    async with Dashboard(module, port=0, users=Users(), session_idle_s=1.0) as d:
+async def secure_dash(module: Module, users: UserStore) -> AsyncIterator[Dashboard]:
+    async with Dashboard(module, port=0, users=users, session_idle_s=1.0) as d:
         yield d
 
 
@@ -176,7 +177,7 @@ async def test_secure_mode_observer_sees_operator_acts_sessions_expire(secure_da
         assert status == 401
     texts = [(e.kind, e.text, e.user) for e in secure_dash.feed.log]
     assert ("action", "SetError(False)", "otto") in texts
-    assert any(k == "refusal" and "olga (observer) may not act" in t for k, t, _u in texts)
+    assert any(k == "refusal" and "olga (Observer) may not act" in t for k, t, _u in texts)
 
 
 async def test_a_fast_topic_is_coalesced_and_the_latest_value_always_arrives() -> None:
