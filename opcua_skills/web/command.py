@@ -13,12 +13,11 @@ that user's calls, and the dashboard's event log names the person who clicked.
 from __future__ import annotations
 
 import asyncio
-import math
 import sys
 from typing import Any
 
 from ..client.module import Module
-from .serve import WebOptions
+from .serve import WebOptions, wait_for_interrupt
 
 __all__ = ["check_host", "dashboard_main"]
 
@@ -58,17 +57,20 @@ def dashboard_main(endpoints: list[str], discovery: str | None, web: WebOptions,
         return 2
 
     async def main() -> int:
+        interrupted = asyncio.ensure_future(wait_for_interrupt())  # before anything is printed
         follow = 1.0 if discovery else None
-        async with Module.connect(endpoints, discovery=discovery, follow_discovery=follow,
-                                  name="Dashboard", **(connection_options or {})) as module:
-            dashboard = await web.start(module)
-            try:
-                print(f"dashboard at {dashboard.url} for {', '.join(sorted(module.devices))}; Ctrl-C stops",
-                      flush=True)
-                web.linger_s = math.inf
-                await web.linger()
-            finally:
-                await dashboard.stop()
+        try:
+            async with Module.connect(endpoints, discovery=discovery, follow_discovery=follow,
+                                      name="Dashboard", **(connection_options or {})) as module:
+                dashboard = await web.start(module)
+                try:
+                    print(f"dashboard at {dashboard.url} for {', '.join(sorted(module.devices))}; Ctrl-C stops",
+                          flush=True)
+                    await interrupted
+                finally:
+                    await dashboard.stop()
+        finally:
+            interrupted.cancel()
         print("stopped", flush=True)
         return 0
 

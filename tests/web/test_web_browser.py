@@ -2,7 +2,8 @@
 
 Two runs of the paper's cell with ``DemoOptions(web=...)``: the operator answers on the page (an
 out-of-range value first, refused with the server's reason) and the axis moves to the answer,
-read back over OPC UA; then the emergency stop button stops the running move.
+read back over OPC UA; then the emergency stop button stops the running move. Last, secure
+mode: the login, an observer who sees, an operator who acts.
 """
 
 from __future__ import annotations
@@ -16,7 +17,11 @@ import pytest
 import pytest_asyncio
 from asyncua import Client
 
+from opcua_skills.client import Module
 from opcua_skills.demo import DemoOptions, DemoSummary, run_demo
+from opcua_skills.security.roles import Role
+from opcua_skills.security.users import UserStore
+from opcua_skills.server import DeviceServer
 from opcua_skills.web import Dashboard
 from opcua_skills.web.serve import WebOptions
 
@@ -156,3 +161,40 @@ async def test_emergency_stop_button_stops_the_running_move(page: Any, tmp_path:
     assert await read_state(dashboard, "Safety", "Acknowledged") is True
     summary = await run.finish()
     assert summary.outcome == "FAILURE" and "safety" in summary.failure_reason.lower()
+
+
+async def test_secure_mode_login_observer_sees_operator_acts(page: Any, station: DeviceServer, tmp_path: Path) -> None:
+    users = UserStore(tmp_path / "users.json")
+    users.add("olga", "observer-pw", Role.OBSERVER)
+    users.add("otto", "operator-pw", Role.OPERATOR)
+    async with Module.connect([station.endpoint], name="SecureCell") as module, \
+            Dashboard(module, port=0, users=users) as dashboard:
+        await page.goto(dashboard.url)
+        await page.wait_for_selector("#login", state="visible", timeout=5_000)
+        assert await page.locator("#devices .device").count() == 0  # nothing is shown before a login
+        await page.fill("#login-name", "olga")
+        await page.fill("#login-password", "wrong")
+        await page.click("#login-form button[type=submit]")
+        await page.wait_for_function("document.getElementById('login-error').textContent.includes('wrong')")
+        await page.fill("#login-password", "observer-pw")
+        await page.click("#login-form button[type=submit]")
+        await page.wait_for_selector("#devices .device", timeout=5_000)
+        assert await page.text_content("#who") == "olga (observer)"
+        assert await page.is_disabled('button[data-command="Reset"][data-skill="Station.Move"]')
+        # the server refuses an observer's action even when the page is bypassed
+        status = await page.evaluate("""fetch('/api/skill', {method: 'POST', headers: {'Content-Type':
+            'application/json'}, body: JSON.stringify({skill: 'Station.Move', command: 'Reset'})}).then(r => r.status)""")
+        assert status == 403
+        await page.click("#logout")
+        await page.wait_for_selector("#login", state="visible", timeout=5_000)
+        await page.fill("#login-name", "otto")
+        await page.fill("#login-password", "operator-pw")
+        await page.click("#login-form button[type=submit]")
+        await page.wait_for_function("document.getElementById('who').textContent === 'otto (operator)'")
+        button = 'button[data-command="Reset"][data-skill="Station.Move"]'
+        await page.wait_for_selector(button + ":not([disabled])", timeout=5_000)
+        await page.click(button)  # Reset in Idle: refused by the server, attributed to otto
+        await page.wait_for_function("document.getElementById('log').innerText.includes('Reset refused')")
+        log = await page.inner_text("#log")
+        assert "otto logged in as Operator" in log and "Reset refused: BadInvalidState" in log
+        assert "olga (Observer) may not act" in log
