@@ -124,7 +124,11 @@ function connect() {
   };
   es.addEventListener("session", (e) => { const s = JSON.parse(e.data); $("title").textContent = s.title; });
   es.addEventListener("devices", (e) => { renderDevices(JSON.parse(e.data)); window.dashboard.deviceUpdates++; });
-  es.addEventListener("tree", (e) => { renderTree(JSON.parse(e.data)); window.dashboard.treeUpdates++; });
+  es.addEventListener("tree", (e) => {
+    window.dashboard.treeArrivedAt = performance.timeOrigin + performance.now();  // the benchmark's baseline
+    renderTree(JSON.parse(e.data));
+    window.dashboard.treeUpdates++;
+  });
   es.addEventListener("log", (e) => renderLog(JSON.parse(e.data)));
   es.addEventListener("expired", () => { es.close(); S.stream = null; showLogin("your session has expired; log in again"); });
 }

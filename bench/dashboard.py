@@ -1,0 +1,212 @@
+#!/usr/bin/env python3
+"""Benchmark: the dashboard's update latency, from a status change in the tree to the browser's DOM.
+
+A tree of 40 nodes ticks at 100 Hz on the orchestrator's event loop, beside the Dashboard
+(aiohttp, same process). On every tick its ``Ticker`` leaf changes status (so the tree topic
+changes at 100 Hz and the coalescing works all the time); every 5 to 15 ticks (random) its
+``Probe`` leaf flips between SUCCESS and FAILURE (reason ``change N``), and the orchestrator
+stamps that tick (``time.time()``). Headless Chromium (Debian's, through Playwright) shows the
+page; a MutationObserver on the tree records when the Probe's row shows each change
+(``performance.timeOrigin + performance.now()``). Both clocks are this machine's wall clock; the
+offset between them is measured by round trips into the page and removed.
+
+ui_update_p50_ms / ui_update_p99_ms: status change -> the DOM showing it. Baseline "raw SSE
+delivery": status change -> the arrival of the very message that the DOM change came from (the
+page's stream handler stamps each tree message before parsing and rendering it): the feed's
+sampling and coalescing, SSE and the browser's event dispatch, without JSON parsing and the DOM.
+Changes that never reached the page (coalesced away between two pushes) are counted.
+
+Prints a table, then as its LAST line one JSON object (DESIGN section 11).
+``--quick`` is a small run (a smoke test, not a measurement).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import os
+import random
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from report import emit, figure  # bench/report.py
+
+from opcua_skills.bt import Condition, ForceSuccess, Sequence  # noqa: E402
+from opcua_skills.bt.core import FAILURE, SUCCESS, Status  # noqa: E402
+from opcua_skills.web import Dashboard  # noqa: E402
+
+TICK_S = 0.01
+TARGET_P99_MS = 100.0
+
+PAGE_PROBE = r"""
+() => {
+  window.__ui = [];
+  const now = () => performance.timeOrigin + performance.now();
+  const idOf = (status, reason, last) => {
+    const m = /change (\d+)/.exec(reason || "");
+    if (status === "FAILURE" && m) return Number(m[1]);
+    if (status === "SUCCESS" && last) { const p = /^FAILURE\|.*change (\d+)/.exec(last); if (p) return Number(p[1]) + 1; }
+    return null;
+  };
+  let row = null, last = null;
+  const seen = () => {
+    const t = now();
+    if (!row || !row.isConnected) {
+      row = [...document.querySelectorAll("#tree .node")].find((r) => r.children[1].textContent === "Probe") || null;
+      if (!row) return;
+    }
+    const key = row.dataset.status + "|" + row.children[3].textContent;
+    if (key === last) return;
+    const id = idOf(row.dataset.status, row.children[3].textContent, last);
+    last = key;
+    if (id !== null) window.__ui.push([id, t, window.dashboard.treeArrivedAt]);
+  };
+  new MutationObserver(seen).observe(document.getElementById("tree"),
+    { subtree: true, attributes: true, characterData: true, childList: true });
+  return true;
+}
+"""
+
+
+class Flip(Condition):
+    """A leaf whose status the bench sets: SUCCESS, or FAILURE with a given reason."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name=name)
+        self.ok = True
+        self.reason = ""
+
+    def check(self) -> Any:
+        return self.ok
+
+    def _tick(self) -> Status:
+        if self.ok:
+            self.failure_reason = ""
+            return SUCCESS
+        self.failure_reason = self.reason
+        return FAILURE
+
+
+def bench_tree() -> tuple[Sequence, Flip, Flip]:
+    ticker, probe = Flip("Ticker"), Flip("Probe")
+    groups = [Sequence(f"Group{g}", [Condition(lambda: True, name=f"Check{g}.{i}") for i in range(8)])
+              for g in range(4)]
+    root = Sequence("Bench", [ForceSuccess(ticker, name="TickerOk"), *groups, ForceSuccess(probe, name="ProbeOk")])
+    return root, ticker, probe
+
+
+def pct(values: list[float], q: float) -> float:
+    if not values:
+        return float("nan")
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(round(q / 100 * (len(ordered) - 1))))]
+
+
+async def clock_offset_ms(page: Any, rounds: int = 15) -> tuple[float, float]:
+    """(page clock - Python clock, half the best round trip) in ms."""
+    best: tuple[float, float] | None = None
+    for _ in range(rounds):
+        t0 = time.time()
+        p = await page.evaluate("performance.timeOrigin + performance.now()")
+        t1 = time.time()
+        rtt = (t1 - t0) * 1000
+        if best is None or rtt < best[1] * 2:
+            best = (p - (t0 + t1) / 2 * 1000, rtt / 2)
+    assert best is not None
+    return best
+
+
+async def measure(seconds: float) -> dict[str, Any]:
+    from playwright.async_api import async_playwright
+
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        raise SystemExit("error: no chromium on PATH (Debian: apt-get install -y chromium)")
+    tree, ticker, probe = bench_tree()
+    stamps: dict[int, float] = {}
+    rng = random.Random(8)
+    async with Dashboard(None, port=0, title="dashboard bench") as dashboard, async_playwright() as pw:
+        dashboard.show(tree)
+        args = ["--disable-gpu", "--disable-dev-shm-usage"] + (["--no-sandbox"] if os.geteuid() == 0 else [])
+        browser = await pw.chromium.launch(executable_path=chromium, headless=True, args=args)
+        page = await (await browser.new_context(bypass_csp=True)).new_page()
+        await page.goto(dashboard.url)
+        await page.wait_for_selector("#tree .node")
+        await page.evaluate(PAGE_PROBE)
+        offset_before = await clock_offset_ms(page)
+
+        ticks, n, next_flip = 0, 0, rng.randint(5, 15)
+        loop = asyncio.get_running_loop()
+        start = loop.time()
+        lag_max = 0.0
+        while loop.time() - start < seconds:
+            ticker.ok = not ticker.ok
+            ticker.reason = "" if ticker.ok else "tick"
+            flip = ticks == next_flip
+            if flip:
+                n += 1
+                probe.ok = n % 2 == 0
+                probe.reason = "" if probe.ok else f"change {n}"
+                next_flip = ticks + rng.randint(5, 15)
+            tree.tick()
+            if flip:
+                stamps[n] = time.time() * 1000
+            ticks += 1
+            deadline = start + ticks * TICK_S
+            lag_max = max(lag_max, loop.time() - deadline)
+            await asyncio.sleep(max(0.0, deadline - loop.time()))
+        wall = loop.time() - start
+        await asyncio.sleep(0.3)  # the last changes arrive
+        offset_after = await clock_offset_ms(page)
+        ui = await page.evaluate("window.__ui")
+        updates = await page.evaluate("window.dashboard.treeUpdates")
+        await browser.close()
+    offset = (offset_before[0] + offset_after[0]) / 2
+
+    def latencies(rows: list[list[float]], column: int) -> list[float]:
+        return [row[column] - offset - stamps[int(row[0])] for row in rows if int(row[0]) in stamps]
+
+    return {"ui": latencies(ui, 1), "sse": latencies(ui, 2), "changes": len(stamps), "ticks": ticks, "wall": wall,
+            "tick_hz": ticks / wall, "lag_max_ms": lag_max * 1000, "tree_updates": updates,
+            "offset_ms": offset, "offset_drift_ms": offset_after[0] - offset_before[0],
+            "offset_err_ms": max(offset_before[1], offset_after[1]), "nodes": sum(1 for _ in tree.iterate())}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a small run for the smoke test")
+    parser.add_argument("--seconds", type=float, help="how long the tree ticks (default 30, quick 3)")
+    args = parser.parse_args(argv)
+    logging.getLogger("aiohttp").setLevel(logging.ERROR)
+    seconds = args.seconds or (3.0 if args.quick else 30.0)
+    r = asyncio.run(measure(seconds))
+    ui, sse = r["ui"], r["sse"]
+    print(f"dashboard bench ({'quick' if args.quick else 'full'}): {r['nodes']} nodes ticking at "
+          f"{r['tick_hz']:.1f} Hz for {r['wall']:.1f} s ({r['ticks']} ticks, worst tick lag {r['lag_max_ms']:.1f} ms), "
+          f"headless Chromium, {os.cpu_count()} CPUs")
+    print(f"{'measure':40} {'p50 ms':>8} {'p90 ms':>8} {'p99 ms':>8} {'max ms':>8} {'n':>6}")
+    for name, values in (("status change -> DOM (ours)", ui), ("status change -> SSE message (baseline)", sse)):
+        print(f"{name:40} {pct(values, 50):8.2f} {pct(values, 90):8.2f} {pct(values, 99):8.2f} "
+              f"{max(values, default=float('nan')):8.2f} {len(values):6d}")
+    print(f"probe changes {r['changes']}, shown in the DOM {len(ui)} (never shown: {r['changes'] - len(ui)}); "
+          f"tree pushes to the page {r['tree_updates']} ({r['tree_updates'] / r['wall']:.1f}/s for "
+          f"{r['ticks'] / r['wall']:.0f} changes/s)")
+    print(f"clock offset page - python {r['offset_ms']:+.2f} ms (drift {r['offset_drift_ms']:+.2f} ms, "
+          f"+/- {r['offset_err_ms']:.2f} ms), removed")
+    p99 = pct(ui, 99)
+    print(f"ui_update_p99_ms {p99:.1f} (target < {TARGET_P99_MS:g}: {'met' if p99 < TARGET_P99_MS else 'MISSED'})")
+    emit("dashboard", [
+        figure("ui_update_p50_ms", pct(ui, 50), "ms", baseline=pct(sse, 50), baseline_name="raw SSE delivery"),
+        figure("ui_update_p99_ms", pct(ui, 99), "ms", baseline=pct(sse, 99), baseline_name="raw SSE delivery"),
+    ])
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
