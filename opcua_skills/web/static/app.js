@@ -67,6 +67,10 @@ function setSession(s) {
   document.title = `${s.title || "opcua-skills"} – dashboard`;
   $("who").textContent = s.secure ? (s.user ? `${s.user} (${(s.role || "").toLowerCase()})` : "") : "open mode (local)";
   $("logout").hidden = !(s.secure && s.user);
+  applyRights();
+}
+
+function applyRights() {
   document.body.dataset.canAct = S.canAct ? "yes" : "no";
   for (const b of document.querySelectorAll("button[data-method], button[data-command], #req-confirm, #req-cancel")) {
     b.disabled = !S.canAct;
@@ -289,7 +293,7 @@ function renderDevices(devices) {
       if (entry) entry.card.replaceWith(built.card); else box.append(built.card);
       entry = { key, ...built };
       S.deviceKeys.set(d.device, entry);
-      setSession(S.session || { can_act: S.canAct });
+      applyRights();
     }
     const r = entry.refs;
     setText(r.conn, d.connected ? "connected" : "disconnected");
