@@ -163,6 +163,9 @@ class ModuleObserver:
             d = dev.to_json()
             d["connected"] = dev.connection.connected
             d["methods"] = [{"name": m.name, "inputs": m.inputs} for m in dev.methods.values()]
+            for sj, skill in zip(d["skills"], dev.skills.values(), strict=True):
+                sj["failure_reason"] = str(skill.cached(skill.failure_reason) or "").strip()
+                sj["last_refusal"] = str(skill.cached(skill.last_refusal) or "").strip()
             if is_panel(dev):
                 entry = dev.state["Entry"]
                 d["panel"] = {

@@ -121,6 +121,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert "answered 0.45 m\tlocal" in log
     assert "Axis.MoveAbsolute" in log and "Execute → Completing" in log
     assert "Axis.ErrorText" in log  # the injected drive fault
+    assert "failed: NoError is false" in log  # the skill's FailureReason, as its server published it
     await page.screenshot(path=str(artifacts / "dashboard.png"), full_page=True)
     summary = await run.finish()
     assert summary.ok, summary.text()

@@ -121,7 +121,10 @@ function connect() {
   if (S.stream) S.stream.close();
   const es = new EventSource("/api/events");
   S.stream = es;
-  es.onopen = () => setLink(true, "live");
+  es.onopen = () => {  // a (re)connected stream replays the whole log: start the table afresh
+    setLink(true, "live");
+    $("log").tBodies[0].textContent = "";
+  };
   es.onerror = () => {
     setLink(false, "disconnected – retrying");
     refreshSession().catch(() => {});
@@ -213,7 +216,8 @@ function buildDevice(d) {
   const card = el("section", { class: "card device", "data-device": d.device });
   const conn = el("span", { class: "badge" });
   refs.conn = conn;
-  card.append(el("h2", {}, d.device, el("span", { class: "endpoint", text: d.endpoint }), conn));
+  const ident = Object.entries(d.identification || {}).map(([k, v]) => `${k}: ${v}`).join("\n");
+  card.append(el("h2", { title: ident }, d.device, el("span", { class: "endpoint", text: d.endpoint }), conn));
   const state = el("table", {}, el("tr", {}, el("th", { text: "state" }), el("th", { text: "value" })));
   for (const v of d.state) {
     const cell = el("td", { class: "value", "data-var": v.name });
@@ -259,7 +263,9 @@ function buildDevice(d) {
         detail.append(span);
       }
     }
-    card.append(el("div", { class: "skill", "data-skill": q }, head, detail));
+    const why = el("div", { class: "detail why", "data-why": q });
+    refs["w:" + s.name] = why;
+    card.append(el("div", { class: "skill", "data-skill": q }, head, detail, why));
   }
   return { card, refs };
 }
@@ -311,6 +317,8 @@ function renderDevices(devices) {
       for (const kind of ["pre", "inv", "post"]) {
         for (const c of s[kind]) condText(r[`q:${s.name}.${kind}.${c.name}`], `${kind} ${c.name}`, c.value);
       }
+      const why = [s.failure_reason && `failure: ${s.failure_reason}`, s.last_refusal && `last refusal: ${s.last_refusal}`];
+      setText(r["w:" + s.name], why.filter(Boolean).join(" · "));
     }
   }
   for (const [name, entry] of S.deviceKeys) {
