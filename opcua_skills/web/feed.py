@@ -53,8 +53,9 @@ class _Topic:
 class Feed:
     """Topics, the event log and the subscribers' wake-ups (see the module docstring)."""
 
-    def __init__(self, *, min_interval: float = 0.033, log_size: int = 500) -> None:
+    def __init__(self, *, min_interval: float = 0.033, log_size: int = 500, keepalive_s: float = 15.0) -> None:
         self.min_interval = min_interval
+        self.keepalive_s = keepalive_s
         self.topics: dict[str, _Topic] = {}
         self.log: deque[LogEntry] = deque(maxlen=log_size)
         self._seq = itertools.count(1)
@@ -100,7 +101,8 @@ class Feed:
 
     async def stream(self, topics: tuple[str, ...] | None = None) -> AsyncIterator[tuple[str, str]]:
         """Yield ``(event, json_text)``: every topic at once, then each change, coalesced; log
-        entries as ``("log", [...])``. Ends when the feed closes."""
+        entries as ``("log", [...])``; ``("keepalive", "")`` after ``keepalive_s`` of silence.
+        Ends when the feed closes."""
         wake = asyncio.Event()
         wake.set()
         self._clients.add(wake)
@@ -117,7 +119,11 @@ class Feed:
         names = tuple(self.topics) if topics is None else topics
         try:
             while not self._closed:
-                await wake.wait()
+                try:
+                    await asyncio.wait_for(wake.wait(), self.keepalive_s)
+                except TimeoutError:
+                    yield "keepalive", ""  # a quiet stream still finds out when its page has gone
+                    continue
                 wake.clear()
                 if self._closed:
                     break

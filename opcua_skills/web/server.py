@@ -260,7 +260,10 @@ class Dashboard:
                 if self.sessions.get(token, touch=False) is None:
                     await response.write(b"event: expired\ndata: {}\n\n")
                     break
-                await response.write(f"event: {event}\ndata: {data}\n\n".encode())
+                if event == "keepalive":
+                    await response.write(b": keepalive\n\n")
+                else:
+                    await response.write(f"event: {event}\ndata: {data}\n\n".encode())
         except ConnectionResetError:
             pass
         finally:

@@ -205,3 +205,19 @@ async def test_a_fast_topic_is_coalesced_and_the_latest_value_always_arrives() -
     assert len(received) <= elapsed / 0.04 + 2  # at most one per min_interval
     gaps = [b[0] - a[0] for a, b in zip(received, received[1:], strict=False)]
     assert min(gaps) >= 0.035
+
+
+async def test_a_quiet_stream_sends_keepalives_and_ends_when_the_feed_closes() -> None:
+    feed = Feed(keepalive_s=0.05)
+    feed.topic("tree", lambda: {"n": 1})
+    events: list[str] = []
+
+    async def consume() -> None:
+        async for event, _text in feed.stream(("tree",)):
+            events.append(event)
+
+    task = asyncio.create_task(consume())
+    await asyncio.sleep(0.2)
+    feed.close()
+    await asyncio.wait_for(task, 1)
+    assert events[0] == "tree" and events.count("tree") == 1 and "keepalive" in events
