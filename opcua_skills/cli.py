@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from .model import DeviceSpec, SpecError, load_device
+from .security import commands as security_commands
+from .security.commands import add_client_args, add_server_args, client_security, server_security
 
 log = logging.getLogger("opcua_skills")
 
@@ -61,11 +63,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
     specs = load_specs(args.devices)
 
     async def main(stop: asyncio.Event) -> int:
-        shared = ServerHost("Devices", args.host, args.port) if args.shared else None
+        shared = ServerHost("Devices", args.host, args.port, server_security(args)) if args.shared else None
         devices = []
         for i, spec in enumerate(specs):
             port = 0 if args.port == 0 else args.port + i
-            devices.append(DeviceServer(spec, host=args.host, port=port, shared=shared))
+            devices.append(DeviceServer(spec, host=args.host, port=port, shared=shared,
+                                        security=server_security(args, spec.secure)))
         try:
             for d in devices:
                 await d.start()
@@ -106,7 +109,8 @@ def cmd_cell_up(args: argparse.Namespace) -> int:
     from .server import DeviceServer
 
     async def main(stop: asyncio.Event) -> int:
-        devices = [DeviceServer(spec, host=args.host or entry.host, port=0 if args.free_ports else entry.port)
+        devices = [DeviceServer(spec, host=args.host or entry.host, port=0 if args.free_ports else entry.port,
+                                security=server_security(args, cell.secure or spec.secure))
                    for spec, entry in zip(specs, cell.devices, strict=True)]
         try:
             for d in devices:
@@ -130,7 +134,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     options = DemoOptions(cell=Path(args.cell) if args.cell else CELL_FILE, realtime=args.realtime,
                           interactive=args.interactive, fault=not args.no_fault, gui=args.gui,
                           trace=Path(args.trace) if args.trace else None, output=Path(args.output),
-                          live=not args.no_live)
+                          live=not args.no_live, secure=args.secure)
+    if args.secure:
+        security_commands.apply_state_dir(args)
     try:
         return main(options)
     except SpecError as exc:
@@ -154,7 +160,8 @@ def cmd_cell_run(args: argparse.Namespace) -> int:
     if not endpoints:
         endpoints = [f"opc.tcp://{d.host}:{d.port}/" for d in cell.devices]
     options = DemoOptions(live=not args.no_live, output=Path(args.output), timeout=args.timeout,
-                          interactive=args.operator_value is None and sys.stdin.isatty())
+                          interactive=args.operator_value is None and sys.stdin.isatty(),
+                          security=client_security(args, cell.secure))
     if args.operator_value is not None:
         options.operator_target = args.operator_value
     outcome = asyncio.run(run_cell_task(endpoints, cell, options, simulate_operator=args.operator_value is not None,
@@ -183,7 +190,7 @@ def cmd_nodeset(args: argparse.Namespace) -> int:
 def cmd_browse(args: argparse.Namespace) -> int:
     from .client.commands import browse_main
 
-    return browse_main(args.endpoints, args.discovery, args.json)
+    return browse_main(args.endpoints, args.discovery, args.json, client_security(args))
 
 
 def cmd_discovery(args: argparse.Namespace) -> int:
@@ -200,7 +207,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         return 2
     try:
         return run_main(args.tree, args.endpoint, args.discovery, live=not args.quiet, timeout=args.timeout,
-                        goals=args.goal, dataflow=args.dataflow)
+                        goals=args.goal, dataflow=args.dataflow, security=client_security(args))
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -210,7 +217,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .client.commands import plan_main
 
     try:
-        return plan_main(args.goal, args.endpoint, args.discovery, args.output, args.dataflow)
+        return plan_main(args.goal, args.endpoint, args.discovery, args.output, args.dataflow,
+                         client_security(args))
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -227,6 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=4840, help="first port (0: let the OS choose; default 4840)")
     p.add_argument("--shared", action="store_true", help="all devices on one server")
     p.add_argument("--register", metavar="URL", help="register with this discovery server")
+    add_server_args(p)
     p.set_defaults(fn=cmd_serve)
 
     p = sub.add_parser("demo", help="run the paper's cell: four devices, the orchestrator, the task")
@@ -238,6 +247,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output", default="demo-output", help="folder for the final tree (DOT, XML)")
     p.add_argument("--no-live", action="store_true", help="no live tree view, only the summary")
     p.add_argument("--cell", help="another cell file (default: the paper's module)")
+    add_server_args(p)
     p.set_defaults(fn=cmd_demo)
 
     p = sub.add_parser("cell", help="serve a cell's devices")
@@ -246,6 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument("cell", help="cell file, e.g. devices/cell.yaml")
     up.add_argument("--host", default=None, help="address to bind (default: the cell file's, 127.0.0.1)")
     up.add_argument("--free-ports", action="store_true", help="let the OS choose the ports")
+    add_server_args(up)
     up.set_defaults(fn=cmd_cell_up)
     run = cell_sub.add_parser("run", help="run a cell's task on devices served elsewhere")
     run.add_argument("cell", help="cell file, e.g. devices/cell.yaml")
@@ -256,6 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--timeout", type=float, default=3600.0)
     run.add_argument("--output", default="cell-output", help="folder for the final tree (DOT, XML)")
     run.add_argument("--no-live", action="store_true")
+    add_client_args(run)
     run.set_defaults(fn=cmd_cell_run)
 
     p = sub.add_parser("schema", help="print the JSON Schema of device files")
@@ -272,6 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("endpoints", nargs="*", help="opc.tcp:// endpoints")
     p.add_argument("--discovery", metavar="URL", help="also every server registered with this discovery server")
     p.add_argument("--json", action="store_true", help="print JSON")
+    add_client_args(p)
     p.set_defaults(fn=cmd_browse)
 
     p = sub.add_parser("discovery", help="run a discovery server (LDS) that devices register with")
@@ -287,6 +300,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dataflow", action="append", default=[], metavar="DEV.SKILL.RESULT=DEV.SKILL.PARAM",
                    help="a result that feeds a parameter through the blackboard (repeatable)")
     p.add_argument("--output", default="plan-output", help="folder for plan.dot and plan.xml")
+    add_client_args(p)
     p.set_defaults(fn=cmd_plan)
 
     p = sub.add_parser("run", help="run a BehaviorTree.CPP XML tree of remote skills, or plan one with --goal")
@@ -298,7 +312,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--discovery", metavar="URL", help="find the device servers here")
     p.add_argument("--timeout", type=float, help="halt and fail after this many seconds")
     p.add_argument("--quiet", action="store_true", help="no live tree, only the outcome")
+    add_client_args(p)
     p.set_defaults(fn=cmd_run)
+
+    security_commands.register(sub)
     return parser
 
 

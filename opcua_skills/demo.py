@@ -16,11 +16,12 @@ import asyncio
 import contextlib
 import dataclasses
 import json
+import secrets
 import sys
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +37,10 @@ from .bt import (
 from .bt.render import render_dot, render_text
 from .client import Module
 from .model import CellSpec, DeviceSpec, load_cell
+from .security.config import SecurityConfig
+from .security.pki import TrustList, ensure_certificate
+from .security.roles import Role
+from .security.users import UserStore
 from .server import DeviceServer
 from .statemachine import State, Transition
 
@@ -61,6 +66,8 @@ class DemoOptions:
     emergency_stop_at: float | None = None
     """Trip the emergency stop when the axis passes this position (tests, and the curious)."""
     print: Callable[[str], None] = print
+    secure: bool = False  # secure mode for every device; the demo trusts its own applications
+    security: SecurityConfig | None = None  # the orchestrator's settings (run_cell_task)
 
 
 @dataclass
@@ -293,7 +300,7 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
     """Connect to the cell's running devices and run its task (the orchestrator's side)."""
     say = options.print
     stats = stats if stats is not None else {"injected": 0.0}
-    async with Module.connect(endpoints, name=cell.cell) as module:
+    async with Module.connect(endpoints, name=cell.cell, security=options.security) as module:
         await write_task_parameters(module, cell)
         if options.planner and cell.task.goals:
             tree, blackboard = await planned_tree(module, cell)
@@ -327,13 +334,28 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
     return TaskOutcome(result, final, files)
 
 
+def _trust_one_another(servers: list[DeviceServer]) -> SecurityConfig:
+    """Secure mode for a cell in one process: its applications trust one another, and the
+    orchestrator gets an Engineer account with a fresh random password (DESIGN section 10)."""
+    config = SecurityConfig(secure=True, user="demo-orchestrator", password=secrets.token_urlsafe(16))
+    trust = TrustList(config.trust_folder)
+    for server in servers:
+        trust.add(server.host.security.own_dir(server.name) / "own" / "cert.der")
+    own = ensure_certificate(config.own_dir("orchestrator"), "urn:opcua-skills:orchestrator", client=True)
+    trust.add(own.cert)
+    assert config.user is not None and config.password is not None
+    UserStore(config.users_path).add(config.user, config.password, Role.ENGINEER)
+    return config
+
+
 async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
     """Start the cell, run its task, stop everything, and return the summary."""
     options = options or DemoOptions()
     say = options.print
     cell, specs = load_cell(options.cell)
     specs = _prepare(specs, options)
-    servers = [DeviceServer(spec) for spec in specs]
+    secure = options.secure or cell.secure
+    servers = [DeviceServer(spec, security=SecurityConfig(secure=secure)) for spec in specs]
     stats: dict[str, float] = {"injected": 0.0}
     recorder = _Recorder(stats)
     wall0 = time.perf_counter()
@@ -344,6 +366,10 @@ async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
             started.append(server)
             recorder.listen(server)
             say(f"{server.name:<7} serving at {server.endpoint}")
+        if secure:
+            identity = _trust_one_another(servers)
+            options = replace(options, security=identity)
+            say(f"secure mode: the orchestrator logs in as {identity.user} (Engineer)")
         clocks = {s.name: s.clock for s in servers}
         sim0 = {n: c.now() for n, c in clocks.items()}
         axis_server = next(s for s in servers if s.name == "Axis")

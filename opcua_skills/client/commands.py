@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from typing import Any, TextIO
 
 from ..bt.core import Node
+from ..security.config import SecurityConfig
 from .browse import DeviceHandle, ValueInfo
 from .module import Module
 
@@ -54,8 +55,9 @@ def describe(devices: Sequence[DeviceHandle]) -> str:
     return "\n".join(lines) + "\n"
 
 
-async def browse(endpoints: Sequence[str], discovery: str | None, as_json: bool, out: TextIO) -> int:
-    async with Module.connect(endpoints, discovery=discovery) as module:
+async def browse(endpoints: Sequence[str], discovery: str | None, as_json: bool, out: TextIO,
+                 security: SecurityConfig | None = None) -> int:
+    async with Module.connect(endpoints, discovery=discovery, security=security) as module:
         devices = list(module.devices.values())
         if as_json:
             out.write(json.dumps([d.to_json() for d in devices], indent=2) + "\n")
@@ -64,9 +66,10 @@ async def browse(endpoints: Sequence[str], discovery: str | None, as_json: bool,
     return 0
 
 
-def browse_main(endpoints: Sequence[str], discovery: str | None = None, as_json: bool = False) -> int:
+def browse_main(endpoints: Sequence[str], discovery: str | None = None, as_json: bool = False,
+                security: SecurityConfig | None = None) -> int:
     try:
-        return asyncio.run(browse(endpoints, discovery, as_json, sys.stdout))
+        return asyncio.run(browse(endpoints, discovery, as_json, sys.stdout, security))
     except ConnectionError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -106,7 +109,8 @@ def world_state(module: Module) -> dict[str, bool]:
 
 
 def plan_main(goals: Sequence[str], endpoints: Sequence[str], discovery: str | None = None,
-              output: str = "plan-output", dataflow: Sequence[str] = ()) -> int:
+              output: str = "plan-output", dataflow: Sequence[str] = (),
+              security: SecurityConfig | None = None) -> int:
     """Backchain ``goals`` over the discovered skills from the current state; print the tree and
     write it as DOT and BehaviorTree.CPP XML."""
     from pathlib import Path
@@ -119,7 +123,7 @@ def plan_main(goals: Sequence[str], endpoints: Sequence[str], discovery: str | N
     flow = parse_dataflow(dataflow)
 
     async def main() -> int:
-        async with Module.connect(endpoints, discovery=discovery) as module:
+        async with Module.connect(endpoints, discovery=discovery, security=security) as module:
             library = module_library(module, ModuleFactory(module, flow))
             tree = plan(goals, library, world_state(module))
         out = Path(output)
@@ -139,7 +143,8 @@ def plan_main(goals: Sequence[str], endpoints: Sequence[str], discovery: str | N
 
 def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | None = None, live: bool = True,
              timeout: float | None = None, blackboard: dict[str, Any] | None = None,
-             goals: Sequence[str] = (), dataflow: Sequence[str] = ()) -> int:
+             goals: Sequence[str] = (), dataflow: Sequence[str] = (),
+             security: SecurityConfig | None = None) -> int:
     """Run a BT.CPP XML tree naming remote skills, or plan one from ``goals`` (backchaining at
     run time); prints the live tree and the outcome."""
     from ..bt.blackboard import Blackboard
@@ -151,7 +156,7 @@ def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | N
     flow = parse_dataflow(dataflow)
 
     async def main() -> int:
-        async with Module.connect(endpoints, discovery=discovery) as module:
+        async with Module.connect(endpoints, discovery=discovery, security=security) as module:
             bb = Blackboard(blackboard or {})
             if goals:
                 factory = ModuleFactory(module, flow)

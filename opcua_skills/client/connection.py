@@ -43,6 +43,18 @@ ChangeListener = Callable[[ua.NodeId, Any], None]
 StateListener = Callable[["Connection", "LinkState"], None]
 
 
+_REFUSALS = ("BadUserAccessDenied", "BadIdentityTokenRejected", "BadIdentityTokenInvalid", "BadCertificateUntrusted",
+             "BadSecurityModeRejected", "BadSecurityPolicyRejected", "BadCertificateInvalid",
+             "BadCertificateUriInvalid", "BadCertificateUseNotAllowed", "BadCertificateTimeInvalid")
+
+
+def _refusal(exc: BaseException) -> bool:
+    """A first connection refused for who we are (identity, certificate, security), not for the network."""
+    if isinstance(exc, ua.UaStatusCodeError):
+        return type(exc).__name__ in _REFUSALS
+    return isinstance(exc, ua.UaError) and "No matching endpoints" in str(exc)
+
+
 class LinkState(enum.Enum):
     CONNECTING = "connecting"
     CONNECTED = "connected"
@@ -143,6 +155,8 @@ class Connection:
             await asyncio.wait_for(self._connected_event.wait(), timeout)
         except TimeoutError:
             raise ConnectionError(f"cannot connect to {self.endpoint} within {timeout:g} s: {self.last_error}") from None
+        if not self.connected:
+            raise ConnectionRefusedError(f"{self.endpoint} refused us: {self.last_error}")
 
     async def wait_connected(self, timeout: float | None = None) -> bool:
         """Wait until connected (True) or the timeout passes (False)."""
@@ -346,6 +360,14 @@ class Connection:
             except Exception as exc:  # noqa: BLE001 - any failure to connect is retried
                 self.last_error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
                 log.debug("%s: connect failed: %s", self.name, self.last_error)
+                if not self.generation and _refusal(exc):
+                    if "No matching endpoints" in str(exc):
+                        self.last_error = ("the server offers no endpoint without security (connect with --secure)"
+                                           if not self.security.secure else
+                                           f"the server offers no {self.security.policy} {self.security.mode} endpoint")
+                    self._set_state(LinkState.CLOSED)  # no retry mends a wrong password or an untrusted certificate
+                    self._connected_event.set()
+                    return
                 if self.state is LinkState.CONNECTED:
                     self._lost(self.last_error)
             if self.state is LinkState.CLOSED:
