@@ -1,0 +1,114 @@
+// Secure-mode interop of an opcua-skills device server with node-opcua (issue 7, item 2).
+//
+//   OPCUA_PASSWORD=... node secure.mjs opc.tcp://127.0.0.1:N/ --pki DIR --cert C.pem --key K.pem
+//       [--user NAME] [--policy Basic256Sha256] [--mode SignAndEncrypt] [--device Station]
+//
+// Connects signed and encrypted with its own certificate (made by the test and trusted by the
+// server) and accepts the server only when its certificate is in DIR/trusted/certs. Logs in as
+// NAME (anonymous without --user), then tries what an Observer must not do: call Count.Start,
+// write Move's Target and Count's CommandOp. Prints one JSON object of the status codes and of
+// StateCur before and after as its last stdout line; exit 0 when it got that far.
+
+import opcua from "node-opcua-client";
+import { OPCUACertificateManager } from "node-opcua-certificate-manager";
+
+const { AttributeIds, BrowseDirection, DataType, MessageSecurityMode, OPCUAClient, SecurityPolicy,
+  UserTokenType, Variant } = opcua;
+
+function parseArgs(argv) {
+  const o = { endpoint: null, pki: null, cert: null, key: null, user: null, policy: "Basic256Sha256",
+    mode: "SignAndEncrypt", device: "Station", appUri: "urn:opcua-skills:node-interop" };
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    const take = () => argv[++i];
+    if (a === "--pki") o.pki = take();
+    else if (a === "--cert") o.cert = take();
+    else if (a === "--key") o.key = take();
+    else if (a === "--user") o.user = take();
+    else if (a === "--policy") o.policy = take();
+    else if (a === "--mode") o.mode = take();
+    else if (a === "--device") o.device = take();
+    else if (a === "--app-uri") o.appUri = take();
+    else if (!o.endpoint) o.endpoint = a;
+    else throw new Error(`unexpected argument ${a}`);
+  }
+  if (!o.endpoint || !o.pki || !o.cert || !o.key) throw new Error("usage: secure.mjs <endpoint> --pki D --cert C --key K");
+  return o;
+}
+
+async function child(session, nodeId, ns, name) {
+  const r = await session.browse({ nodeId, referenceTypeId: "ns=0;i=33", includeSubtypes: true,
+    browseDirection: BrowseDirection.Forward, nodeClassMask: 0, resultMask: 63 });
+  const ref = (r.references || []).find((x) => x.browseName.name === name && x.browseName.namespaceIndex === ns);
+  if (!ref) throw new Error(`no child ${ns}:${name} under ${nodeId}`);
+  return ref.nodeId.toString();
+}
+
+async function path(session, start, steps) {
+  let id = start;
+  for (const [ns, name] of steps) id = await child(session, id, ns, name);
+  return id;
+}
+
+async function main() {
+  const o = parseArgs(process.argv.slice(2));
+  const out = { stack: "node-opcua-client", user: o.user, policy: o.policy, mode: o.mode };
+  const certificateManager = new OPCUACertificateManager({ rootFolder: o.pki, automaticallyAcceptUnknownCertificate: false });
+  await certificateManager.initialize();
+  const client = OPCUAClient.create({
+    applicationName: "opcua-skills-node-interop", applicationUri: o.appUri,
+    securityMode: MessageSecurityMode[o.mode], securityPolicy: SecurityPolicy[o.policy],
+    certificateFile: o.cert, privateKeyFile: o.key, clientCertificateManager: certificateManager,
+    endpointMustExist: false, connectionStrategy: { maxRetry: 0, initialDelay: 100, maxDelay: 200 },
+    requestedSessionTimeout: 60000,
+  });
+  let session = null;
+  try {
+    await client.connect(o.endpoint);
+    out.channel = true;
+    const identity = o.user
+      ? { type: UserTokenType.UserName, userName: o.user, password: process.env.OPCUA_PASSWORD || "" }
+      : { type: UserTokenType.Anonymous };
+    try {
+      session = await client.createSession(identity);
+    } catch (err) {
+      out.session_error = String(err.message || err);
+      return out;
+    }
+    out.session = true;
+    const nsArray = (await session.read({ nodeId: "ns=0;i=2255", attributeId: AttributeIds.Value })).value.value;
+    const t = nsArray.indexOf("urn:opcua-skills:types");
+    const d = nsArray.indexOf(`urn:opcua-skills:${o.device}`);
+    const device = await path(session, "ns=0;i=85", [[d, o.device]]);
+    const count = await path(session, device, [[t, "Skills"], [d, "Count"]]);
+    const move = await path(session, device, [[t, "Skills"], [d, "Move"]]);
+    const stateCur = await path(session, count, [[t, "StateCur"]]);
+    const target = await path(session, move, [[t, "ParameterSet"], [d, "Target"]]);
+    const commandOp = await path(session, count, [[t, "CommandOp"]]);
+    const start = await path(session, count, [[0, "Start"]]);
+    const reset = await path(session, count, [[0, "Reset"]]);
+    const read = async (nodeId) => (await session.read({ nodeId, attributeId: AttributeIds.Value })).value.value;
+    out.state_before = await read(stateCur);
+    out.target_before = await read(target);
+    out.start = (await session.call({ objectId: count, methodId: start, inputArguments: [] })).statusCode.name;
+    out.write_target = (await session.write({ nodeId: target, attributeId: AttributeIds.Value,
+      value: { value: new Variant({ dataType: DataType.Double, value: 55.5 }) } })).name;
+    out.write_command_op = (await session.write({ nodeId: commandOp, attributeId: AttributeIds.Value,
+      value: { value: new Variant({ dataType: DataType.UInt32, value: 4 }) } })).name;
+    await new Promise((r) => setTimeout(r, 200));
+    out.state_after = await read(stateCur);
+    out.target_after = await read(target);
+    if (out.start === "Good") {
+      out.reset = (await session.call({ objectId: count, methodId: reset, inputArguments: [] })).statusCode.name;
+    }
+  } catch (err) {
+    out.error = String(err.message || err);
+  } finally {
+    if (session) await session.close().catch(() => {});
+    await client.disconnect().catch(() => {});
+  }
+  return out;
+}
+
+main().then((out) => { console.log(JSON.stringify(out)); process.exit(0); },
+  (err) => { console.error(err); process.exit(1); });
