@@ -20,7 +20,8 @@ from asyncua import ua
 from asyncua.common.utils import ServiceError
 from asyncua.crypto import cert_gen
 from cryptography import x509
-from cryptography.hazmat.primitives.serialization import Encoding
+from cryptography.hazmat.primitives.asymmetric import rsa
+from cryptography.hazmat.primitives.serialization import Encoding, load_pem_private_key
 from cryptography.x509.oid import ExtendedKeyUsageOID
 
 from ..state import state_root
@@ -62,24 +63,25 @@ def ensure_certificate(folder: Path, application_uri: str, *, client: bool = Fal
     own = folder / "own"
     own.mkdir(parents=True, exist_ok=True, mode=0o700)
     cert_file, key_file = own / "cert.der", own / "key.pem"
-    key = None
+    if key_file.exists() and cert_file.exists() and not _needs_new(load_certificate_file(cert_file), application_uri):
+        return AppCertificate(cert_file, key_file, application_uri)  # the usual case: loading the key costs ~70 ms
     if key_file.exists():
-        from cryptography.hazmat.primitives.serialization import load_pem_private_key
         key = load_pem_private_key(key_file.read_bytes(), password=None)
-    if key is None:
+        if not isinstance(key, rsa.RSAPrivateKey):
+            raise ValueError(f"{key_file}: not an RSA private key")
+    else:
         key = cert_gen.generate_private_key()
         fd = os.open(key_file, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
         with os.fdopen(fd, "wb") as f:
             f.write(cert_gen.dump_private_key_as_pem(key))
-    if not cert_file.exists() or _needs_new(load_certificate_file(cert_file), application_uri):
-        host = socket.gethostname()
-        cert = cert_gen.generate_self_signed_app_certificate(
-            key, application_uri, {"commonName": application_uri.rsplit(":", 1)[-1], "organizationName": "opcua-skills"},
-            [x509.UniformResourceIdentifier(application_uri), x509.DNSName(host), x509.DNSName("localhost")],
-            extended=[ExtendedKeyUsageOID.CLIENT_AUTH if client else ExtendedKeyUsageOID.SERVER_AUTH,
-                      *([] if client else [ExtendedKeyUsageOID.CLIENT_AUTH])],
-            days=365)
-        cert_file.write_bytes(cert.public_bytes(Encoding.DER))
+    host = socket.gethostname()
+    cert = cert_gen.generate_self_signed_app_certificate(
+        key, application_uri, {"commonName": application_uri.rsplit(":", 1)[-1], "organizationName": "opcua-skills"},
+        [x509.UniformResourceIdentifier(application_uri), x509.DNSName(host), x509.DNSName("localhost")],
+        extended=[ExtendedKeyUsageOID.CLIENT_AUTH if client else ExtendedKeyUsageOID.SERVER_AUTH,
+                  *([] if client else [ExtendedKeyUsageOID.CLIENT_AUTH])],
+        days=365)
+    cert_file.write_bytes(cert.public_bytes(Encoding.DER))
     return AppCertificate(cert_file, key_file, application_uri)
 
 

@@ -4,6 +4,9 @@ A JSON file (mode 0600) that every server of a cell may share; ``opcua-skills us
 it. Passwords are never stored: each entry keeps a random 16-byte salt and the scrypt digest
 (n=2**14, r=8, p=1, 32 bytes; the parameters are stored beside it so they can grow later).
 ``verify`` spends the same scrypt work on unknown names, so timing does not tell which names exist.
+A login runs scrypt (about 40 ms) once; a successful one is remembered in memory for
+``remember_s`` as a keyed HMAC of name and password (never the password), so reconnects are cheap;
+the memory is dropped whenever the file changes.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import hmac
 import json
 import os
 import secrets
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,11 +55,14 @@ def _digest(password: str, salt: bytes, params: dict[str, int]) -> bytes:
 class UserStore:
     """Users of one file; re-read when the file changes, so ``user add`` needs no server restart."""
 
-    def __init__(self, path: str | os.PathLike[str] | None = None) -> None:
+    def __init__(self, path: str | os.PathLike[str] | None = None, *, remember_s: float = 600.0) -> None:
         self.path = Path(path) if path is not None else default_users_file()
+        self.remember_s = remember_s
         self._entries: dict[str, _Entry] = {}
         self._stamp: tuple[int, int] | None = None
         self._dummy_salt = secrets.token_bytes(16)
+        self._key = secrets.token_bytes(32)
+        self._remembered: dict[bytes, tuple[Role, float]] = {}
 
     # -- reading -----------------------------------------------------------------------------
 
@@ -80,6 +87,7 @@ class UserStore:
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise UserFileError(f"{self.path}: not a user file ({exc})") from None
         self._entries, self._stamp = entries, stamp
+        self._remembered.clear()
         return entries
 
     def users(self) -> dict[str, Role]:
@@ -92,7 +100,12 @@ class UserStore:
         if entry is None or password is None:
             _digest(password or "", self._dummy_salt, _SCRYPT)
             return None
+        token = hmac.new(self._key, f"{name}\0{password}".encode(), hashlib.sha256).digest()
+        remembered = self._remembered.get(token)
+        if remembered is not None and remembered[1] > time.monotonic():
+            return remembered[0]
         if hmac.compare_digest(_digest(password, entry.salt, entry.params), entry.digest):
+            self._remembered[token] = (entry.role, time.monotonic() + self.remember_s)
             return entry.role
         return None
 
