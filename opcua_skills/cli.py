@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from .model import DeviceSpec, SpecError, load_device
+from .security import commands as security_commands
+from .security.commands import add_client_args, add_server_args, client_security, server_security
 
 log = logging.getLogger("opcua_skills")
 
@@ -61,11 +63,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
     specs = load_specs(args.devices)
 
     async def main(stop: asyncio.Event) -> int:
-        shared = ServerHost("Devices", args.host, args.port) if args.shared else None
+        shared = ServerHost("Devices", args.host, args.port, server_security(args)) if args.shared else None
         devices = []
         for i, spec in enumerate(specs):
             port = 0 if args.port == 0 else args.port + i
-            devices.append(DeviceServer(spec, host=args.host, port=port, shared=shared))
+            devices.append(DeviceServer(spec, host=args.host, port=port, shared=shared,
+                                        security=server_security(args, spec.secure)))
         try:
             for d in devices:
                 await d.start()
@@ -106,7 +109,8 @@ def cmd_cell_up(args: argparse.Namespace) -> int:
     from .server import DeviceServer
 
     async def main(stop: asyncio.Event) -> int:
-        devices = [DeviceServer(spec, host=args.host or entry.host, port=0 if args.free_ports else entry.port)
+        devices = [DeviceServer(spec, host=args.host or entry.host, port=0 if args.free_ports else entry.port,
+                                security=server_security(args, cell.secure or spec.secure))
                    for spec, entry in zip(specs, cell.devices, strict=True)]
         try:
             for d in devices:
@@ -130,7 +134,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     options = DemoOptions(cell=Path(args.cell) if args.cell else CELL_FILE, realtime=args.realtime,
                           interactive=args.interactive, fault=not args.no_fault, gui=args.gui,
                           trace=Path(args.trace) if args.trace else None, output=Path(args.output),
-                          live=not args.no_live and not args.web)
+                          live=not args.no_live and not args.web, secure=args.secure)
+    if args.secure:
+        security_commands.apply_state_dir(args)
     if args.web:
         import math
 
@@ -138,6 +144,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
         from .web.serve import WebOptions
 
         options.web = WebOptions(host=args.host, port=args.port, allow_remote=check_host(args.host), linger_s=math.inf)
+        if args.secure:  # the page's logins: the cell's users, as the servers check them
+            from .security.config import SecurityConfig
+            from .security.users import UserStore
+
+            options.web.users = UserStore(SecurityConfig().users_path)
     try:
         return main(options)
     except SpecError as exc:
@@ -147,12 +158,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_dashboard(args: argparse.Namespace) -> int:
     """The dashboard of devices served elsewhere (see opcua_skills/web/command.py)."""
-    from .web.command import check_host, dashboard_main, secure_options
+    from .security.users import UserStore
+    from .web.command import check_host, dashboard_main
     from .web.serve import WebOptions
 
-    users, connection = secure_options(args.users, args.user) if args.secure else (None, {})
+    security = client_security(args)
+    users = UserStore(Path(args.users) if args.users else security.users_path) if security.secure else None
     return dashboard_main(args.endpoint, args.discovery, WebOptions(host=args.host, port=args.port,
-                          allow_remote=check_host(args.host), users=users), connection)
+                          allow_remote=check_host(args.host), users=users), {"security": security})
 
 
 def cmd_cell_run(args: argparse.Namespace) -> int:
@@ -171,7 +184,8 @@ def cmd_cell_run(args: argparse.Namespace) -> int:
     if not endpoints:
         endpoints = [f"opc.tcp://{d.host}:{d.port}/" for d in cell.devices]
     options = DemoOptions(live=not args.no_live, output=Path(args.output), timeout=args.timeout,
-                          interactive=args.operator_value is None and sys.stdin.isatty())
+                          interactive=args.operator_value is None and sys.stdin.isatty(),
+                          security=client_security(args, cell.secure))
     if args.operator_value is not None:
         options.operator_target = args.operator_value
     outcome = asyncio.run(run_cell_task(endpoints, cell, options, simulate_operator=args.operator_value is not None,
@@ -200,7 +214,7 @@ def cmd_nodeset(args: argparse.Namespace) -> int:
 def cmd_browse(args: argparse.Namespace) -> int:
     from .client.commands import browse_main
 
-    return browse_main(args.endpoints, args.discovery, args.json)
+    return browse_main(args.endpoints, args.discovery, args.json, client_security(args))
 
 
 def cmd_discovery(args: argparse.Namespace) -> int:
@@ -217,7 +231,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         return 2
     try:
         return run_main(args.tree, args.endpoint, args.discovery, live=not args.quiet, timeout=args.timeout,
-                        goals=args.goal, dataflow=args.dataflow)
+                        goals=args.goal, dataflow=args.dataflow, security=client_security(args))
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -227,7 +241,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .client.commands import plan_main
 
     try:
-        return plan_main(args.goal, args.endpoint, args.discovery, args.output, args.dataflow)
+        return plan_main(args.goal, args.endpoint, args.discovery, args.output, args.dataflow,
+                         client_security(args))
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -244,6 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=4840, help="first port (0: let the OS choose; default 4840)")
     p.add_argument("--shared", action="store_true", help="all devices on one server")
     p.add_argument("--register", metavar="URL", help="register with this discovery server")
+    add_server_args(p)
     p.set_defaults(fn=cmd_serve)
 
     p = sub.add_parser("demo", help="run the paper's cell: four devices, the orchestrator, the task")
@@ -258,6 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--web", action="store_true", help="serve the dashboard; the operator answers on the page")
     p.add_argument("--host", default="127.0.0.1", help="with --web: address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="with --web: port (default 8080; 0: the OS chooses)")
+    add_server_args(p)
     p.set_defaults(fn=cmd_demo)
 
     p = sub.add_parser("dashboard", help="the live dashboard and operator panel of running devices")
@@ -265,9 +282,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--discovery", metavar="URL", help="also the servers registered here (followed)")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: the OS chooses)")
-    p.add_argument("--secure", action="store_true", help="log in on the page; connect to the servers securely")
-    p.add_argument("--users", metavar="FILE", help="with --secure: the users file (default: the cell's)")
-    p.add_argument("--user", help="with --secure: the dashboard's OPC UA user ($OPCUA_SKILLS_PASSWORD)")
+    p.add_argument("--users", metavar="FILE", help="with --secure: who may log in on the page (default: the "
+                   "cell's users file, as the servers use it)")
+    add_client_args(p)
     p.set_defaults(fn=cmd_dashboard)
 
     p = sub.add_parser("cell", help="serve a cell's devices")
@@ -276,6 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument("cell", help="cell file, e.g. devices/cell.yaml")
     up.add_argument("--host", default=None, help="address to bind (default: the cell file's, 127.0.0.1)")
     up.add_argument("--free-ports", action="store_true", help="let the OS choose the ports")
+    add_server_args(up)
     up.set_defaults(fn=cmd_cell_up)
     run = cell_sub.add_parser("run", help="run a cell's task on devices served elsewhere")
     run.add_argument("cell", help="cell file, e.g. devices/cell.yaml")
@@ -286,6 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--timeout", type=float, default=3600.0)
     run.add_argument("--output", default="cell-output", help="folder for the final tree (DOT, XML)")
     run.add_argument("--no-live", action="store_true")
+    add_client_args(run)
     run.set_defaults(fn=cmd_cell_run)
 
     p = sub.add_parser("schema", help="print the JSON Schema of device files")
@@ -302,6 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("endpoints", nargs="*", help="opc.tcp:// endpoints")
     p.add_argument("--discovery", metavar="URL", help="also every server registered with this discovery server")
     p.add_argument("--json", action="store_true", help="print JSON")
+    add_client_args(p)
     p.set_defaults(fn=cmd_browse)
 
     p = sub.add_parser("discovery", help="run a discovery server (LDS) that devices register with")
@@ -317,6 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dataflow", action="append", default=[], metavar="DEV.SKILL.RESULT=DEV.SKILL.PARAM",
                    help="a result that feeds a parameter through the blackboard (repeatable)")
     p.add_argument("--output", default="plan-output", help="folder for plan.dot and plan.xml")
+    add_client_args(p)
     p.set_defaults(fn=cmd_plan)
 
     p = sub.add_parser("run", help="run a BehaviorTree.CPP XML tree of remote skills, or plan one with --goal")
@@ -328,7 +349,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--discovery", metavar="URL", help="find the device servers here")
     p.add_argument("--timeout", type=float, help="halt and fail after this many seconds")
     p.add_argument("--quiet", action="store_true", help="no live tree, only the outcome")
+    add_client_args(p)
     p.set_defaults(fn=cmd_run)
+
+    security_commands.register(sub)
     return parser
 
 

@@ -33,23 +33,6 @@ def check_host(host: str) -> bool:
     return True
 
 
-def secure_options(users_file: str | None, user: str | None) -> tuple[Any, dict[str, Any]]:
-    """Secure mode: the users to check logins with, and the Module's connection options."""
-    import getpass
-    import os
-    from pathlib import Path
-
-    from ..security.config import SecurityConfig
-    from ..security.users import UserStore
-
-    password = os.environ.get("OPCUA_SKILLS_PASSWORD")
-    if user and password is None:
-        password = getpass.getpass(f"OPC UA password of {user}: ")
-    config = SecurityConfig(secure=True, users_file=Path(users_file) if users_file else None, user=user,
-                            password=password)
-    return UserStore(config.users_path), {"security": config}
-
-
 def dashboard_main(endpoints: list[str], discovery: str | None, web: WebOptions,
                    connection_options: dict[str, Any] | None = None) -> int:
     if not endpoints and not discovery:
