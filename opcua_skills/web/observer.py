@@ -7,7 +7,7 @@ Topics on the :class:`~opcua_skills.web.feed.Feed`:
   operator panel (a device with ``Waiting``, ``Request``, ``Entry`` and ``Confirm``) the request.
   Touched on every subscribed data change and connection change.
 - ``tree``: the shown tree's JSON snapshot (``bt.render.snapshot``), sampled every
-  ``sample_s`` seconds while a page listens; touched only when a status or reason changed.
+  ``sample_s`` seconds; touched only when a status or reason changed.
 
 Log entries: skill transitions (from ``StateCur`` notifications), skill failure reasons and
 refusals (``FailureReason``/``LastRefusal``), Boolean and text state changes (errors, emergency
@@ -198,9 +198,9 @@ class ModuleObserver:
         }
 
     async def _sample(self) -> None:
-        while True:
+        while True:  # also without a page: the log is complete when one opens later
             await asyncio.sleep(self.sample_s)
-            if self.feed.clients:
+            if self.tree is not None:
                 self._check_tree()
 
     def _check_tree(self) -> None:

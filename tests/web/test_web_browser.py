@@ -2,8 +2,9 @@
 
 Two runs of the paper's cell with ``DemoOptions(web=...)``: the operator answers on the page (an
 out-of-range value first, refused with the server's reason) and the axis moves to the answer,
-read back over OPC UA; then the emergency stop button stops the running move. Last, secure
-mode: the login, an observer who sees, an operator who acts.
+read back over OPC UA; then, in secure mode (secure servers, an operator logged in on the
+page), the emergency stop button stops the running move. Last, the login of an observer who
+sees and an operator who acts.
 """
 
 from __future__ import annotations
@@ -15,10 +16,10 @@ from typing import Any
 
 import pytest
 import pytest_asyncio
-from asyncua import Client
 
 from opcua_skills.client import Module
 from opcua_skills.demo import DemoOptions, DemoSummary, run_demo
+from opcua_skills.security.config import SecurityConfig
 from opcua_skills.security.roles import Role
 from opcua_skills.security.users import UserStore
 from opcua_skills.server import DeviceServer
@@ -51,11 +52,11 @@ class DemoRun:
 
 
 async def read_state(dashboard: Dashboard, device: str, var: str) -> Any:
-    """A device's state variable read over OPC UA by a client of its own (not the dashboard's cache)."""
+    """A device's state variable read over OPC UA: a Read request to its server (secure or open,
+    on the dashboard's connection), not the subscription cache."""
     assert dashboard.module is not None
-    async with Client(dashboard.module.devices[device].endpoint) as client:
-        idx = await client.get_namespace_index(f"urn:opcua-skills:{device}")
-        return await client.get_node(f"ns={idx};s={device}.State.{var}").read_value()
+    dev = dashboard.module.devices[device]
+    return await dev.connection.read(dev.state[var].nodeid)
 
 
 @pytest_asyncio.fixture(loop_scope="module")
@@ -121,7 +122,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert "answered 0.45 m\tlocal" in log
     assert "Axis.MoveAbsolute" in log and "Execute → Completing" in log
     assert "Axis.ErrorText" in log  # the injected drive fault
-    assert "failed: NoError is false" in log  # the skill's FailureReason, as its server published it
+    assert "state\tAxis.Error\tTrue" in log and "state\tAxis.Error\tFalse" in log  # the fault, then Reset
     await page.screenshot(path=str(artifacts / "dashboard.png"), full_page=True)
     summary = await run.finish()
     assert summary.ok, summary.text()
@@ -129,9 +130,17 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
 
 
 async def test_emergency_stop_button_stops_the_running_move(page: Any, tmp_path: Path, artifacts: Path) -> None:
-    run = DemoRun(tmp_path, fault=False)
+    """In secure mode end to end: secure OPC UA servers, the page's login against their users file."""
+    users = UserStore(SecurityConfig().users_path)
+    users.add("otto", "operator-pw", Role.OPERATOR)
+    run = DemoRun(tmp_path, fault=False, secure=True)
+    run.web.users = users
     dashboard = await run.dashboard()
     await page.goto(dashboard.url)
+    await page.wait_for_selector("#login", state="visible", timeout=5_000)
+    await page.fill("#login-name", "otto")
+    await page.fill("#login-password", "operator-pw")
+    await page.click("#login-form button[type=submit]")
     await page.wait_for_selector("#request", state="visible", timeout=20_000)
     await page.fill("#req-value", "0.9")
     await page.click("#req-confirm")
@@ -148,7 +157,7 @@ async def test_emergency_stop_button_stops_the_running_move(page: Any, tmp_path:
     stopped_at = await read_state(dashboard, "Axis", "Position")
     assert stopped_at < 0.89, f"the axis went on to {stopped_at}"
     log = await page.inner_text("#log")
-    assert "TriggerEmergencyStop()\tlocal" in log
+    assert "TriggerEmergencyStop()\totto" in log  # attributed to the person logged in
     assert "Execute → Stopping" in log
     await page.screenshot(path=str(artifacts / "dashboard-estop.png"), full_page=True)
 

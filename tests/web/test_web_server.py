@@ -17,6 +17,7 @@ import aiohttp
 import pytest
 import pytest_asyncio
 
+from opcua_skills.bt import Sequence
 from opcua_skills.client import Module
 from opcua_skills.model import load_device
 from opcua_skills.security.roles import Role
@@ -141,6 +142,25 @@ async def test_actions_go_over_opc_ua_and_refusals_carry_the_servers_reason(open
     assert ("action", "Station", "SetError(True)", "local") in texts
     assert any(k == "action" and t.startswith("answer 7 m refused: BadOutOfRange") for k, _s, t, _u in texts)
     assert any(k == "state" and s == "Station.Error" and t == "True" for k, s, t, _u in texts)
+
+
+async def test_the_log_has_the_trees_result_and_the_servers_failure_reason(open_dash: Dashboard,
+                                                                          module: Module) -> None:
+    tree = Sequence("FailingTask", [module.skill("Station.Fail")])
+    open_dash.show(tree)
+    result = await module.run(tree, timeout=10)
+    assert not result.ok
+    await asyncio.sleep(0.1)  # one more sample of the tree, and the last notifications
+    texts = [(e.kind, e.source, e.text) for e in open_dash.feed.log]
+    assert ("failure", "Station.Fail", "failed: Fail always fails") in texts  # the server's FailureReason
+    assert ("transition", "Station.Fail", "Idle → Starting") in texts
+    assert any(k == "failure" and s == "Station.Fail" and "Fail always fails" in t and t != "failed: Fail always fails"
+               for k, s, t in texts)  # the tree's failing leaf, with the reason the leaf gives
+    assert any(k == "tree" and s == "FailingTask" and t.startswith("FAILURE: ") for k, s, t in texts)
+    state = open_dash.observer.tree_json()
+    assert state["name"] == "FailingTask" and state["status"] == "FAILURE"
+    assert state["root"]["children"][0]["failure_reason"]
+    open_dash.show(None)
 
 
 async def test_secure_mode_observer_sees_operator_acts_sessions_expire(secure_dash: Dashboard) -> None:
