@@ -246,6 +246,9 @@ async def _fault_injector(module: Module, changes: _Changes, options: DemoOption
         if not moving.current:
             continue
         pos = float(position.current or 0.0)
+        target = axis.skills["MoveAbsolute"].parameters["Target"].current  # the operator's answer (--web)
+        if isinstance(target, float) and target > 0:
+            halfway = target / 2
         if not injected and pos >= halfway:
             injected = True
             stats["injected"] += 1
@@ -326,16 +329,18 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
         if options.live:
             helpers.append(asyncio.create_task(_live_view(module, tree, say), name="live view"))
         try:
-            result = await module.run(tree, blackboard=blackboard, timeout=options.timeout)
+            try:
+                result = await module.run(tree, blackboard=blackboard, timeout=options.timeout)
+            finally:
+                for h in helpers:
+                    h.cancel()
+                await asyncio.gather(*helpers, return_exceptions=True)
+                operator_changes.close()
+                fault_changes.close()
             if dashboard is not None and options.web is not None and options.web.linger_s:
                 say(f"{result}; the dashboard stays at {dashboard.url} (Ctrl-C ends)")
                 await options.web.linger()
         finally:
-            for h in helpers:
-                h.cancel()
-            await asyncio.gather(*helpers, return_exceptions=True)
-            operator_changes.close()
-            fault_changes.close()
             if dashboard is not None:
                 await dashboard.stop()
         say(render_text(tree))

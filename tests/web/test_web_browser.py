@@ -127,6 +127,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     summary = await run.finish()
     assert summary.ok, summary.text()
     assert abs(float(summary.final["axis position"].split()[0]) - 0.45) <= 0.001
+    assert summary.faults_injected == 1 and summary.faults_recovered == 1  # halfway to the operator's answer
 
 
 async def test_emergency_stop_button_stops_the_running_move(page: Any, tmp_path: Path, artifacts: Path) -> None:
