@@ -209,3 +209,12 @@ async def test_secure_mode_login_observer_sees_operator_acts(page: Any, station:
         log = await page.inner_text("#log")
         assert "otto logged in as Operator" in log and "Reset refused: BadInvalidState" in log
         assert "olga (Observer) may not act" in log
+        # a device method with an input, from its form: Station.SetError(true)
+        await page.fill('form[data-form-method="SetError"] input[name="Error"]', "true")
+        await page.click('button[type=submit][data-form-method="SetError"]')
+        async with asyncio.timeout(5):
+            while module.devices["Station"].state["Error"].current is not True:
+                await asyncio.sleep(0.02)
+        await page.fill('form[data-form-method="SetError"] input[name="Error"]', "false")
+        await page.click('button[type=submit][data-form-method="SetError"]')
+        await page.wait_for_function("document.getElementById('log').innerText.includes('SetError(False)')")

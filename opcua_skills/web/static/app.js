@@ -72,7 +72,7 @@ function setSession(s) {
 
 function applyRights() {
   document.body.dataset.canAct = S.canAct ? "yes" : "no";
-  for (const b of document.querySelectorAll("button[data-method], button[data-command], #req-confirm, #req-cancel")) {
+  for (const b of document.querySelectorAll("button[data-method], button[data-command], button[data-form-method], #req-confirm, #req-cancel")) {
     b.disabled = !S.canAct;
     b.title = S.canAct ? "" : "observers see only";
   }
@@ -242,6 +242,12 @@ function buildDevice(d) {
     }
     card.append(box);
   }
+  for (const m of d.methods.filter((x) => x.inputs && x.inputs.length)) {  // e.g. Axis.Block(Blocked)
+    const form = el("form", { class: "methods method-form", "data-device": d.device, "data-form-method": m.name });
+    for (const name of m.inputs) form.append(el("input", { name, placeholder: name, size: 8, "aria-label": name }));
+    form.append(el("button", { type: "submit", "data-form-method": m.name, text: m.name }));
+    card.append(form);
+  }
   for (const s of d.skills) {
     const q = `${d.device}.${s.name}`;
     const badge = el("span", { class: "badge", "data-skill-state": q });
@@ -386,6 +392,22 @@ document.addEventListener("click", (ev) => {
   } else {
     act("/api/skill", { skill: b.dataset.skill, command: b.dataset.command }, `${b.dataset.skill}.${b.dataset.command}`).catch(() => {});
   }
+});
+
+function parseArg(text) {  // true/false, a number, else the text; the server checks the types
+  const t = text.trim();
+  if (t === "true" || t === "false") return t === "true";
+  if (t !== "" && Number.isFinite(Number(t))) return Number(t);
+  return t;
+}
+
+document.addEventListener("submit", (ev) => {
+  const form = ev.target.closest("form[data-form-method]");
+  if (!form) return;
+  ev.preventDefault();
+  const args = [...form.querySelectorAll("input")].map((i) => parseArg(i.value));
+  const { device, formMethod } = form.dataset;
+  act("/api/call", { device, method: formMethod, args }, `${device}.${formMethod}(${args.join(", ")})`).catch(() => {});
 });
 
 // -- the event log --------------------------------------------------------------------------
