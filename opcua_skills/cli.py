@@ -56,9 +56,13 @@ def describe_device(device: Any) -> str:
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    import os
+
     from .server import DeviceServer, ServerHost
 
     specs = load_specs(args.devices)
+    if args.state_dir:  # the state root: <DIR>/<Device>/journal.jsonl, certificates, ...
+        os.environ["OPCUA_SKILLS_STATE_DIR"] = str(Path(args.state_dir).resolve())
 
     async def main(stop: asyncio.Event) -> int:
         shared = ServerHost("Devices", args.host, args.port) if args.shared else None
@@ -163,6 +167,27 @@ def cmd_cell_run(args: argparse.Namespace) -> int:
     return 0 if outcome.result.ok else 1
 
 
+def cmd_journal(args: argparse.Namespace) -> int:
+    """Print a device's journal of skill transitions (server/journal.py) readably or as JSON."""
+    from .server.journal import format_line, read_journal
+
+    try:
+        lines = [line for line in read_journal(args.file)
+                 if args.skill is None or line.entry is None or line.entry.get("skill") == args.skill]
+    except OSError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.tail is not None:
+        lines = lines[-args.tail:] if args.tail > 0 else []
+    for line in lines:
+        if line.entry is None:
+            what = "cut short (a crash while writing?)" if not line.raw.rstrip().endswith("}") else "not JSON"
+            print(f"warning: {args.file}:{line.number}: unreadable line, {what}: {line.raw[:80]!r}", file=sys.stderr)
+            continue
+        print(json.dumps(line.entry) if args.json else format_line(line.entry), flush=False)
+    return 0
+
+
 def cmd_schema(args: argparse.Namespace) -> int:
     print(json.dumps(DeviceSpec.json_schema(), indent=2))
     return 0
@@ -227,7 +252,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=4840, help="first port (0: let the OS choose; default 4840)")
     p.add_argument("--shared", action="store_true", help="all devices on one server")
     p.add_argument("--register", metavar="URL", help="register with this discovery server")
+    p.add_argument("--state-dir", metavar="DIR", help="state root: DIR/<Device>/journal.jsonl, certificates "
+                   "(default $OPCUA_SKILLS_STATE_DIR, else ~/.local/state/opcua-skills)")
     p.set_defaults(fn=cmd_serve)
+
+    p = sub.add_parser("journal", help="print a device's journal of skill transitions")
+    p.add_argument("file", help="journal file, e.g. ~/.local/state/opcua-skills/Axis/journal.jsonl")
+    p.add_argument("--json", action="store_true", help="one JSON object per line")
+    p.add_argument("--skill", metavar="S", help="only this skill's lines")
+    p.add_argument("--tail", type=int, metavar="N", help="only the last N lines")
+    p.set_defaults(fn=cmd_journal)
 
     p = sub.add_parser("demo", help="run the paper's cell: four devices, the orchestrator, the task")
     p.add_argument("--realtime", action="store_true", help="simulate in real time (default: accelerated)")

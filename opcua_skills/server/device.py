@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import os
 from collections.abc import Iterable, Mapping
 from datetime import UTC, datetime
 from typing import Any
@@ -26,8 +27,10 @@ from asyncua.crypto.permission_rules import User
 
 from ..drivers.base import Clock, DeviceState, Driver, MethodRefused, WallClock, load_driver
 from ..model import DeviceSpec, RangedSpec, ValueSpec
+from ..state import state_dir
 from ..statemachine import METHOD_COMMANDS, Command, Transition
 from .host import ServerHost
+from .journal import TERMINAL, Journal
 from .skill import SkillNodes, SkillRuntime
 from .typemodel import state_node_id
 from .values import VARIANT_TYPES, Refusal, check_variant, data_type_id, variant
@@ -62,7 +65,11 @@ logging.getLogger("asyncua.common.copy_node_util").addFilter(_QuietInstantiation
 
 
 class DeviceServer:
-    """Publishes one device. Use as an async context manager, or ``start()``/``stop()``."""
+    """Publishes one device. Use as an async context manager, or ``start()``/``stop()``.
+
+    ``journal``: where skill transitions are journalled (``server/journal.py``); True (the
+    default) is ``state_dir(<device>)/journal.jsonl``, a path is that file, None or False is none.
+    """
 
     def __init__(
         self,
@@ -73,6 +80,7 @@ class DeviceServer:
         port: int = 0,
         clock: Clock | None = None,
         shared: ServerHost | None = None,
+        journal: str | os.PathLike[str] | bool | None = True,
     ) -> None:
         self.spec = spec
         self.name = spec.device
@@ -100,6 +108,9 @@ class DeviceServer:
         self._unlisten: Any = None
         self._events: list[Any] = []
         self.transition_listeners: list[Any] = []
+        if journal is True:
+            journal = state_dir(spec.device) / "journal.jsonl"
+        self.journal = Journal(journal, spec.device) if journal else None
         self.host.devices.append(self)
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -119,6 +130,8 @@ class DeviceServer:
     async def start(self) -> None:
         """Build the address space, start the driver, and (if it owns one) the server."""
         await self.host.init()
+        if self.journal is not None:
+            self.journal.open()  # before anything can move: a restart is journalled first
         await self._build()
         self._unlisten = self.state.listen(self._values_changed)
         self._publisher = asyncio.create_task(self._publish_loop(), name=f"{self.name}.publish")
@@ -147,6 +160,8 @@ class DeviceServer:
         await self.driver.stop()
         if self._owns_host:
             await self.host.stop()
+        if self.journal is not None:
+            self.journal.close()
 
     async def __aenter__(self) -> DeviceServer:
         await self.start()
@@ -460,6 +475,21 @@ class DeviceServer:
             writes.append((skill.nodes.results[name], skill.result_variant(name, value)))
         skill.last_results = dict(results)
         await self.write_many(writes, datetime.now(UTC))
+
+    def journal_transition(self, skill: SkillRuntime, transition: Transition) -> None:
+        """Journal a transition (called before it is published, so no client sees it first)."""
+        if self.journal is None:
+            return
+        extra: dict[str, Any] = {}
+        target = transition.target.label
+        if transition.cause == Command.START.label:
+            extra["parameters"] = skill.parameter_values()
+        if target in TERMINAL:
+            extra["result"] = skill.result
+            extra["failure_reason"] = skill.failure_reason
+            if target == "Completed" and skill.last_results:
+                extra["results"] = skill.last_results
+        self.journal.transition(skill.name, transition.source.label, target, transition.cause, **extra)
 
     async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
         """Fire SkillTransitionEventType from the skill and the Server object."""

@@ -349,6 +349,7 @@ class SkillRuntime:
     # -- publishing --------------------------------------------------------------------------
 
     async def _move(self, transition: Transition) -> None:
+        self.device.journal_transition(self, transition)
         await self._write_state(transition)
         await self.device.transition_happened(self, transition)
 
