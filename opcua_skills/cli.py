@@ -172,19 +172,20 @@ def cmd_journal(args: argparse.Namespace) -> int:
     from .server.journal import format_line, read_journal
 
     try:
-        lines = [line for line in read_journal(args.file)
-                 if args.skill is None or line.entry is None or line.entry.get("skill") == args.skill]
+        lines = list(read_journal(args.file))
     except OSError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if args.tail is not None:
-        lines = lines[-args.tail:] if args.tail > 0 else []
-    for line in lines:
+    for line in lines:  # warn about every unreadable line, whatever is shown
         if line.entry is None:
-            what = "cut short (a crash while writing?)" if not line.raw.rstrip().endswith("}") else "not JSON"
+            what = "not JSON" if line.raw.rstrip().endswith("}") else "cut short (a crash while writing?)"
             print(f"warning: {args.file}:{line.number}: unreadable line, {what}: {line.raw[:80]!r}", file=sys.stderr)
-            continue
-        print(json.dumps(line.entry) if args.json else format_line(line.entry), flush=False)
+    entries = [ln.entry for ln in lines if ln.entry is not None
+               and (args.skill is None or ln.entry.get("skill") == args.skill)]
+    if args.tail is not None:
+        entries = entries[-args.tail:] if args.tail > 0 else []
+    for entry in entries:
+        print(json.dumps(entry) if args.json else format_line(entry))
     return 0
 
 
