@@ -20,11 +20,13 @@ from typing import Any
 
 from asyncua import Client, ua
 
+from opcua_skills.bt import AsyncAction, Fallback, ForceFailure, Node, Retry
 from opcua_skills.server.journal import read_journal
 
 ROOT = Path(__file__).resolve().parents[2]
 DEVICES = ROOT / "opcua_skills" / "devices"
 STARTUP_TIMEOUT = 60.0
+FAILURE_BOUND_S = 2.0  # DESIGN section 7: a lost link fails the leaf within 2 s
 BANNER = re.compile(r"^(\w+) at (opc\.tcp://\S+)")
 
 
@@ -125,3 +127,18 @@ class EventLog:
             while item not in self.events:
                 self.changed.clear()
                 await self.changed.wait()
+
+
+def pause(seconds: float) -> Node:
+    """A leaf that succeeds after ``seconds``."""
+    async def wait() -> bool:
+        await asyncio.sleep(seconds)
+        return True
+
+    return AsyncAction(wait, name=f"Pause{seconds:g}s")
+
+
+def retrying(module: Any, skill: str, **params: object) -> Node:
+    """``Retry(Fallback(skill, ForceFailure(Pause 0.3 s)), 60)``: retry with back-off."""
+    return Retry(Fallback("Attempt", [module.skill(skill, **params), ForceFailure(pause(0.3), name="BackOff")]),
+                 60, name="RetryWithBackOff")
