@@ -10,8 +10,10 @@ A refusal is BadUserAccessDenied for that item alone, and nothing changes.
 
 from __future__ import annotations
 
+import contextlib
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,11 +27,28 @@ from .pki import TrustList, ensure_certificate
 from .roles import Permission, Role, allows
 from .users import UserStore
 
-__all__ = ["SkillUser", "CallPermission", "Authorizer", "secure_server", "role_of"]
+__all__ = ["SkillUser", "CallPermission", "Authorizer", "secure_server", "role_of", "acting_as", "current_caller"]
 
 log = logging.getLogger(__name__)
 
 CallPermission = Callable[[Sequence[ua.Variant]], Permission]
+
+_caller: ContextVar[str | None] = ContextVar("opcua_skills_caller", default=None)
+
+
+def current_caller() -> str | None:
+    """Who made the call or write being handled now (a user name, or "anonymous"); None inside the server."""
+    return _caller.get()
+
+
+@contextlib.contextmanager
+def acting_as(user: User | None) -> Iterator[None]:
+    """Handle a request on behalf of ``user``: the journal attributes its transitions to them."""
+    token = _caller.set(None if user is None else (user.name or "anonymous"))
+    try:
+        yield
+    finally:
+        _caller.reset(token)
 
 
 @dataclass
@@ -121,7 +140,8 @@ class Authorizer:
 
             async def authorized_call(requests: list[ua.CallMethodRequest]) -> list[ua.CallMethodResult]:
                 allowed = [r for r in requests if self.may_call(session.user, r)]
-                done = iter(await call(allowed) if allowed else [])
+                with acting_as(session.user):
+                    done = iter(await call(allowed) if allowed else [])
                 return [next(done) if r in allowed else
                         ua.CallMethodResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadUserAccessDenied))
                         for r in requests]

@@ -29,6 +29,7 @@ from ..drivers.base import Clock, DeviceState, Driver, MethodRefused, WallClock,
 from ..model import DeviceSpec, RangedSpec, ValueSpec
 from ..security.config import SecurityConfig
 from ..security.roles import Permission
+from ..security.server import current_caller
 from ..state import state_dir
 from ..statemachine import METHOD_COMMANDS, Command, Transition
 from .host import ServerHost
@@ -495,6 +496,9 @@ class DeviceServer:
         target = transition.target.label
         if transition.cause == Command.START.label:
             extra["parameters"] = skill.parameter_values()
+        caller = current_caller()
+        if caller is not None:
+            extra["user"] = caller  # who commanded it (a client's user name, or "anonymous")
         if target in TERMINAL:
             extra["result"] = skill.result
             extra["failure_reason"] = skill.failure_reason

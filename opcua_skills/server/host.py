@@ -19,7 +19,7 @@ from asyncua import Server, ua
 from asyncua.crypto.permission_rules import User
 
 from ..security.config import SecurityConfig
-from ..security.server import Authorizer, secure_server
+from ..security.server import Authorizer, acting_as, secure_server
 from .typemodel import load_type_model
 
 __all__ = ["ServerHost", "WriteGuard", "free_port"]
@@ -98,7 +98,8 @@ class ServerHost:
                 elif item.Value is None or item.Value.Value is None:
                     results.append(ua.StatusCode(ua.StatusCodes.BadTypeMismatch))
                 else:
-                    results.append(await guard(item.Value.Value, user if user is not None else User()))
+                    with acting_as(user):
+                        results.append(await guard(item.Value.Value, user if user is not None else User()))
             return results
 
         service.write = write  # type: ignore[method-assign]

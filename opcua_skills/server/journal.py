@@ -4,11 +4,14 @@
 
     {"seq": 7, "time": "2026-12-12T09:30:01.250113Z", "device": "Station", "skill": "Move",
      "from": "Idle", "to": "Starting", "transition": "IdleToStarting", "cause": "Start",
-     "parameters": {"Target": 10.0, "Duration": 2.0}}
+     "parameters": {"Target": 10.0, "Duration": 2.0}, "user": "erik"}
     {"seq": 11, ..., "from": "Completing", "to": "Completed", "cause": "StateComplete",
      "result": "Success", "failure_reason": "", "results": {"Reached": 10.0}}
     {"seq": 12, ..., "event": "restarted", "skill": "Move", "state": "Execute",
      "message": "restarted: interrupted Move in Execute"}
+
+``user`` names who commanded a transition: the client's user name in secure mode, "anonymous" in
+open mode; transitions the skill makes by itself (StateComplete, Fail) carry none.
 
 Durability: every line is written to the OS at once (one ``write`` per line, no user-space
 buffer left behind), so a SIGKILL of the process loses nothing; at every terminal state
@@ -208,8 +211,9 @@ def format_line(entry: Mapping[str, Any]) -> str:
         rest = "" if entry.get("message") else " ".join(
             f"{k}={v}" for k, v in entry.items() if k not in ("seq", "time", "device", "event"))
         return head + f"{entry.get('device', '?')}  {what}" + (f"  {rest}" if rest else "")
+    by = f" by {entry['user']}" if entry.get("user") else ""
     text = head + f"{entry.get('device', '?')}.{entry.get('skill', '?')}  {entry.get('from')} -> {entry.get('to')}" \
-        f"  ({entry.get('cause')})"
+        f"  ({entry.get('cause')}{by})"
     params = entry.get("parameters")
     if params:
         text += "  " + " ".join(f"{k}={v}" for k, v in params.items())

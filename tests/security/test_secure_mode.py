@@ -8,6 +8,7 @@ checked against the caller's role. Every refusal is read back: nothing changed.
 from __future__ import annotations
 
 import asyncio
+import json
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -65,7 +66,8 @@ async def cell(secure_root: Path, devices_dir: Path) -> AsyncIterator[SecureCell
     users = UserStore(config.users_path)
     for name, (password, role) in PASSWORDS.items():
         users.add(name, password, role)
-    async with DeviceServer(load_device(device_file), security=config) as device:
+    async with DeviceServer(load_device(device_file), security=config,
+                            journal=secure_root / "journal.jsonl") as device:
         trust = TrustList(config.trust_folder)
         trust.add(secure_root / "Station" / "pki" / "own" / "cert.der")  # the clients trust the server
         cell = SecureCell(device, secure_root, config)
@@ -293,7 +295,7 @@ async def test_an_operator_may_not_change_parameters_or_configuration(as_user: A
     assert await _snapshot(client) == before
 
 
-async def test_an_operator_commands_skills_and_device_methods(as_user: Any) -> None:
+async def test_an_operator_commands_skills_and_device_methods(as_user: Any, cell: SecureCell) -> None:
     client = await as_user("otto")
     count = await _skill(client, "Count")
     await count.call_method("0:Start")
@@ -304,6 +306,11 @@ async def test_an_operator_commands_skills_and_device_methods(as_user: Any) -> N
     await _wait_state(client, count, COMPLETED)
     await count.call_method("0:Reset")
     await _call_device(client, "D:SetError", False)
+    journal = [json.loads(line) for line in (cell.root / "journal.jsonl").read_text().splitlines()]
+    commanded = [(e["skill"], e["cause"], e.get("user")) for e in journal if e.get("skill") == "Count"
+                 and e.get("cause") in ("Start", "Reset")]
+    assert ("Count", "Start", "otto") in commanded, "the journal names who commanded a transition"
+    assert all(user == "otto" for _, _, user in commanded)
 
 
 async def test_an_engineer_parametrizes_and_configures(as_user: Any) -> None:
