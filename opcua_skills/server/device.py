@@ -301,6 +301,8 @@ class DeviceServer:
 
     def _skill_method(self, skill: SkillRuntime, method: str) -> Any:
         async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode:
+            if parent != skill.nodes.root:  # asyncua runs a method for any ObjectId it is given
+                return ua.StatusCode(ua.StatusCodes.BadMethodInvalid)
             status = await skill.call(method, list(args))
             if not status.is_good():
                 await self._flush()  # LastRefusal is readable when the caller gets the refusal
@@ -313,6 +315,8 @@ class DeviceServer:
         fn = self.driver.method_function(mname)
 
         async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode | list[ua.Variant]:
+            if parent != self._nid("Methods"):  # asyncua runs a method for any ObjectId it is given
+                return ua.StatusCode(ua.StatusCodes.BadMethodInvalid)
             if len(args) != len(mspec.inputs):
                 self.refused(None, f"{mname} takes {len(mspec.inputs)} arguments, got {len(args)}")
                 return ua.StatusCode(ua.StatusCodes.BadInvalidArgument)
@@ -360,8 +364,9 @@ class DeviceServer:
 
     def _command_op_guard(self, skill: SkillRuntime) -> Any:
         async def guard(value: ua.Variant, user: User) -> ua.StatusCode:
-            if value.VariantType not in (ua.VariantType.UInt32, ua.VariantType.Int32, ua.VariantType.UInt16,
-                                         ua.VariantType.Int64, ua.VariantType.UInt64):
+            if isinstance(value.Value, list) or value.VariantType not in (
+                    ua.VariantType.UInt32, ua.VariantType.Int32, ua.VariantType.UInt16, ua.VariantType.Int64,
+                    ua.VariantType.UInt64):  # an array reached int() and answered BadInternalError
                 self.refused(skill, f"CommandOp takes a UInt32 command code, not {value.VariantType.name}")
                 return ua.StatusCode(ua.StatusCodes.BadTypeMismatch)
             try:

@@ -16,6 +16,7 @@ from typing import Any
 from asyncua import Server, ua
 from asyncua.crypto.permission_rules import User
 
+from .limits import DEFAULT_LIMITS, ServerLimits, apply_limits
 from .typemodel import load_type_model
 
 __all__ = ["ServerHost", "WriteGuard", "free_port"]
@@ -35,8 +36,10 @@ def free_port(host: str = "127.0.0.1") -> int:
 class ServerHost:
     """An asyncua server for our devices: type model loaded, writes guarded, started on demand."""
 
-    def __init__(self, name: str, host: str = "127.0.0.1", port: int = 0) -> None:
+    def __init__(self, name: str, host: str = "127.0.0.1", port: int = 0,
+                 limits: ServerLimits = DEFAULT_LIMITS) -> None:
         self.name = name
+        self.limits = limits  # transport limits and the connection cap (server/limits.py)
         self.host = host
         self.port = port  # 0: chosen in init(), just before binding (not when many hosts are built)
         self.server = Server()
@@ -59,6 +62,7 @@ class ServerHost:
         if not self.port:
             self.port = free_port(self.host)
         await self.server.init()
+        apply_limits(self.server, self.limits)
         self.server.set_endpoint(self.endpoint)
         self.server.set_server_name(f"opcua-skills {self.name}")
         await self.server.set_application_uri(f"urn:opcua-skills:{self.name}")
