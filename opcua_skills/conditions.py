@@ -19,12 +19,26 @@ __all__ = ["CompiledExpression", "ConditionError", "compile_expression"]
 
 Evaluator = Callable[[Mapping[str, Any]], Any]
 
+
+
+def _numeric(op: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
+    """Arithmetic on numbers only: ``'x' * 10**11`` or an array times a count would allocate
+    without bound (and ``%`` would format strings); a non-number is a TypeError, i.e. False."""
+
+    def apply(a: Any, b: Any) -> Any:
+        if not (isinstance(a, int | float) and isinstance(b, int | float)):
+            raise TypeError(f"arithmetic needs numbers, not {type(a).__name__} and {type(b).__name__}")
+        return op(a, b)
+
+    return apply
+
+
 _BINARY: dict[type, Callable[[Any, Any], Any]] = {
-    ast.Add: operator.add,
-    ast.Sub: operator.sub,
-    ast.Mult: operator.mul,
-    ast.Div: operator.truediv,
-    ast.Mod: operator.mod,
+    ast.Add: _numeric(operator.add),
+    ast.Sub: _numeric(operator.sub),
+    ast.Mult: _numeric(operator.mul),
+    ast.Div: _numeric(operator.truediv),
+    ast.Mod: _numeric(operator.mod),
 }
 _COMPARE: dict[type, Callable[[Any, Any], Any]] = {
     ast.Eq: operator.eq,
@@ -36,6 +50,7 @@ _COMPARE: dict[type, Callable[[Any, Any], Any]] = {
 }
 _FUNCTIONS: dict[str, Callable[..., Any]] = {"abs": abs, "min": min, "max": max}
 _MAX_LENGTH = 2000
+_MAX_DEPTH = 50  # nesting of the syntax tree: evaluation recurses as deep, wherever it is called from
 
 
 class ConditionError(ValueError):
@@ -69,7 +84,7 @@ class CompiledExpression:
         """Evaluate as a condition: any error in evaluation (missing value, type) is False."""
         try:
             return bool(self._fn(env))
-        except (KeyError, TypeError, ValueError, ArithmeticError):
+        except (KeyError, TypeError, ValueError, ArithmeticError, RecursionError):
             return False
 
     def __repr__(self) -> str:
@@ -92,6 +107,7 @@ class _Compiler:
         self.source = source
         self.resolve = resolve
         self.names: set[str] = set()
+        self._depth = 0
         self._line_starts = [0]
         for i, ch in enumerate(source):
             if ch == "\n":
@@ -107,7 +123,13 @@ class _Compiler:
         method = getattr(self, "_" + type(node).__name__, None)
         if method is None:
             raise self.error(f"{type(node).__name__} is not allowed in a condition", node)
-        fn: Evaluator = method(node)
+        if self._depth >= _MAX_DEPTH:
+            raise self.error(f"expression is nested too deeply (more than {_MAX_DEPTH} levels)", node)
+        self._depth += 1
+        try:
+            fn: Evaluator = method(node)
+        finally:
+            self._depth -= 1
         return fn
 
     def _Constant(self, node: ast.Constant) -> Evaluator:
