@@ -135,6 +135,10 @@ class RangedSpec(ValueSpec):
 
     @model_validator(mode="after")
     def _range(self) -> RangedSpec:
+        for name in ("min", "max"):  # NaN would make every range check pass; inf is no bound
+            bound = getattr(self, name)
+            if bound is not None and not math.isfinite(bound):
+                raise ValueError(f"{name} must be a finite number, not {bound}")
         if (self.min is not None or self.max is not None) and self.type not in NUMERIC_TYPES:
             raise ValueError(f"min/max apply to numbers, not to {self.type}")
         if self.min is not None and self.max is not None and self.min > self.max:
