@@ -8,7 +8,7 @@ of a string or NaN, and writes or Start while running (all in ``tests/server/tes
 an undefined condition and broken YAML given to ``serve`` (``tests/cli/test_cli_serve.py``).
 
 The Station (``devices/station.yaml``) has only Double parameters, so a second test double,
-Probe, carries the other types: a String, a Float, an Int32, a Boolean and a Double[3] parameter,
+Probe (``probe.yaml`` beside this file), carries the other types: a String, a Float, an Int32, a Boolean and a Double[3] parameter,
 and writable String and Double[3] state.
 
 Where asyncua answers before our code is reached, the table names asyncua's code and, in
@@ -42,28 +42,7 @@ D, F, I32, I64, STR, B = (ua.VariantType.Double, ua.VariantType.Float, ua.Varian
                           ua.VariantType.String, ua.VariantType.Boolean)
 MIB = 1 << 20
 
-PROBE = """\
-device: Probe
-driver: testdouble
-state:
-  Label:   {type: String, writable: true}
-  Offsets: {type: Double, length: 3, writable: true}
-  Counter: {type: Int32}
-  Error:   {type: Boolean}
-conditions:
-  NoError: {expr: "not Error"}
-skills:
-  Configure:
-    parameters:
-      Name:    {type: String, default: none}
-      Gain:    {type: Float, min: 0.0, max: 10.0, default: 1.0}
-      Steps:   {type: Int32, min: 0, max: 100, default: 1}
-      Pose:    {type: Double, length: 3, min: -1.0, max: 1.0}
-      Enabled: {type: Boolean, default: true}
-    inv: [NoError]
-methods:
-  Note: {inputs: {Text: {type: String}}}
-"""
+PROBE = Path(__file__).with_name("probe.yaml")
 
 
 def V(value: Any, vtype: ua.VariantType, **kw: Any) -> ua.Variant:
@@ -235,7 +214,7 @@ class Rig:
 
 @pytest_asyncio.fixture(loop_scope="module", scope="module")
 async def rig(station: DeviceServer, client: Client) -> AsyncIterator[Rig]:
-    async with DeviceServer(load_device("probe.yaml", text=PROBE)) as probe:
+    async with DeviceServer(load_device(PROBE)) as probe:
         async with Client(probe.endpoint) as probe_client, Client(probe.endpoint) as probe_witness, \
                 Client(station.endpoint) as station_witness:
             ns = {"Station": await client.get_namespace_index("urn:opcua-skills:Station"),
