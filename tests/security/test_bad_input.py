@@ -183,8 +183,8 @@ CASES = [
     Case("start-of-move-on-count", "Station", "call", f"{MOVE}.Start", (V(5.0, D),), S.BadMethodInvalid, obj=COUNT),
     Case("start-of-move-on-server-object", "Station", "call", f"{MOVE}.Start", (V(5.0, D),), S.BadMethodInvalid,
          obj="i=2253"),
-    Case("device-method-on-device-object", "Station", "call", "Methods.SetError", (V(True, B),),
-         S.BadMethodInvalid, obj=""),
+    Case("device-method-on-a-skill", "Station", "call", "Methods.SetError", (V(True, B),), S.BadMethodInvalid,
+         obj=MOVE),  # its Methods folder and the device object itself are accepted
     # -- writes to what is not writable (asyncua answers for these) -----------------------------
     Case("write-state-variable", "Station", "write", "State.Position", V(1.0, D), S.BadUserAccessDenied,
          part4=S.BadNotWritable),
@@ -419,7 +419,7 @@ CASE = {c.id: c for c in CASES}
 async def test_bug_a_method_called_on_another_object_ran_anyway(rig: Rig) -> None:
     """asyncua calls a linked method for any ObjectId: Move.Start sent to the Count skill (or the
     Server object) started Move. The handlers now answer BadMethodInvalid for a foreign object."""
-    for cid in ("start-of-move-on-count", "start-of-move-on-server-object", "device-method-on-device-object"):
+    for cid in ("start-of-move-on-count", "start-of-move-on-server-object", "device-method-on-a-skill"):
         await test_bad_input_is_refused_with_its_code_and_changes_nothing(rig, CASE[cid])
 
 
