@@ -132,6 +132,7 @@ class Authorizer:
     def install(self, server: Server) -> None:
         """Check every Call of every session against the caller's role before it runs."""
         iserver = server.iserver
+        aspace = iserver.aspace
         create_session = iserver.create_session
 
         def create(*args: Any, **kwargs: Any) -> Any:
@@ -139,17 +140,28 @@ class Authorizer:
             call = session.call
 
             async def authorized_call(requests: list[ua.CallMethodRequest]) -> list[ua.CallMethodResult]:
-                allowed = [r for r in requests if self.may_call(session.user, r)]
+                refusals = [_unknown(aspace, r) or (None if self.may_call(session.user, r) else
+                                                    ua.StatusCodes.BadUserAccessDenied) for r in requests]
+                allowed = [r for r, refused in zip(requests, refusals, strict=True) if refused is None]
                 with acting_as(session.user):
                     done = iter(await call(allowed) if allowed else [])
-                return [next(done) if r in allowed else
-                        ua.CallMethodResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadUserAccessDenied))
-                        for r in requests]
+                return [next(done) if refused is None else ua.CallMethodResult(StatusCode=ua.StatusCode(refused))
+                        for refused in refusals]
 
             session.call = authorized_call
             return session
 
         iserver.create_session = create
+
+
+def _unknown(aspace: Any, request: ua.CallMethodRequest) -> int | None:
+    """Part 4's code for a call on an unknown object or method, or of a node that is no method."""
+    if request.ObjectId not in aspace:
+        return ua.StatusCodes.BadNodeIdUnknown
+    method = aspace.get(request.MethodId)
+    if method is None or method.attributes[ua.AttributeIds.NodeClass].value.Value.Value != ua.NodeClass.Method:
+        return ua.StatusCodes.BadMethodInvalid
+    return None
 
 
 async def secure_server(server: Server, name: str, application_uri: str, config: SecurityConfig,
