@@ -194,6 +194,28 @@ def cmd_cell_run(args: argparse.Namespace) -> int:
     return 0 if outcome.result.ok else 1
 
 
+def cmd_journal(args: argparse.Namespace) -> int:
+    """Print a device's journal of skill transitions (server/journal.py) readably or as JSON."""
+    from .server.journal import format_line, read_journal
+
+    try:
+        lines = list(read_journal(args.file))
+    except OSError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for line in lines:  # warn about every unreadable line, whatever is shown
+        if line.entry is None:
+            what = "not JSON" if line.raw.rstrip().endswith("}") else "cut short (a crash while writing?)"
+            print(f"warning: {args.file}:{line.number}: unreadable line, {what}: {line.raw[:80]!r}", file=sys.stderr)
+    entries = [ln.entry for ln in lines if ln.entry is not None
+               and (args.skill is None or ln.entry.get("skill") == args.skill)]
+    if args.tail is not None:
+        entries = entries[-args.tail:] if args.tail > 0 else []
+    for entry in entries:
+        print(json.dumps(entry) if args.json else format_line(entry))
+    return 0
+
+
 def cmd_schema(args: argparse.Namespace) -> int:
     print(json.dumps(DeviceSpec.json_schema(), indent=2))
     return 0
@@ -261,6 +283,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--register", metavar="URL", help="register with this discovery server")
     add_server_args(p)
     p.set_defaults(fn=cmd_serve)
+
+    p = sub.add_parser("journal", help="print a device's journal of skill transitions")
+    p.add_argument("file", help="journal file, e.g. ~/.local/state/opcua-skills/Axis/journal.jsonl")
+    p.add_argument("--json", action="store_true", help="one JSON object per line")
+    p.add_argument("--skill", metavar="S", help="only this skill's lines")
+    p.add_argument("--tail", type=int, metavar="N", help="only the last N lines")
+    p.set_defaults(fn=cmd_journal)
 
     p = sub.add_parser("demo", help="run the paper's cell: four devices, the orchestrator, the task")
     p.add_argument("--realtime", action="store_true", help="simulate in real time (default: accelerated)")

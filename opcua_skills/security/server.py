@@ -10,8 +10,10 @@ A refusal is BadUserAccessDenied for that item alone, and nothing changes.
 
 from __future__ import annotations
 
+import contextlib
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,11 +27,28 @@ from .pki import TrustList, ensure_certificate
 from .roles import Permission, Role, allows
 from .users import UserStore
 
-__all__ = ["SkillUser", "CallPermission", "Authorizer", "secure_server", "role_of"]
+__all__ = ["SkillUser", "CallPermission", "Authorizer", "secure_server", "role_of", "acting_as", "current_caller"]
 
 log = logging.getLogger(__name__)
 
 CallPermission = Callable[[Sequence[ua.Variant]], Permission]
+
+_caller: ContextVar[str | None] = ContextVar("opcua_skills_caller", default=None)
+
+
+def current_caller() -> str | None:
+    """Who made the call or write being handled now (a user name, or "anonymous"); None inside the server."""
+    return _caller.get()
+
+
+@contextlib.contextmanager
+def acting_as(user: User | None) -> Iterator[None]:
+    """Handle a request on behalf of ``user``: the journal attributes its transitions to them."""
+    token = _caller.set(None if user is None else (user.name or "anonymous"))
+    try:
+        yield
+    finally:
+        _caller.reset(token)
 
 
 @dataclass
@@ -113,6 +132,7 @@ class Authorizer:
     def install(self, server: Server) -> None:
         """Check every Call of every session against the caller's role before it runs."""
         iserver = server.iserver
+        aspace = iserver.aspace
         create_session = iserver.create_session
 
         def create(*args: Any, **kwargs: Any) -> Any:
@@ -120,16 +140,28 @@ class Authorizer:
             call = session.call
 
             async def authorized_call(requests: list[ua.CallMethodRequest]) -> list[ua.CallMethodResult]:
-                allowed = [r for r in requests if self.may_call(session.user, r)]
-                done = iter(await call(allowed) if allowed else [])
-                return [next(done) if r in allowed else
-                        ua.CallMethodResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadUserAccessDenied))
-                        for r in requests]
+                refusals = [_unknown(aspace, r) or (None if self.may_call(session.user, r) else
+                                                    ua.StatusCodes.BadUserAccessDenied) for r in requests]
+                allowed = [r for r, refused in zip(requests, refusals, strict=True) if refused is None]
+                with acting_as(session.user):
+                    done = iter(await call(allowed) if allowed else [])
+                return [next(done) if refused is None else ua.CallMethodResult(StatusCode=ua.StatusCode(refused))
+                        for refused in refusals]
 
             session.call = authorized_call
             return session
 
         iserver.create_session = create
+
+
+def _unknown(aspace: Any, request: ua.CallMethodRequest) -> int | None:
+    """Part 4's code for a call on an unknown object or method, or of a node that is no method."""
+    if request.ObjectId not in aspace:
+        return ua.StatusCodes.BadNodeIdUnknown
+    method = aspace.get(request.MethodId)
+    if method is None or method.attributes[ua.AttributeIds.NodeClass].value.Value.Value != ua.NodeClass.Method:
+        return ua.StatusCodes.BadMethodInvalid
+    return None
 
 
 async def secure_server(server: Server, name: str, application_uri: str, config: SecurityConfig,

@@ -19,7 +19,8 @@ from asyncua import Server, ua
 from asyncua.crypto.permission_rules import User
 
 from ..security.config import SecurityConfig
-from ..security.server import Authorizer, secure_server
+from ..security.server import Authorizer, acting_as, secure_server
+from .limits import DEFAULT_LIMITS, ServerLimits, apply_limits
 from .typemodel import load_type_model
 
 __all__ = ["ServerHost", "WriteGuard", "free_port"]
@@ -36,14 +37,23 @@ def free_port(host: str = "127.0.0.1") -> int:
         return int(s.getsockname()[1])
 
 
+def _writable(aspace: Any, item: ua.WriteValue) -> bool:
+    """Whether the node's AccessLevel lets a client write its Value (other attributes: never)."""
+    if item.AttributeId != ua.AttributeIds.Value:
+        return False
+    level = aspace.read_attribute_value(item.NodeId, ua.AttributeIds.AccessLevel).Value
+    return level is not None and bool(int(level.Value or 0) & ua.AccessLevel.CurrentWrite.mask)
+
+
 class ServerHost:
     """An asyncua server for our devices: type model loaded, writes guarded, started on demand."""
 
     def __init__(self, name: str, host: str = "127.0.0.1", port: int = 0,
-                 security: SecurityConfig | None = None) -> None:
+                 security: SecurityConfig | None = None, limits: ServerLimits = DEFAULT_LIMITS) -> None:
         self.name = name
         self.security = security or SecurityConfig()
         self.authorizer = Authorizer()
+        self.limits = limits  # transport limits and the connection cap (server/limits.py)
         self.host = host
         self.port = port  # 0: chosen in init(), just before binding (not when many hosts are built)
         self.server = Server()
@@ -70,6 +80,7 @@ class ServerHost:
         if not self.port:
             self.port = free_port(self.host)
         await self.server.init()
+        apply_limits(self.server, self.limits)
         self.server.set_endpoint(self.endpoint)
         self.server.set_server_name(f"opcua-skills {self.name}")
         await self.server.set_application_uri(self.application_uri)
@@ -84,6 +95,7 @@ class ServerHost:
     def _guard_writes(self) -> None:
         service = self.server.iserver.attribute_service
         original = service.write
+        aspace = self.server.iserver.aspace
 
         async def write(params: ua.WriteParameters, user: User | None = None) -> list[ua.StatusCode]:
             results: list[ua.StatusCode] = []
@@ -91,14 +103,20 @@ class ServerHost:
                 guard = self.guards.get(item.NodeId) if item.AttributeId == ua.AttributeIds.Value else None
                 if not self.authorizer.may_write(user, item.NodeId):
                     results.append(ua.StatusCode(ua.StatusCodes.BadUserAccessDenied))
+                elif item.NodeId not in aspace:
+                    results.append(ua.StatusCode(ua.StatusCodes.BadNodeIdUnknown))
                 elif guard is None:
                     one = ua.WriteParameters()
                     one.NodesToWrite = [item]
-                    results.extend(await original(one, user if user is not None else User()))
+                    status = (await original(one, user if user is not None else User()))[0]
+                    if status.value == ua.StatusCodes.BadUserAccessDenied and not _writable(aspace, item):
+                        status = ua.StatusCode(ua.StatusCodes.BadNotWritable)  # asyncua's code for it
+                    results.append(status)
                 elif item.Value is None or item.Value.Value is None:
                     results.append(ua.StatusCode(ua.StatusCodes.BadTypeMismatch))
                 else:
-                    results.append(await guard(item.Value.Value, user if user is not None else User()))
+                    with acting_as(user):
+                        results.append(await guard(item.Value.Value, user if user is not None else User()))
             return results
 
         service.write = write  # type: ignore[method-assign]
