@@ -42,7 +42,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
-from report import emit, figure  # bench/report.py
+from report import emit, figure, print_figures  # bench/report.py
 from secure import measure_secure_call  # bench/secure.py
 
 from opcua_skills.client import Module  # noqa: E402
@@ -317,10 +317,7 @@ async def main(args: argparse.Namespace) -> None:
         print(f"  failed: {why}")
     print(f"  a method call signed and encrypted: {secure_ms:.3f} ms, open: {open_ms:.3f} ms "
           f"({secure_ms / open_ms:.2f}x)")
-    print(f"{'figure':<22} {'ours':>10} {'baseline':>10}  unit")
-    for f in figures:
-        base_text = "-" if f["baseline"] is None else f"{f['baseline']:.3f}"
-        print(f"{f['name']:<22} {f['ours']:>10.3f} {base_text:>10}  {f['unit']}")
+    print_figures(figures)
     emit("load", figures)
 
 

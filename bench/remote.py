@@ -34,7 +34,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
-from report import emit, figure  # bench/report.py
+from report import emit, figure, print_figures  # bench/report.py
 
 from opcua_skills.bt import Parallel, ReactiveSequence  # noqa: E402
 from opcua_skills.client import Module  # noqa: E402
@@ -265,10 +265,7 @@ async def main(quick: bool) -> None:
     for n, s in scaled.items():
         print(f"      {n:>3} {n * 10:>6} {s['tick_p50_ms']:>11.3f} {s['tick_p99_ms']:>11.3f} "
               f"{s['cpu_per_tick_ms']:>11.3f} {int(s['ticks']):>6} {s['rss_mb']:>7.1f}")
-    print(f"{'figure':<24} {'ours':>10} {'baseline':>10}  unit")
-    for f in figures:
-        base = "-" if f["baseline"] is None else f"{f['baseline']:.3f}"
-        print(f"{f['name']:<24} {f['ours']:>10.3f} {base:>10}  {f['unit']}")
+    print_figures(figures)
     emit("remote", figures)
 
 

@@ -23,3 +23,12 @@ def emit(bench: str, figures: list[dict[str, Any]]) -> None:
     """Print the JSON line; call it last."""
     print(json.dumps({"bench": bench, "python": platform.python_version(), "cpus": os.cpu_count(),
                       "figures": figures}))
+
+
+def print_figures(figures: list[dict[str, Any]]) -> None:
+    """The figures as a table (before ``emit``)."""
+    width = max((len(f["name"]) for f in figures), default=6) + 2
+    print(f"{'figure':<{width}} {'ours':>10} {'baseline':>10}  unit")
+    for f in figures:
+        base = "-" if f["baseline"] is None else f"{f['baseline']:.3f}"
+        print(f"{f['name']:<{width}} {f['ours']:>10.3f} {base:>10}  {f['unit']}")

@@ -3,27 +3,17 @@
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-from pathlib import Path
+from typing import Any
 
 import pytest
 
-BENCH = Path(__file__).resolve().parents[2] / "bench" / "plan.py"
-
 
 @pytest.mark.timeout(120)
-def test_bench_plan_quick_prints_a_table_and_the_json_figures_last() -> None:
-    out = subprocess.run(
-        [sys.executable, str(BENCH), "--quick"], capture_output=True, text=True, timeout=110, check=True
-    ).stdout
-    lines = out.strip().splitlines()
+def test_bench_plan_quick_prints_a_table_and_the_json_figures_last(bench_quick: Any) -> None:
+    run = bench_quick("plan.py", timeout=110)
+    lines = run.stdout.strip().splitlines()
     assert any(line.split()[:1] == ["1000"] for line in lines[:-1])  # the human table
-    doc = json.loads(lines[-1])
-    assert doc["bench"] == "plan" and isinstance(doc["cpus"], int) and doc["python"].count(".") == 2
-    assert [f["name"] for f in doc["figures"]] == ["plan_ms_10", "plan_ms_100", "plan_ms_1000"]
-    for f in doc["figures"]:
+    assert [f["name"] for f in run.result["figures"]] == ["plan_ms_10", "plan_ms_100", "plan_ms_1000"]
+    for f in run.result["figures"]:
         assert isinstance(f["ours"], float) and f["ours"] > 0
-        assert f["baseline"] is None and f["baseline_name"] is None
-        assert f["unit"] == "ms" and f["better"] == "lower"
+        assert f["baseline"] is None and f["unit"] == "ms" and f["better"] == "lower"
