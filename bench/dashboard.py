@@ -201,10 +201,11 @@ def main(argv: list[str] | None = None) -> int:
           f"+/- {r['offset_err_ms']:.2f} ms), removed")
     p99 = pct(ui, 99)
     print(f"ui_update_p99_ms {p99:.1f} (target < {TARGET_P99_MS:g}: {'met' if p99 < TARGET_P99_MS else 'MISSED'})")
-    emit("dashboard", [
+    figures = [
         figure("ui_update_p50_ms", pct(ui, 50), "ms", baseline=pct(sse, 50), baseline_name="raw SSE delivery"),
         figure("ui_update_p99_ms", pct(ui, 99), "ms", baseline=pct(sse, 99), baseline_name="raw SSE delivery"),
-    ])
+    ]
+    emit("dashboard", figures)
     return 0
 
 

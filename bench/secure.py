@@ -185,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name:<50}{row['median_ms']:>9.3f}{row['n']:>8}")
     secure, open_ = rows["secure call Basic256Sha256 SignAndEncrypt"]["median_ms"], rows["open call"]["median_ms"]
     print(f"ratio: a signed and encrypted call costs {secure / open_:.2f}x an open one")
-    emit("secure", [figure("secure_call_ms", secure, "ms", baseline=open_, baseline_name="the same call without security")])
+    figures = [figure("secure_call_ms", secure, "ms", baseline=open_, baseline_name="the same call without security")]
+    emit("secure", figures)
     return 0
 
 
