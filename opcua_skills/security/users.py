@@ -6,7 +6,10 @@ it. Passwords are never stored: each entry keeps a random 16-byte salt and the s
 ``verify`` spends the same scrypt work on unknown names, so timing does not tell which names exist.
 A login runs scrypt (about 40 ms) once; a successful one is remembered in memory for
 ``remember_s`` as a keyed HMAC of name and password (never the password), so reconnects are cheap;
-the memory is dropped whenever the file changes.
+the memory is dropped whenever the file changes. Password checks are rate limited (by default
+10 a second, in bursts of 10): a flood of logins, right or wrong, cannot stall the server's event
+loop with scrypt work; a check over the limit is refused at once, and logged. Remembered logins are
+not limited, so a running orchestrator reconnects even during such a flood.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import hmac
 import json
+import logging
 import os
 import secrets
 import time
@@ -25,6 +29,8 @@ from ..state import state_root
 from .roles import Role
 
 __all__ = ["UserStore", "UserFileError", "default_users_file"]
+
+log = logging.getLogger(__name__)
 
 _SCRYPT = {"n": 2**14, "r": 8, "p": 1}
 _DKLEN = 32
@@ -55,9 +61,15 @@ def _digest(password: str, salt: bytes, params: dict[str, int]) -> bytes:
 class UserStore:
     """Users of one file; re-read when the file changes, so ``user add`` needs no server restart."""
 
-    def __init__(self, path: str | os.PathLike[str] | None = None, *, remember_s: float = 600.0) -> None:
+    def __init__(self, path: str | os.PathLike[str] | None = None, *, remember_s: float = 600.0,
+                 checks_per_s: float = 10.0, burst: int = 10) -> None:
         self.path = Path(path) if path is not None else default_users_file()
         self.remember_s = remember_s
+        self.checks_per_s = checks_per_s
+        self.burst = burst
+        self.refused_by_limit = 0  # checks refused unhashed because of the rate limit
+        self._tokens = float(burst)
+        self._refilled = time.monotonic()
         self._entries: dict[str, _Entry] = {}
         self._stamp: tuple[int, int] | None = None
         self._dummy_salt = secrets.token_bytes(16)
@@ -97,17 +109,32 @@ class UserStore:
     def verify(self, name: str | None, password: str | None) -> Role | None:
         """The user's role when the password is right, else None (same cost either way)."""
         entry = self._load().get(name or "")
+        token = hmac.new(self._key, f"{name}\0{password}".encode(), hashlib.sha256).digest()
+        remembered = self._remembered.get(token)
+        if entry is not None and remembered is not None and remembered[1] > time.monotonic():
+            return remembered[0]
+        if not self._may_check():
+            self.refused_by_limit += 1
+            log.warning("login of %r refused unchecked: more than %g password checks a second", name,
+                        self.checks_per_s)
+            return None
         if entry is None or password is None:
             _digest(password or "", self._dummy_salt, _SCRYPT)
             return None
-        token = hmac.new(self._key, f"{name}\0{password}".encode(), hashlib.sha256).digest()
-        remembered = self._remembered.get(token)
-        if remembered is not None and remembered[1] > time.monotonic():
-            return remembered[0]
         if hmac.compare_digest(_digest(password, entry.salt, entry.params), entry.digest):
             self._remembered[token] = (entry.role, time.monotonic() + self.remember_s)
             return entry.role
         return None
+
+    def _may_check(self) -> bool:
+        """Take a token of the password-check bucket, if one is left."""
+        now = time.monotonic()
+        self._tokens = min(float(self.burst), self._tokens + (now - self._refilled) * self.checks_per_s)
+        self._refilled = now
+        if self._tokens < 1.0:
+            return False
+        self._tokens -= 1.0
+        return True
 
     # -- writing -----------------------------------------------------------------------------
 

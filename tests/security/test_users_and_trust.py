@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
+import time
 from pathlib import Path
 
 import pytest
@@ -99,3 +100,22 @@ def test_a_certificate_for_another_uri_is_made_anew(tmp_path: Path) -> None:
     der = first.cert.read_bytes()
     assert ensure_certificate(tmp_path / "app", "urn:opcua-skills:one").cert.read_bytes() == der
     assert ensure_certificate(tmp_path / "app", "urn:opcua-skills:two").cert.read_bytes() != der
+
+
+def test_a_login_flood_is_refused_unhashed_and_remembered_logins_still_pass(tmp_path: Path) -> None:
+    """scrypt runs on the server's loop: beyond the rate, checks are refused at once, not queued."""
+    store = UserStore(tmp_path / "users.json", checks_per_s=1.0, burst=3)
+    store.add("otto", "right-password", Role.OPERATOR)
+    store.add("ulla", "her-password", Role.OBSERVER)
+    assert store.verify("otto", "right-password") is Role.OPERATOR  # one check, now remembered
+    started = time.perf_counter()
+    outcomes = [store.verify("otto", f"guess-{i}") for i in range(20)]
+    elapsed = time.perf_counter() - started
+    assert outcomes == [None] * 20
+    assert store.refused_by_limit >= 17, "at most the burst (and what refilled meanwhile) was hashed"
+    assert elapsed < 2.0, f"20 guesses took {elapsed:.2f} s: the refused ones must cost no scrypt"
+    assert store.verify("otto", "right-password") is Role.OPERATOR, "a remembered login is not limited"
+    assert store.verify("nobody", "x") is None
+    assert store.verify("ulla", "her-password") is None, "a first login waits for the flood to pass"
+    time.sleep(1.1)
+    assert store.verify("ulla", "her-password") is Role.OBSERVER, "the bucket refills"
