@@ -159,3 +159,26 @@ def test_the_server_certificate_is_kept_across_restarts(state: Path) -> None:
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(10) == 0
     assert ders[0] == ders[1]
+
+
+@pytest.mark.timeout(60)
+def test_secure_true_in_a_device_file_serves_securely_without_the_flag(state: Path, tmp_path: Path) -> None:
+    device = tmp_path / "station.yaml"
+    device.write_text((DEVICES / "station.yaml").read_text().replace("driver: testdouble", "driver: testdouble\nsecure: true"))
+    assert "secure: true" in device.read_text()
+    proc = subprocess.Popen([sys.executable, "-m", "opcua_skills", "serve", str(device), "--port", "0",
+                             "--state-dir", str(state)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        endpoint = ""
+        while not endpoint:
+            line = proc.stdout.readline()
+            assert line or proc.poll() is None, proc.stderr.read() if proc.stderr else ""
+            found = re.search(r"opc\.tcp://\S+", line)
+            endpoint = found.group(0) if found else ""
+        plain = cli(state, "browse", endpoint)
+        assert plain.returncode == 1 and "no endpoint without security" in plain.stderr
+        assert (state / "Station" / "pki" / "own" / "cert.der").exists()
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(10)
