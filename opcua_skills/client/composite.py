@@ -35,6 +35,7 @@ from ..bt.core import Node
 from ..conditions import compile_expression
 from ..drivers.base import DeviceState, Driver, SkillContext, SkillFailure, SkillFunction
 from ..model import ConditionSpec, DeviceSpec, ParameterSpec, ResultSpec, SkillSpec, StateVarSpec
+from ..security.config import SecurityConfig
 
 if TYPE_CHECKING:
     from ..server.device import DeviceServer
@@ -124,8 +125,11 @@ def _condition_items(conds: Conditions, module: Module) -> list[tuple[str, str, 
 
 
 async def publish(module: Module, skills: Sequence[CompositeSkill], *, host: str = "127.0.0.1",
-                  port: int = 0) -> DeviceServer:
-    """Start the module's server with these composite skills; returns the DeviceServer."""
+                  port: int = 0, security: SecurityConfig | None = None) -> DeviceServer:
+    """Start the module's server with these composite skills; returns the DeviceServer.
+
+    ``security``: the server's secure mode (DESIGN section 10), as for any device server; by
+    default the module's own connections' setting (secure modules publish securely)."""
     from ..server.device import DeviceServer
 
     state_vars: dict[str, StateVarSpec] = {}
@@ -179,6 +183,8 @@ async def publish(module: Module, skills: Sequence[CompositeSkill], *, host: str
                 state.set(var, value)
 
         module._unsubscribe.append(conn.on_change(changed))
-    server = DeviceServer(spec, driver, host=host, port=port)
+    if security is None:
+        security = SecurityConfig(secure=module.connection_options.get("security", SecurityConfig()).secure)
+    server = DeviceServer(spec, driver, host=host, port=port, security=security)
     await server.start()
     return server

@@ -254,11 +254,13 @@ class Module:
 
     # -- composite skills --------------------------------------------------------------------
 
-    async def publish(self, skills: Sequence[Any], *, host: str = "127.0.0.1", port: int = 0) -> Any:
+    async def publish(self, skills: Sequence[Any], *, host: str = "127.0.0.1", port: int = 0,
+                      security: Any = None) -> Any:
         """Publish composite skills (``CompositeSkill``) as ``Objects/<Module>/Skills/<Task>``
-        on this module's own server; returns the started DeviceServer (stopped on close)."""
+        on this module's own server; returns the started DeviceServer (stopped on close).
+        ``security`` (a SecurityConfig): secure mode, by default as the module's connections."""
         from .composite import publish
 
-        server = await publish(self, skills, host=host, port=port)
+        server = await publish(self, skills, host=host, port=port, security=security)
         self._published.append(server)
         return server

@@ -19,6 +19,7 @@ import pytest_asyncio
 from asyncua import Client, ua
 
 from opcua_skills.client import Module
+from opcua_skills.client.composite import CompositeSkill
 from opcua_skills.model import load_device
 from opcua_skills.security.client import POLICIES, secure_client
 from opcua_skills.security.config import SecurityConfig
@@ -360,3 +361,8 @@ async def test_the_orchestrator_connects_with_its_certificate_and_user(cell: Sec
     async with Module.connect([cell.device.endpoint], security=config) as module:
         result = await module.run(module.skill("Station.Count"), timeout=10)
         assert result.status.name == "SUCCESS", result
+        # one interface at every level: a secure module publishes its composite skills securely
+        published = await module.publish([CompositeSkill("CountTwice", lambda m: m.skill("Station.Count"))])
+        endpoints = await Client(published.endpoint).connect_and_get_server_endpoints()
+        assert {e.SecurityMode for e in endpoints} == {ua.MessageSecurityMode.Sign,
+                                                       ua.MessageSecurityMode.SignAndEncrypt}
