@@ -264,6 +264,7 @@ class DeviceHandle:
     capabilities: dict[str, CapabilityHandle] = field(default_factory=dict)
     skills: dict[str, SkillHandle] = field(default_factory=dict)
     methods: dict[str, MethodHandle] = field(default_factory=dict)
+    last_refusal: ua.NodeId | None = None  # why the device last refused a call or write (None: an older server)
 
     def watched_nodes(self) -> list[ua.NodeId]:
         nodes = [v.nodeid for v in self.state.values()] + [c.nodeid for c in self.conditions.values()]
@@ -415,6 +416,7 @@ async def browse_devices(conn: Connection) -> list[DeviceHandle]:
     devices: list[DeviceHandle] = []
     for dname, root in roots.items():
         dev = DeviceHandle(dname, root, conn.endpoint, conn)
+        dev.last_refusal = tree.child(root, "LastRefusal")
         for pname in tree.names(tree.child(root, "Identification")):
             need(tree.child(root, "Identification", pname))
         for vname, ref in tree.names(tree.child(root, "State")).items():

@@ -1382,6 +1382,7 @@
       <Reference ReferenceType="HasComponent">ns=1;s=DeviceType.Capabilities</Reference>
       <Reference ReferenceType="HasComponent">ns=1;s=DeviceType.Skills</Reference>
       <Reference ReferenceType="HasComponent">ns=1;s=DeviceType.Methods</Reference>
+      <Reference ReferenceType="HasComponent">ns=1;s=DeviceType.LastRefusal</Reference>
     </References>
   </UAObjectType>
   <UAObject NodeId="ns=1;s=DeviceType.Identification" BrowseName="1:Identification" ParentNodeId="ns=1;s=DeviceType">
@@ -1484,4 +1485,16 @@
       <Reference ReferenceType="HasModellingRule">i=78</Reference>
     </References>
   </UAObject>
+  <UAVariable NodeId="ns=1;s=DeviceType.LastRefusal" BrowseName="1:LastRefusal" ParentNodeId="ns=1;s=DeviceType" DataType="String">
+    <DisplayName>LastRefusal</DisplayName>
+    <Description>LastRefusal</Description>
+    <References>
+      <Reference ReferenceType="HasComponent" IsForward="false">ns=1;s=DeviceType</Reference>
+      <Reference ReferenceType="HasTypeDefinition">i=63</Reference>
+      <Reference ReferenceType="HasModellingRule">i=78</Reference>
+    </References>
+    <Value>
+      <uax:String> </uax:String>
+    </Value>
+  </UAVariable>
 </UANodeSet>

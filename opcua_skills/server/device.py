@@ -346,19 +346,19 @@ class DeviceServer:
             if parent not in owners:  # asyncua runs a method for any ObjectId it is given
                 return ua.StatusCode(ua.StatusCodes.BadMethodInvalid)
             if len(args) != len(mspec.inputs):
-                self.refused(None, f"{mname} takes {len(mspec.inputs)} arguments, got {len(args)}")
-                return ua.StatusCode(ua.StatusCodes.BadInvalidArgument)
+                n = len(mspec.inputs)
+                return await self._refuse_method(f"{mname} takes {n} argument{'' if n == 1 else 's'}, got {len(args)}",
+                                                 ua.StatusCodes.BadInvalidArgument)
             kwargs = {}
             try:
                 for (name, spec), arg in zip(mspec.inputs.items(), args, strict=True):
                     kwargs[name] = check_variant(spec, arg, f"{mname}.{name}")
                 await fn(**kwargs)
             except Refusal as refusal:
-                self.refused(None, refusal.reason)
-                return refusal.status_code
+                return await self._refuse_method(refusal.reason, refusal.status)
             except MethodRefused as refused:
-                self.refused(None, refused.reason)
-                return ua.StatusCode(getattr(ua.StatusCodes, refused.status, ua.StatusCodes.BadInvalidState))
+                return await self._refuse_method(f"{mname}: {refused.reason}",
+                                                 getattr(ua.StatusCodes, refused.status, ua.StatusCodes.BadInvalidState))
             return []
 
         return handler
@@ -479,11 +479,19 @@ class DeviceServer:
         await self._flush()
 
     def refused(self, skill: SkillRuntime | None, reason: str) -> None:
-        """Record why a call or write was refused (LastRefusal of the skill, and last_refusal)."""
+        """Record why a call or write was refused: the device's LastRefusal (and ``last_refusal``),
+        and the skill's own LastRefusal when a skill refused it."""
         self.last_refusal = reason
+        self._refusals[self._nid("LastRefusal")] = reason
         if skill is not None:
             self._refusals[skill.nodes.last_refusal] = reason
-            self._dirty.set()
+        self._dirty.set()
+
+    async def _refuse_method(self, reason: str, status: int) -> ua.StatusCode:
+        """A device method's refusal: LastRefusal is readable when the caller gets the status."""
+        self.refused(None, reason)
+        await self._flush()
+        return ua.StatusCode(status)
 
     async def write_results(self, skill: SkillRuntime, results: Mapping[str, Any]) -> None:
         writes = []

@@ -171,6 +171,8 @@ async def build_type_model(server: Server, idx: int) -> None:
     for name in ("State", "Conditions", "Capabilities", "Skills", "Methods"):
         f = await dev.add_object(ua.NodeId(f"DeviceType.{name}", idx), ua.QualifiedName(name, idx), objecttype=folder_type)
         await _mandatory(f)
+    # why the device's last call or write was refused (a device method's, a skill's, a state write's)
+    await _variable(dev, "DeviceType.LastRefusal", idx, "LastRefusal", " ", ua.VariantType.String)
 
 
 async def generate_nodeset(path: Path = NODESET_PATH) -> str:

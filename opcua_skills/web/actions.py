@@ -47,6 +47,15 @@ def _refusal(exc: ua.UaStatusCodeError, extra: str = "") -> ActionRefused:
     return ActionRefused(reason, name)
 
 
+async def _last_refusal(connection: Any, node: ua.NodeId | None) -> str:
+    """The server's reason for the refusal just answered (its LastRefusal), or "" if it has none."""
+    if node is None:
+        return ""
+    with contextlib.suppress(Exception):
+        return str(await connection.read(node) or "").strip()
+    return ""
+
+
 class Actions:
     """The operator's actions on one module, logged to ``feed`` (see the module docstring)."""
 
@@ -77,8 +86,9 @@ class Actions:
             await dev.connection.write(entry.nodeid, ua.Variant(float(value), ua.VariantType.Double))
             await dev.call("Confirm")
         except ua.UaStatusCodeError as exc:
+            why = await _last_refusal(dev.connection, dev.last_refusal)
             allowed = f"(allowed {entry.range[0]:g} to {entry.range[1]:g}{unit})" if entry.range else ""
-            refused = _refusal(exc, allowed)
+            refused = _refusal(exc, f"- {why} {allowed}" if why else allowed)
             self._log(user, device, f"answer {value:g}{unit} refused: {refused.reason}")
             raise refused from None
         except ConnectionLost as exc:
@@ -96,7 +106,8 @@ class Actions:
         try:
             out = await dev.call(method, *args)
         except ua.UaStatusCodeError as exc:
-            refused = _refusal(exc)
+            why = await _last_refusal(dev.connection, dev.last_refusal)
+            refused = _refusal(exc, f"- {why}" if why else "")
             self._log(user, device, f"{what} refused: {refused.reason}")
             raise refused from None
         except ConnectionLost as exc:
@@ -115,10 +126,7 @@ class Actions:
         try:
             await handle.connection.call(handle.root, handle.methods[command])
         except ua.UaStatusCodeError as exc:
-            why = ""
-            if handle.last_refusal is not None:
-                with contextlib.suppress(Exception):
-                    why = str(await handle.connection.read(handle.last_refusal) or "").strip()
+            why = await _last_refusal(handle.connection, handle.last_refusal)
             refused = _refusal(exc, f"- {why}" if why else "")
             self._log(user, skill, f"{command} refused: {refused.reason}")
             raise refused from None

@@ -349,3 +349,18 @@ async def test_transition_events_arrive_with_from_and_to_state(target: Target, m
     assert pairs == [("Idle", "Starting"), ("Starting", "Execute"), ("Execute", "Completing"),
                      ("Completing", "Completed"), ("Completed", "Resetting"), ("Resetting", "Idle")]
     assert received[0].Transition.Text == "IdleToStarting"
+
+
+async def test_device_method_refusal_is_readable_in_the_devices_last_refusal(target: Target) -> None:
+    """A device method's refusal has its reason on the wire, as a skill's has in its LastRefusal."""
+    station = await find_skill(target.station_client, "Move")  # for the Station's namespace indexes
+    device = await target.station_client.nodes.objects.get_child([f"{station.d}:Station"])
+    set_error = await device.get_child([f"{station.t}:Methods", f"{station.d}:SetError"])
+    last = await device.get_child(f"{station.t}:LastRefusal")
+    with pytest.raises(ua.uaerrors.BadTypeMismatch):
+        await (await set_error.get_parent()).call_method(set_error, ua.Variant("yes", ua.VariantType.String))
+    assert "SetError.Error" in await last.read_value()
+    with pytest.raises(ua.uaerrors.BadInvalidArgument):
+        await (await set_error.get_parent()).call_method(set_error)
+    assert await last.read_value() == "SetError takes 1 argument, got 0"
+    assert await (await device.get_child([f"{station.t}:State", f"{station.d}:Error"])).read_value() is False

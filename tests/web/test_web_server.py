@@ -126,6 +126,7 @@ async def test_actions_go_over_opc_ua_and_refusals_carry_the_servers_reason(open
         # nothing waits for the operator: Confirm is refused by the HMI server, which says why
         status, body = await post(http, url + "api/answer", {"device": "HMI", "value": 0.5})
         assert status == 409 and body["status"] == "BadInvalidState"
+        assert "no request is waiting for the operator" in body["error"], "the server's reason, from LastRefusal"
         status, body = await post(http, url + "api/answer", {"device": "HMI", "value": 7.0})
         assert status == 409 and body["status"] == "BadOutOfRange" and "allowed 0 to 1 m" in body["error"]
         status, body = await post(http, url + "api/answer", {"device": "HMI", "value": "abc"})
