@@ -7,15 +7,16 @@
   ``Resume`` or ``Abort`` (not ``Start``: the tree starts skills).
 
 Every action is written to the event log with the user's name and its outcome. A refusal raises
-:class:`ActionRefused` with the server's status (name and description) and, for a skill, its
-``LastRefusal``.
+:class:`ActionRefused` with the server's status (name and description) and the skill's or
+device's ``LastRefusal``.
 """
 
 from __future__ import annotations
 
 import contextlib
 import math
-from typing import Any
+from collections.abc import Awaitable
+from typing import Any, TypeVar
 
 from asyncua import ua
 from asyncua.ua.status_codes import get_name_and_doc
@@ -27,6 +28,8 @@ from .feed import Feed
 from .observer import is_panel
 
 __all__ = ["SKILL_COMMANDS", "ActionRefused", "Actions"]
+
+T = TypeVar("T")
 
 SKILL_COMMANDS = ("Reset", "Halt", "Suspend", "Resume", "Abort")
 
@@ -72,6 +75,23 @@ class Actions:
     def _log(self, user: str, source: str, text: str) -> None:
         self.feed.add("action", source, text, user)
 
+    async def _attempt(self, user: str, source: str, what: str, action: Awaitable[T], connection: Any,
+                       last_refusal: ua.NodeId | None, hint: str = "", done: str | None = None) -> T:
+        """Run ``action`` on the server and log what came of it (``done``, by default ``what``); raise
+        ActionRefused with the server's status and its LastRefusal (then ``hint``) when it refused."""
+        try:
+            out = await action
+        except ua.UaStatusCodeError as exc:
+            why = await _last_refusal(connection, last_refusal)
+            refused = _refusal(exc, " ".join(part for part in (f"- {why}" if why else "", hint) if part))
+            self._log(user, source, f"{what} refused: {refused.reason}")
+            raise refused from None
+        except ConnectionLost as exc:
+            self._log(user, source, f"{what} not delivered: {exc}")
+            raise ActionRefused(str(exc), "BadNotConnected", http=503) from None
+        self._log(user, source, done or what)
+        return out
+
     async def answer(self, user: str, device: str, value: Any) -> None:
         """Answer the panel's waiting request with ``value``: write Entry, call Confirm()."""
         dev = self._device(device)
@@ -82,19 +102,14 @@ class Actions:
             raise ActionRefused(f"the answer must be a finite number, not {value!r}", "BadTypeMismatch", http=400)
         entry = dev.state["Entry"]
         unit = f" {entry.unit}" if entry.unit else ""
-        try:
+        allowed = f"(allowed {entry.range[0]:g} to {entry.range[1]:g}{unit})" if entry.range else ""
+
+        async def write_and_confirm() -> None:
             await dev.connection.write(entry.nodeid, ua.Variant(float(value), ua.VariantType.Double))
             await dev.call("Confirm")
-        except ua.UaStatusCodeError as exc:
-            why = await _last_refusal(dev.connection, dev.last_refusal)
-            allowed = f"(allowed {entry.range[0]:g} to {entry.range[1]:g}{unit})" if entry.range else ""
-            refused = _refusal(exc, f"- {why} {allowed}" if why else allowed)
-            self._log(user, device, f"answer {value:g}{unit} refused: {refused.reason}")
-            raise refused from None
-        except ConnectionLost as exc:
-            self._log(user, device, f"answer {value:g}{unit} not delivered: {exc}")
-            raise ActionRefused(str(exc), "BadNotConnected", http=503) from None
-        self._log(user, device, f"answered {value:g}{unit}")
+
+        await self._attempt(user, device, f"answer {value:g}{unit}", write_and_confirm(), dev.connection,
+                            dev.last_refusal, allowed, done=f"answered {value:g}{unit}")
 
     async def call(self, user: str, device: str, method: str, args: list[Any] | None = None) -> list[Any]:
         """Call a device method with plain arguments; returns its outputs."""
@@ -103,18 +118,7 @@ class Actions:
             raise ActionRefused(f"{device} has no method {method!r}", http=404)
         args = list(args or [])
         what = f"{method}({', '.join(repr(a) for a in args)})"
-        try:
-            out = await dev.call(method, *args)
-        except ua.UaStatusCodeError as exc:
-            why = await _last_refusal(dev.connection, dev.last_refusal)
-            refused = _refusal(exc, f"- {why}" if why else "")
-            self._log(user, device, f"{what} refused: {refused.reason}")
-            raise refused from None
-        except ConnectionLost as exc:
-            self._log(user, device, f"{what} not delivered: {exc}")
-            raise ActionRefused(str(exc), "BadNotConnected", http=503) from None
-        self._log(user, device, what)
-        return out
+        return await self._attempt(user, device, what, dev.call(method, *args), dev.connection, dev.last_refusal)
 
     async def command(self, user: str, skill: str, command: str) -> None:
         """Call one of the skill's methods in SKILL_COMMANDS."""
@@ -123,14 +127,5 @@ class Actions:
             raise ActionRefused(f"no skill {skill!r}", http=404)
         if command not in SKILL_COMMANDS or command not in handle.methods:
             raise ActionRefused(f"{skill}: {command!r} is not one of {', '.join(SKILL_COMMANDS)}", http=400)
-        try:
-            await handle.connection.call(handle.root, handle.methods[command])
-        except ua.UaStatusCodeError as exc:
-            why = await _last_refusal(handle.connection, handle.last_refusal)
-            refused = _refusal(exc, f"- {why}" if why else "")
-            self._log(user, skill, f"{command} refused: {refused.reason}")
-            raise refused from None
-        except ConnectionLost as exc:
-            self._log(user, skill, f"{command} not delivered: {exc}")
-            raise ActionRefused(str(exc), "BadNotConnected", http=503) from None
-        self._log(user, skill, command)
+        await self._attempt(user, skill, command, handle.connection.call(handle.root, handle.methods[command]),
+                            handle.connection, handle.last_refusal)
