@@ -13,6 +13,8 @@ import getpass
 import os
 import sys
 
+from cryptography import x509
+
 from .config import SecurityConfig
 from .pki import TrustList, ensure_certificate, fingerprint, load_certificate_file
 from .roles import Role
@@ -97,10 +99,7 @@ def cmd_trust(args: argparse.Namespace) -> int:
     return 0
 
 
-def _describe(cert: object) -> str:
-    from cryptography import x509
-
-    assert isinstance(cert, x509.Certificate)
+def _describe(cert: x509.Certificate) -> str:
     try:
         uris = cert.extensions.get_extension_for_class(x509.SubjectAlternativeName).value.get_values_for_type(
             x509.UniformResourceIdentifier)

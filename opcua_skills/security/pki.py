@@ -9,6 +9,7 @@ when it changes, so ``opcua-skills trust add`` takes effect without a restart.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as dt
 import hashlib
 import os
@@ -20,6 +21,7 @@ from asyncua import ua
 from asyncua.common.utils import ServiceError
 from asyncua.crypto import cert_gen
 from cryptography import x509
+from cryptography.exceptions import InvalidSignature
 from cryptography.hazmat.primitives.asymmetric import rsa
 from cryptography.hazmat.primitives.serialization import Encoding, load_pem_private_key
 from cryptography.x509.oid import ExtendedKeyUsageOID
@@ -101,24 +103,27 @@ class TrustList:
     def __init__(self, folder: str | os.PathLike[str] | None = None) -> None:
         self.folder = Path(folder) if folder is not None else default_trust_dir()
         self._stamp: tuple[int, ...] | None = None
-        self._certs: list[x509.Certificate] = []
+        self._files: dict[Path, x509.Certificate] = {}
 
-    def certificates(self) -> list[x509.Certificate]:
-        """The trusted certificates, re-read when the folder changed."""
+    def _trusted_files(self) -> dict[Path, x509.Certificate]:
+        """Each certificate file of the folder (.der, .pem, .crt), re-read when the folder changed;
+        a file that is no certificate is ignored: a stray file must not open the door."""
         if not self.folder.is_dir():
-            self._certs, self._stamp = [], None
-            return []
+            self._files, self._stamp = {}, None
+            return {}
         files = sorted(p for p in self.folder.iterdir() if p.suffix.lower() in (".der", ".pem", ".crt"))
         stamp = tuple(p.stat().st_mtime_ns for p in files) + (len(files),)
         if stamp != self._stamp:
-            certs = []
+            loaded = {}
             for p in files:
-                try:
-                    certs.append(load_certificate_file(p))
-                except ValueError:
-                    continue  # not a certificate: ignored, as a stray file must not open the door
-            self._certs, self._stamp = certs, stamp
-        return self._certs
+                with contextlib.suppress(ValueError, OSError):
+                    loaded[p] = load_certificate_file(p)
+            self._files, self._stamp = loaded, stamp
+        return self._files
+
+    def certificates(self) -> list[x509.Certificate]:
+        """The trusted certificates."""
+        return list(self._trusted_files().values())
 
     def add(self, path: str | os.PathLike[str]) -> Path:
         """Copy a certificate into the folder under its fingerprint; returns where it went."""
@@ -131,15 +136,9 @@ class TrustList:
     def remove(self, prefix: str) -> list[Path]:
         """Remove every trusted certificate whose fingerprint starts with ``prefix``."""
         want = prefix.replace(":", "").upper()
-        gone = []
-        for p in sorted(self.folder.glob("*")) if self.folder.is_dir() else []:
-            try:
-                cert = load_certificate_file(p)
-            except (ValueError, IsADirectoryError):
-                continue
-            if fingerprint(cert).replace(":", "").startswith(want):
-                p.unlink()
-                gone.append(p)
+        gone = [p for p, cert in self._trusted_files().items() if fingerprint(cert).replace(":", "").startswith(want)]
+        for p in gone:
+            p.unlink()
         return gone
 
     def trusts(self, cert: x509.Certificate) -> bool:
@@ -153,7 +152,7 @@ class TrustList:
                 return True
             try:
                 cert.verify_directly_issued_by(anchor)
-            except (ValueError, TypeError, Exception):  # noqa: BLE001 - any failure is "not issued by it"
+            except (ValueError, TypeError, InvalidSignature):  # not issued by it
                 continue
             return True
         return False
