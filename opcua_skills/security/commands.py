@@ -12,6 +12,7 @@ import argparse
 import getpass
 import os
 import sys
+from collections.abc import Callable
 
 from cryptography import x509
 
@@ -146,19 +147,29 @@ def cmd_user(args: argparse.Namespace) -> int:
     return 0
 
 
+def _group(sub: argparse._SubParsersAction, name: str, help: str,  # type: ignore[type-arg]
+           actions: dict[str, str], common: tuple[str, str],
+           fn: Callable[[argparse.Namespace], int]) -> dict[str, argparse.ArgumentParser]:
+    """A command with sub-actions; each takes the option ``common`` (flag, help) and --state-dir."""
+    p = sub.add_parser(name, help=help)
+    group = p.add_subparsers(dest="action", required=True)
+    parsers = {}
+    for action, action_help in actions.items():
+        a = parsers[action] = group.add_parser(action, help=action_help)
+        a.add_argument(common[0], help=common[1])
+        _state_dir_arg(a)
+    p.set_defaults(fn=fn)
+    return parsers
+
+
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``trust``, ``cert`` and ``user`` to the CLI."""
-    p = sub.add_parser("trust", help="the trust folder of secure mode: add, list, remove peer certificates")
-    actions = p.add_subparsers(dest="action", required=True)
-    add = actions.add_parser("add", help="trust these certificates (DER or PEM)")
-    add.add_argument("certificates", nargs="+")
-    actions.add_parser("list", help="list the trusted certificates")
-    rm = actions.add_parser("remove", help="stop trusting the certificates with this fingerprint prefix")
-    rm.add_argument("fingerprint")
-    for a in actions.choices.values():
-        a.add_argument("--trust-dir", help="the trust folder (default <state root>/pki/trusted)")
-        _state_dir_arg(a)
-    p.set_defaults(fn=cmd_trust)
+    trust = _group(sub, "trust", "the trust folder of secure mode: add, list, remove peer certificates",
+                   {"add": "trust these certificates (DER or PEM)", "list": "list the trusted certificates",
+                    "remove": "stop trusting the certificates with this fingerprint prefix"},
+                   ("--trust-dir", "the trust folder (default <state root>/pki/trusted)"), cmd_trust)
+    trust["add"].add_argument("certificates", nargs="+")
+    trust["remove"].add_argument("fingerprint")
 
     p = sub.add_parser("cert", help="print the path of an application's own certificate (created on first use)")
     p.add_argument("name", help="the application: a device name, or orchestrator")
@@ -166,16 +177,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     _state_dir_arg(p)
     p.set_defaults(fn=cmd_cert)
 
-    p = sub.add_parser("user", help="the users of secure mode: add, list, remove")
-    actions = p.add_subparsers(dest="action", required=True)
-    add = actions.add_parser("add", help="add a user, or change one's password and role")
-    add.add_argument("name")
-    add.add_argument("--role", required=True, help="Observer, Operator, Engineer or Admin")
-    add.add_argument("--password-stdin", action="store_true", help="read the password from standard input")
-    actions.add_parser("list", help="list the users and their roles")
-    rm = actions.add_parser("remove", help="remove a user")
-    rm.add_argument("name")
-    for a in actions.choices.values():
-        a.add_argument("--users", help="the user file (default <state root>/users.json)")
-        _state_dir_arg(a)
-    p.set_defaults(fn=cmd_user)
+    user = _group(sub, "user", "the users of secure mode: add, list, remove",
+                  {"add": "add a user, or change one's password and role", "list": "list the users and their roles",
+                   "remove": "remove a user"},
+                  ("--users", "the user file (default <state root>/users.json)"), cmd_user)
+    user["add"].add_argument("name")
+    user["add"].add_argument("--role", required=True, help="Observer, Operator, Engineer or Admin")
+    user["add"].add_argument("--password-stdin", action="store_true", help="read the password from standard input")
+    user["remove"].add_argument("name")
