@@ -171,13 +171,19 @@ class ParameterSpec(RangedSpec):
 
     default: Any = None
     required: bool = False
-    unset: float | None = None
-    """A value outside the range that means "not set" (e.g. -1 for a target); only the default may be it."""
+    unset: float | int | None = None
+    """A number outside the range that means "not set" (e.g. -1 for a target); only the default may be it.
+
+    Published as the parameter's ``Unset`` property; ``contract.is_unset`` is the test."""
 
     @model_validator(mode="after")
     def _default(self) -> ParameterSpec:
         if self.required and self.default is not None:
             raise ValueError("a required parameter has no default")
+        if self.unset is not None:
+            if self.type not in NUMERIC_TYPES or self.length:
+                raise ValueError(f"unset applies to single numbers, not to {self.type}" + (" arrays" if self.length else ""))
+            self.unset = check_value(self.type, None, self.unset, "unset")
         if self.default is None:
             zero = self.zero()
             if self.min is not None and self.type in NUMERIC_TYPES and not self.length:

@@ -11,6 +11,7 @@ import enum
 from dataclasses import dataclass
 
 __all__ = [
+    "FINAL_STATES",
     "Command",
     "IllegalTransition",
     "Part10",
@@ -50,12 +51,17 @@ class State(enum.IntEnum):
 
     @property
     def is_final(self) -> bool:
-        return self in (State.COMPLETED, State.STOPPED, State.ABORTED)
+        """A state a run ends in: Completed, Stopped or Aborted."""
+        return self in FINAL_STATES
 
     @property
     def is_active(self) -> bool:
         """Running or Suspended in Part 10 terms: the skill is doing something."""
         return PART10_OF[self] in (Part10.RUNNING, Part10.SUSPENDED)
+
+
+#: the states a run ends in; a Reset leaves them
+FINAL_STATES = frozenset({State.COMPLETED, State.STOPPED, State.ABORTED})
 
 
 class Part10(enum.Enum):

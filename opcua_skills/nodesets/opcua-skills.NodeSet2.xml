@@ -11,6 +11,8 @@
     <Alias Alias="String">i=12</Alias>
     <Alias Alias="NodeId">i=17</Alias>
     <Alias Alias="LocalizedText">i=21</Alias>
+    <Alias Alias="BaseDataType">i=24</Alias>
+    <Alias Alias="Number">i=26</Alias>
     <Alias Alias="HasModellingRule">i=37</Alias>
     <Alias Alias="HasTypeDefinition">i=40</Alias>
     <Alias Alias="HasSubtype">i=45</Alias>
@@ -59,6 +61,36 @@
     <Value>
       <uax:String />
     </Value>
+  </UAVariable>
+  <UAVariableType NodeId="ns=1;s=SkillParameterType" BrowseName="1:SkillParameterType" ValueRank="-2" DataType="BaseDataType">
+    <DisplayName>SkillParameterType</DisplayName>
+    <Description>SkillParameterType</Description>
+    <References>
+      <Reference ReferenceType="HasSubtype" IsForward="false">i=63</Reference>
+      <Reference ReferenceType="HasProperty">ns=1;s=SkillParameterType.Required</Reference>
+      <Reference ReferenceType="HasProperty">ns=1;s=SkillParameterType.Unset</Reference>
+    </References>
+  </UAVariableType>
+  <UAVariable NodeId="ns=1;s=SkillParameterType.Required" BrowseName="1:Required" ParentNodeId="ns=1;s=SkillParameterType" DataType="Boolean">
+    <DisplayName>Required</DisplayName>
+    <Description>Required</Description>
+    <References>
+      <Reference ReferenceType="HasProperty" IsForward="false">ns=1;s=SkillParameterType</Reference>
+      <Reference ReferenceType="HasTypeDefinition">i=68</Reference>
+      <Reference ReferenceType="HasModellingRule">i=78</Reference>
+    </References>
+    <Value>
+      <uax:Boolean>false</uax:Boolean>
+    </Value>
+  </UAVariable>
+  <UAVariable NodeId="ns=1;s=SkillParameterType.Unset" BrowseName="1:Unset" ParentNodeId="ns=1;s=SkillParameterType" DataType="Number">
+    <DisplayName>Unset</DisplayName>
+    <Description>Unset</Description>
+    <References>
+      <Reference ReferenceType="HasProperty" IsForward="false">ns=1;s=SkillParameterType</Reference>
+      <Reference ReferenceType="HasTypeDefinition">i=68</Reference>
+      <Reference ReferenceType="HasModellingRule">i=80</Reference>
+    </References>
   </UAVariable>
   <UAObjectType NodeId="ns=1;s=CapabilityType" BrowseName="1:CapabilityType">
     <DisplayName>CapabilityType</DisplayName>

@@ -1,8 +1,8 @@
 """The device side: asyncua servers publishing skills (DESIGN section 4)."""
 
+from ..contract import TYPES_URI
 from .device import DeviceServer
 from .host import ServerHost, free_port
 from .skill import SkillRuntime
-from .typemodel import TYPES_URI
 
 __all__ = ["DeviceServer", "ServerHost", "SkillRuntime", "TYPES_URI", "free_port"]

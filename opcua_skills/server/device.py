@@ -25,36 +25,23 @@ from asyncua import Node, ua
 from asyncua.common.instantiate_util import instantiate
 from asyncua.crypto.permission_rules import User
 
+from ..codec import Refusal, argument, check_variant, data_type_id, eu_information, eu_range, variant
+from ..contract import CONDITION_FOLDERS, REQUIRED_PROPERTY, SKILL_METHODS, UNSET_PROPERTY, device_uri
 from ..drivers.base import Clock, DeviceState, Driver, MethodRefused, WallClock, load_driver
-from ..model import DeviceSpec, RangedSpec, ValueSpec
+from ..model import DeviceSpec, ParameterSpec, RangedSpec, ValueSpec
 from ..security.config import SecurityConfig
 from ..security.roles import Permission
 from ..security.server import current_caller
 from ..state import state_dir
-from ..statemachine import METHOD_COMMANDS, Command, Transition
+from ..statemachine import Command, Transition
 from .host import ServerHost
-from .journal import TERMINAL, Journal
+from .journal import Journal
 from .skill import SkillNodes, SkillRuntime
 from .typemodel import state_node_id
-from .values import VARIANT_TYPES, Refusal, check_variant, data_type_id, variant
 
 __all__ = ["DeviceServer"]
 
 log = logging.getLogger(__name__)
-
-UNECE_UNITS = {  # UNECE Recommendation 20 common codes, as EUInformation.UnitId
-    "m": (5057364, "metre"), "mm": (5066068, "millimetre"), "m/s": (5067859, "metre per second"),
-    "mm/s": (4405825, "millimetre per second"), "s": (5457219, "second"), "rad": (4538704, "radian"),
-    "deg": (17476, "degree"), "N": (5141838, "newton"), "rad/s": (12616, "radian per second"),
-}  # fmt: skip
-UNITS_URI = "http://www.opcfoundation.org/UA/units/un/cefact"
-
-
-def eu_information(unit: str) -> ua.EUInformation:
-    code, description = UNECE_UNITS.get(unit, (-1, unit))
-    return ua.EUInformation(NamespaceUri=UNITS_URI, UnitId=code, DisplayName=ua.LocalizedText(unit),
-                            Description=ua.LocalizedText(description))
-
 
 class _QuietInstantiation(logging.Filter):
     """Instantiating a variable of our ConditionVariableType makes asyncua warn that the type has
@@ -187,12 +174,15 @@ class DeviceServer:
     def _qn(self, name: str) -> ua.QualifiedName:
         return ua.QualifiedName(name, self.idx)
 
+    def _type_qn(self, name: str) -> ua.QualifiedName:
+        return ua.QualifiedName(name, self.types_idx)
+
     def _type(self, name: str) -> Node:
         return self.server.get_node(ua.NodeId(name, self.types_idx))
 
     async def _build(self) -> None:
         server = self.server
-        self.idx = await server.register_namespace(f"urn:opcua-skills:{self.name}")
+        self.idx = await server.register_namespace(device_uri(self.name))
         objects = server.nodes.objects
         await objects.add_object(self._nid(""), self._qn(self.name), objecttype=self._type("DeviceType").nodeid,
                                  instantiate_optional=False)
@@ -249,13 +239,24 @@ class DeviceServer:
                                        ua.DataValue(ua.Variant(ua.LocalizedText(spec.description))))
         if spec.unit:
             await node.add_property(self._nid(f"{path}.EngineeringUnits"), ua.QualifiedName("EngineeringUnits", 0),
-                                    ua.Variant(eu_information(spec.unit), ua.VariantType.ExtensionObject))
-        if isinstance(spec, RangedSpec) and (spec.min is not None or spec.max is not None):
-            lo = spec.min if spec.min is not None else float("-inf")
-            hi = spec.max if spec.max is not None else float("inf")
-            await node.add_property(self._nid(f"{path}.EURange"), ua.QualifiedName("EURange", 0),
-                                    ua.Variant(ua.Range(Low=lo, High=hi), ua.VariantType.ExtensionObject))
+                                    eu_information(spec.unit))
+        rng = eu_range(spec) if isinstance(spec, RangedSpec) else None
+        if rng is not None:
+            await node.add_property(self._nid(f"{path}.EURange"), ua.QualifiedName("EURange", 0), rng)
+        if isinstance(spec, ParameterSpec):
+            await self._parameter_properties(node, path, spec)
         return node
+
+    async def _parameter_properties(self, node: Node, path: str, spec: ParameterSpec) -> None:
+        """What a client must know to start the skill: Required, and Unset where declared."""
+        parameter_type = self._type("SkillParameterType").nodeid
+        await node.delete_reference(ua.NodeId(ua.ObjectIds.BaseDataVariableType), ua.ObjectIds.HasTypeDefinition)
+        await node.add_reference(parameter_type, ua.ObjectIds.HasTypeDefinition)
+        await node.add_property(self._nid(f"{path}.{REQUIRED_PROPERTY}"), self._type_qn(REQUIRED_PROPERTY),
+                                ua.Variant(spec.required, ua.VariantType.Boolean))
+        if spec.unset is not None:
+            await node.add_property(self._nid(f"{path}.{UNSET_PROPERTY}"), self._type_qn(UNSET_PROPERTY),
+                                    variant(spec, spec.unset), datatype=data_type_id(spec))
 
     async def _add_condition(self, parent: Node, path: str, cname: str) -> ua.NodeId:
         cvt = self._type("ConditionVariableType")
@@ -273,7 +274,7 @@ class DeviceServer:
 
     async def _add_method(self, parent: Node, path: str, name: str, inputs: Mapping[str, ValueSpec],
                           handler: Any) -> Node:
-        args = [_argument(n, s) for n, s in inputs.items()]
+        args = [argument(n, s) for n, s in inputs.items()]
         node = await parent.add_method(self._nid(path), self._qn(name), handler, args, [])
         self.host.authorizer.protect_call(node.nodeid, Permission.COMMAND)
         return node
@@ -304,20 +305,20 @@ class DeviceServer:
         for rname, rspec in sspec.results.items():
             node = await self._add_value(frd, f"Skills.{sname}.FinalResultData.{rname}", rname, rspec, rspec.zero(), False)
             nodes.results[rname] = node.nodeid
-        for kind, folder in (("pre", "Preconditions"), ("inv", "Invariants"), ("post", "Postconditions")):
+        for kind, folder in CONDITION_FOLDERS.items():
             parent = server.get_node(self._nid(f"Skills.{sname}.{folder}"))
             for cname in getattr(sspec, kind):
                 nid = await self._add_condition(parent, f"Skills.{sname}.{folder}.{cname}", cname)
                 self._condition_nodes.setdefault(cname, []).append(nid)
         start = server.get_node(nodes.methods["Start"])
-        args = [_argument(n, p) for n, p in sspec.parameters.items()]
+        args = [argument(n, p) for n, p in sspec.parameters.items()]
         if args:
             prop = await start.add_property(self._nid(f"Skills.{sname}.Start.InputArguments"),
                                             ua.QualifiedName("InputArguments", 0),
                                             ua.Variant(args, ua.VariantType.ExtensionObject))
             await prop.write_value_rank(1)
             await prop.write_array_dimensions([0])
-        for method in METHOD_COMMANDS:
+        for method in SKILL_METHODS:
             server.link_method(server.get_node(nodes.methods[method]), self._skill_method(skill, method))
             self.host.authorizer.protect_call(nodes.methods[method], Permission.COMMAND)
         self.host.authorizer.protect_call(nodes.methods["Start"], _start_permission)
@@ -513,7 +514,7 @@ class DeviceServer:
         caller = current_caller()
         if caller is not None:
             extra["user"] = caller  # who commanded it (a client's user name, or "anonymous")
-        if target in TERMINAL:
+        if transition.target.is_final:
             extra["result"] = skill.result
             extra["failure_reason"] = skill.failure_reason
             if target == "Completed" and skill.last_results:
@@ -553,21 +554,6 @@ class DeviceServer:
 def _start_permission(args: Sequence[ua.Variant]) -> Permission:
     """Start alone is a command; Start with arguments also writes the skill's parameters."""
     return Permission.WRITE_PARAMETER if args else Permission.COMMAND
-
-
-def _argument(name: str, spec: ValueSpec) -> ua.Argument:
-    arg = ua.Argument()
-    arg.Name = name
-    arg.DataType = ua.NodeId(VARIANT_TYPES[spec.type].value)
-    arg.ValueRank = 1 if spec.length is not None else -1
-    arg.ArrayDimensions = [spec.length] if spec.length is not None else []
-    text = spec.description or name
-    if spec.unit:
-        text += f" [{spec.unit}]"
-    if isinstance(spec, RangedSpec) and (spec.min is not None or spec.max is not None):
-        text += f" range {spec.min}..{spec.max}"
-    arg.Description = ua.LocalizedText(text)
-    return arg
 
 
 def _version() -> str:

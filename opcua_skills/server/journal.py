@@ -39,11 +39,13 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from ..contract import FINAL_STATES
+
 __all__ = ["DEFAULT_KEEP", "DEFAULT_MAX_BYTES", "TERMINAL", "Journal", "JournalLine", "format_line", "read_journal"]
 
 log = logging.getLogger(__name__)
 
-TERMINAL = frozenset({"Completed", "Stopped", "Aborted"})
+TERMINAL = frozenset(state.label for state in FINAL_STATES)  # by label, as journalled
 RESTING = TERMINAL | {"Idle"}
 DEFAULT_MAX_BYTES = 8 * 1024 * 1024
 DEFAULT_KEEP = 3

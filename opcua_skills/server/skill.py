@@ -21,12 +21,12 @@ from asyncua import ua
 
 from ..bt.core import AsyncAction, Condition, Node, Status
 from ..bt.skill import skill_bt
+from ..codec import BAD_CONDITION_NOT_SATISFIED, Refusal, check_variant, variant
 from ..conditions import CompiledExpression
 from ..drivers.base import SkillContext, SkillFailure
 from ..model import SkillSpec
 from ..statemachine import METHOD_COMMANDS, Command, SkillStateMachine, State, Transition
 from .typemodel import state_node_id, transition_node_id
-from .values import BAD_CONDITION_NOT_SATISFIED, Refusal, check_variant, variant
 
 if TYPE_CHECKING:
     from .device import DeviceServer

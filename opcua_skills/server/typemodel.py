@@ -17,6 +17,7 @@ from pathlib import Path
 from asyncua import Node, Server, ua
 from asyncua.common.instantiate_util import instantiate
 
+from ..contract import PART10_METHODS, REQUIRED_PROPERTY, TYPES_URI, UNSET_PROPERTY
 from ..statemachine import COMMAND_TABLE, FAIL_TABLE, STATE_COMPLETE, State
 
 __all__ = [
@@ -28,12 +29,10 @@ __all__ = [
     "transition_node_id",
 ]
 
-TYPES_URI = "urn:opcua-skills:types"
 NODESET_PATH = Path(__file__).resolve().parent.parent / "nodesets" / "opcua-skills.NodeSet2.xml"
 
 I = ua.ObjectIds  # noqa: E741
 MANDATORY = ua.NodeId(I.ModellingRule_Mandatory)
-SKILL_METHODS = ("Start", "Halt", "Reset", "Suspend", "Resume")  # Part 10 names (namespace 0)
 EXEC_SM = "SkillExecutionStateMachineType"
 
 
@@ -120,6 +119,16 @@ async def build_type_model(server: Server, idx: int) -> None:
     await _variable(cvt, "ConditionVariableType.Expression", idx, "Expression", "", ua.VariantType.String, prop=True)
     await _variable(cvt, "ConditionVariableType.Predicate", idx, "Predicate", "", ua.VariantType.String, prop=True)
 
+    # Skill parameters: what a client must know to start a skill, beside type, unit and range
+    pvt = await bdv.add_variable_type(ua.NodeId("SkillParameterType", idx),
+                                      ua.QualifiedName("SkillParameterType", idx), ua.NodeId(I.BaseDataType))
+    await pvt.write_value_rank(ua.ValueRank.Any)  # a parameter is a scalar or a fixed-length array
+    await _variable(pvt, f"SkillParameterType.{REQUIRED_PROPERTY}", idx, REQUIRED_PROPERTY, False,
+                    ua.VariantType.Boolean, prop=True)
+    unset = await pvt.add_property(ua.NodeId(f"SkillParameterType.{UNSET_PROPERTY}", idx),
+                                   ua.QualifiedName(UNSET_PROPERTY, idx), ua.Variant(), datatype=ua.NodeId(I.Number))
+    await unset.set_modelling_rule(False)  # Optional: only a parameter that declares ``unset`` has it
+
     cap = await objects_types.add_object_type(ua.NodeId("CapabilityType", idx), ua.QualifiedName("CapabilityType", idx))
     await _variable(cap, "CapabilityType.Description", idx, "Description", "", ua.VariantType.String, prop=True)
 
@@ -136,7 +145,7 @@ async def build_type_model(server: Server, idx: int) -> None:
     # SkillType: Part 10 outside, harmonized state inside, MTP codes alongside
     psm = server.get_node(ua.NodeId(I.ProgramStateMachineType))
     skill = await psm.add_object_type(ua.NodeId("SkillType", idx), ua.QualifiedName("SkillType", idx))
-    for name in SKILL_METHODS:
+    for name in PART10_METHODS:
         m = await skill.add_method(ua.NodeId(f"SkillType.{name}", idx), ua.QualifiedName(name, 0), None, [], [])
         await _mandatory(m)
     abort = await skill.add_method(ua.NodeId("SkillType.Abort", idx), ua.QualifiedName("Abort", idx), None, [], [])

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 from asyncua import Client, ua
 
+from opcua_skills.codec import BAD_CONDITION_NOT_SATISFIED
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer
-from opcua_skills.server.values import BAD_CONDITION_NOT_SATISFIED
 
 pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(90)]
 

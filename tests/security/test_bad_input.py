@@ -33,9 +33,9 @@ import pytest
 import pytest_asyncio
 from asyncua import Client, ua
 
+from opcua_skills.codec import MAX_STRING
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer, free_port
-from opcua_skills.server.values import MAX_STRING
 
 ROOT = Path(__file__).resolve().parents[2]
 S = ua.StatusCodes

@@ -29,9 +29,9 @@ from asyncua import Client, ua
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from opcua_skills.codec import VARIANT_TYPES
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer
-from opcua_skills.server.values import VARIANT_TYPES
 from opcua_skills.statemachine import State
 
 SCALE = int(os.environ.get("OPCUA_SKILLS_FUZZ_SCALE", "1"))

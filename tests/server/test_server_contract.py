@@ -19,8 +19,8 @@ from asyncua import Client, Node, ua
 from opcua_skills.bt import Node as TreeNode
 from opcua_skills.client import Module
 from opcua_skills.client.composite import CompositeSkill
+from opcua_skills.codec import BAD_CONDITION_NOT_SATISFIED
 from opcua_skills.server import DeviceServer
-from opcua_skills.server.values import BAD_CONDITION_NOT_SATISFIED
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 

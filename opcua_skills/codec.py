@@ -1,0 +1,168 @@
+"""Specs to OPC UA and back: the one asyncua codec of the contract (``contract.py``).
+
+The server publishes with it, the client's browse decodes with it:
+
+- a spec's type as a Variant type and DataType (:func:`variant`, :func:`data_type_id`,
+  :func:`type_name` back), a value as a Variant of that type;
+- a unit as EngineeringUnits (:func:`eu_information`, :func:`unit_of` back), a range as EURange
+  (:func:`eu_range`, :func:`range_of` back), parameters as Start's InputArguments
+  (:func:`argument`);
+- ``check_variant``: the one place where a value from a client (a method argument or a write) is
+  accepted or refused, with the status code DESIGN section 4 names for each refusal.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from asyncua import ua
+
+from .contract import INTEGER_TYPES, TYPE_NAMES
+from .model import OutOfRange, RangedSpec, TypeMismatch, ValueSpec, check_value
+
+__all__ = [
+    "BAD_CONDITION_NOT_SATISFIED",
+    "MAX_STRING",
+    "Refusal",
+    "VARIANT_TYPES",
+    "argument",
+    "check_variant",
+    "data_type_id",
+    "eu_information",
+    "eu_range",
+    "range_of",
+    "type_name",
+    "unit_of",
+    "variant",
+]
+
+VARIANT_TYPES: dict[str, ua.VariantType] = {name: ua.VariantType[name] for name in TYPE_NAMES}
+_INTEGER_VARIANTS = frozenset(VARIANT_TYPES[n] for n in INTEGER_TYPES)
+_TYPE_OF_DATA_TYPE = {vt.value: name for name, vt in VARIANT_TYPES.items()}
+MAX_STRING = 4096
+
+#: A Start whose precondition is false. DESIGN section 4 names "BadConditionNotSatisfied", which
+#: no OPC UA stack defines (asyncua and node-opcua would show an unknown code); we answer with
+#: the standard BadRequestNotAllowed and name the condition in the skill's LastRefusal variable.
+BAD_CONDITION_NOT_SATISFIED = ua.StatusCodes.BadRequestNotAllowed
+
+
+class Refusal(Exception):
+    """A value refused with an OPC UA status code and a reason in words."""
+
+    def __init__(self, status: int, reason: str) -> None:
+        self.status = status
+        self.reason = reason
+        super().__init__(reason)
+
+    @property
+    def status_code(self) -> ua.StatusCode:
+        return ua.StatusCode(self.status)
+
+
+def data_type_id(spec: ValueSpec) -> ua.NodeId:
+    return ua.NodeId(VARIANT_TYPES[spec.type].value)
+
+
+def type_name(data_type: Any) -> str | None:
+    """The type name of a DataType NodeId; None for a type outside ``contract.TYPE_NAMES``."""
+    if isinstance(data_type, ua.NodeId) and data_type.NamespaceIndex == 0 and isinstance(data_type.Identifier, int):
+        return _TYPE_OF_DATA_TYPE.get(data_type.Identifier)
+    return None
+
+
+UNECE_UNITS = {  # UNECE Recommendation 20 common codes, as EUInformation.UnitId
+    "m": (5057364, "metre"), "mm": (5066068, "millimetre"), "m/s": (5067859, "metre per second"),
+    "mm/s": (4405825, "millimetre per second"), "s": (5457219, "second"), "rad": (4538704, "radian"),
+    "deg": (17476, "degree"), "N": (5141838, "newton"), "rad/s": (12616, "radian per second"),
+}  # fmt: skip
+UNITS_URI = "http://www.opcfoundation.org/UA/units/un/cefact"
+
+
+def eu_information(unit: str) -> ua.Variant:
+    """A unit as the EngineeringUnits property's value."""
+    code, description = UNECE_UNITS.get(unit, (-1, unit))
+    info = ua.EUInformation(NamespaceUri=UNITS_URI, UnitId=code, DisplayName=ua.LocalizedText(unit),
+                            Description=ua.LocalizedText(description))
+    return ua.Variant(info, ua.VariantType.ExtensionObject)
+
+
+def unit_of(value: Any) -> str | None:
+    """The unit an EngineeringUnits value names (None when it is no EUInformation)."""
+    if isinstance(value, ua.EUInformation) and value.DisplayName is not None:
+        return value.DisplayName.Text or None
+    return None
+
+
+def eu_range(spec: RangedSpec) -> ua.Variant | None:
+    """The spec's range as the EURange property's value; None for a spec without bounds."""
+    if spec.min is None and spec.max is None:
+        return None
+    lo = spec.min if spec.min is not None else -math.inf
+    hi = spec.max if spec.max is not None else math.inf
+    return ua.Variant(ua.Range(Low=lo, High=hi), ua.VariantType.ExtensionObject)
+
+
+def range_of(value: Any) -> tuple[float | None, float | None]:
+    """(min, max) of an EURange value; an infinite or missing bound is None."""
+    if not isinstance(value, ua.Range):
+        return None, None
+    return (value.Low if math.isfinite(value.Low) else None, value.High if math.isfinite(value.High) else None)
+
+
+def argument(name: str, spec: ValueSpec) -> ua.Argument:
+    """One input argument of a method (Start's parameters, a device method's inputs)."""
+    arg = ua.Argument()
+    arg.Name = name
+    arg.DataType = data_type_id(spec)
+    arg.ValueRank = 1 if spec.length is not None else -1
+    arg.ArrayDimensions = [spec.length] if spec.length is not None else []
+    text = spec.description or name
+    if spec.unit:
+        text += f" [{spec.unit}]"
+    if isinstance(spec, RangedSpec) and (spec.min is not None or spec.max is not None):
+        text += f" range {spec.min}..{spec.max}"
+    arg.Description = ua.LocalizedText(text)
+    return arg
+
+
+def variant(spec: ValueSpec, value: Any) -> ua.Variant:
+    """A Variant of the spec's type (an array for specs with ``length``)."""
+    return ua.Variant(value, VARIANT_TYPES[spec.type], is_array=spec.length is not None)
+
+
+def check_variant(spec: ValueSpec, value: ua.Variant, what: str) -> Any:
+    """Return the Python value of ``value`` if the spec accepts it; raise Refusal otherwise.
+
+    Integers are accepted for Float/Double (widened); everything else must be of the exact type.
+    """
+    expected = VARIANT_TYPES[spec.type]
+    vt = value.VariantType
+    raw = value.Value
+    if spec.length is not None:
+        if not isinstance(raw, list):
+            raise Refusal(ua.StatusCodes.BadTypeMismatch, f"{what} must be an array of {spec.length} {spec.type}")
+        if value.Dimensions not in (None, [len(raw)]) and len(value.Dimensions or []) > 1:
+            raise Refusal(ua.StatusCodes.BadTypeMismatch, f"{what} must be one-dimensional")
+        if len(raw) != spec.length:
+            raise Refusal(ua.StatusCodes.BadInvalidArgument, f"{what} must have {spec.length} values, not {len(raw)}")
+    elif isinstance(raw, list):
+        raise Refusal(ua.StatusCodes.BadTypeMismatch, f"{what} must be a single {spec.type}, not an array")
+    if vt != expected and not (spec.type in ("Float", "Double") and vt in _INTEGER_VARIANTS):
+        raise Refusal(ua.StatusCodes.BadTypeMismatch, f"{what} must be {spec.type}, not {vt.name}")
+    items = raw if spec.length is not None else [raw]
+    for item in items:
+        if isinstance(item, str) and len(item) > MAX_STRING:
+            raise Refusal(ua.StatusCodes.BadOutOfRange, f"{what} is longer than {MAX_STRING} characters")
+        if isinstance(item, float) and (math.isnan(item) or math.isinf(item)):
+            raise Refusal(ua.StatusCodes.BadOutOfRange, f"{what} must be a finite number, not {item}")
+    try:
+        if isinstance(spec, RangedSpec):
+            return spec.check(raw, what)
+
+        return check_value(spec.type, spec.length, raw, what)
+    except OutOfRange as exc:
+        raise Refusal(ua.StatusCodes.BadOutOfRange, str(exc)) from None
+    except TypeMismatch as exc:
+        raise Refusal(ua.StatusCodes.BadTypeMismatch, str(exc)) from None
