@@ -7,6 +7,7 @@ The server publishes with it, the client's browse decodes with it:
 - a unit as EngineeringUnits (:func:`eu_information`, :func:`unit_of` back), a range as EURange
   (:func:`eu_range`, :func:`range_of` back), parameters as Start's InputArguments
   (:func:`argument`);
+- :class:`SkillNodes`: where one skill's variables and methods are;
 - ``check_variant``: the one place where a value from a client (a method argument or a write) is
   accepted or refused, with the status code DESIGN section 4 names for each refusal.
 """
@@ -14,17 +15,19 @@ The server publishes with it, the client's browse decodes with it:
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from typing import Any
 
 from asyncua import ua
 
-from .contract import INTEGER_TYPES, TYPE_NAMES
+from .contract import CONDITION_FOLDERS, INTEGER_TYPES, SKILL_METHODS, TYPE_NAMES
 from .model import OutOfRange, RangedSpec, TypeMismatch, ValueSpec, check_value
 
 __all__ = [
     "BAD_CONDITION_NOT_SATISFIED",
     "MAX_STRING",
     "Refusal",
+    "SkillNodes",
     "VARIANT_TYPES",
     "argument",
     "check_variant",
@@ -166,3 +169,53 @@ def check_variant(spec: ValueSpec, value: ua.Variant, what: str) -> Any:
         raise Refusal(ua.StatusCodes.BadOutOfRange, str(exc)) from None
     except TypeMismatch as exc:
         raise Refusal(ua.StatusCodes.BadTypeMismatch, str(exc)) from None
+
+
+@dataclass
+class SkillNodes:
+    """NodeIds of one skill instance: built from its string NodeId root by the server, found by browse names by the client."""
+
+    root: ua.NodeId
+    current_state: ua.NodeId
+    current_state_id: ua.NodeId
+    current_state_number: ua.NodeId
+    last_transition: ua.NodeId
+    last_transition_id: ua.NodeId
+    last_transition_number: ua.NodeId
+    last_transition_time: ua.NodeId
+    exec_state: ua.NodeId
+    exec_state_id: ua.NodeId
+    exec_state_number: ua.NodeId
+    state_cur: ua.NodeId
+    command_en: ua.NodeId
+    command_op: ua.NodeId
+    result: ua.NodeId
+    failure_reason: ua.NodeId
+    last_refusal: ua.NodeId
+    methods: dict[str, ua.NodeId] = field(default_factory=dict)
+    parameters: dict[str, ua.NodeId] = field(default_factory=dict)
+    results: dict[str, ua.NodeId] = field(default_factory=dict)
+    #: condition kind (``pre``, ``inv``, ``post``) -> condition name -> its mirror under the skill
+    conditions: dict[str, dict[str, ua.NodeId]] = field(default_factory=dict)
+
+    @classmethod
+    def under(cls, root: ua.NodeId) -> SkillNodes:
+        s, ns = str(root.Identifier), root.NamespaceIndex
+
+        def n(path: str) -> ua.NodeId:
+            return ua.NodeId(f"{s}.{path}", ns)
+
+        return cls(
+            root=root,
+            current_state=n("CurrentState"), current_state_id=n("CurrentState.Id"),
+            current_state_number=n("CurrentState.Number"),
+            last_transition=n("LastTransition"), last_transition_id=n("LastTransition.Id"),
+            last_transition_number=n("LastTransition.Number"),
+            last_transition_time=n("LastTransition.TransitionTime"),
+            exec_state=n("ExecutionState.CurrentState"), exec_state_id=n("ExecutionState.CurrentState.Id"),
+            exec_state_number=n("ExecutionState.CurrentState.Number"),
+            state_cur=n("StateCur"), command_en=n("CommandEn"), command_op=n("CommandOp"),
+            result=n("Result"), failure_reason=n("FailureReason"), last_refusal=n("LastRefusal"),
+            methods={m: n(m) for m in SKILL_METHODS},
+            conditions={kind: {} for kind in CONDITION_FOLDERS},
+        )  # fmt: skip

@@ -36,6 +36,7 @@ __all__ = [
     "TYPE_NAMES",
     "UNSET_PROPERTY",
     "blackboard_key",
+    "decode_state",
     "device_uri",
     "is_unset",
     "mirrored_reference",
@@ -76,6 +77,14 @@ _PYTHON_TYPES: dict[str, type] = {"Boolean": bool, "Float": float, "Double": flo
 def python_type(type_name: str) -> type:
     """The Python type of one of :data:`TYPE_NAMES` (``object`` for any other name)."""
     return _PYTHON_TYPES.get(type_name, object)
+
+
+def decode_state(code: Any) -> State | None:
+    """The harmonized state of a StateCur value; None for no value or an unknown code."""
+    try:
+        return State(int(code))
+    except (TypeError, ValueError):
+        return None
 
 
 class HasUnset(Protocol):

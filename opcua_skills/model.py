@@ -176,10 +176,15 @@ class ParameterSpec(RangedSpec):
 
     Published as the parameter's ``Unset`` property; ``contract.is_unset`` is the test."""
 
+    @model_validator(mode="before")
+    @classmethod
+    def _required(cls, data: Any) -> Any:
+        if isinstance(data, Mapping) and data.get("required") and data.get("default") is not None:
+            raise ValueError("a required parameter has no default")
+        return data
+
     @model_validator(mode="after")
     def _default(self) -> ParameterSpec:
-        if self.required and self.default is not None:
-            raise ValueError("a required parameter has no default")
         if self.unset is not None:
             if self.type not in NUMERIC_TYPES or self.length:
                 raise ValueError(f"unset applies to single numbers, not to {self.type}" + (" arrays" if self.length else ""))

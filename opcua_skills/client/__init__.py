@@ -7,29 +7,37 @@ from .browse import (
     CapabilityHandle,
     ConditionHandle,
     DeviceHandle,
+    DeviceNodes,
     MethodHandle,
     SkillHandle,
     ValueInfo,
     browse_devices,
 )
+from .composite import CompositeSkill
 from .connection import Connection, ConnectionLost, LinkState
 from .module import Module
+from .monitor import Change, Monitor, SkillLive
 from .remote import RemoteCondition, RemoteSkill
 from .ticker import RunResult, TickLoop, TraceEntry
 
 __all__ = [
     "CapabilityHandle",
+    "Change",
+    "CompositeSkill",
     "ConditionHandle",
     "Connection",
     "ConnectionLost",
     "DeviceHandle",
+    "DeviceNodes",
     "LinkState",
     "MethodHandle",
     "Module",
+    "Monitor",
     "RemoteCondition",
     "RemoteSkill",
     "RunResult",
     "SkillHandle",
+    "SkillLive",
     "TickLoop",
     "TraceEntry",
     "ValueInfo",

@@ -1,77 +1,126 @@
 """Discovery of a server's address space by browse names only (DESIGN sections 3.3 and 4).
 
-``browse_devices(conn)`` walks ``Objects`` for objects of our ``DeviceType`` and returns one
-:class:`DeviceHandle` per device: its state variables, conditions (expression, predicate),
-capabilities with the skills realizing them (``IsRealizedBy`` in the types namespace), skills
-(parameters with type, unit, range and value; results; pre/inv/post as (condition, predicate);
-Priority and Cost) and device methods. No NodeId is written by hand: every node is found by its
-browse name, level by level, with one Browse request per level for the whole server.
+``browse_devices(conn)`` walks ``Objects`` for objects of our ``DeviceType`` and decodes each
+into the specs a device file gives (``DeviceSpec`` with its ``SkillSpec``, ``ParameterSpec``,
+``ConditionSpec``, ... of ``model.py``, through ``codec.py``) plus where each thing is
+(``DeviceNodes``, ``SkillNodes``): one :class:`DeviceHandle` per device. A parameter's spec
+carries its ``unset`` value and ``required`` flag as the server publishes them; its default is
+its ParameterSet value at browse time (what Start uses when the argument is omitted). No NodeId
+is written by hand: every node is found by its browse name, level by level, with one Browse
+request per level for the whole server. A device that cannot be decoded (a type outside the
+contract, a node missing) is left out with a warning naming the reason.
+
+The handles are the discovery record and read-only views of it (``ValueInfo``,
+``ConditionHandle``, ...); the live values are the connection's cache, and ``Module.monitor``
+decodes their changes.
 """
 
 from __future__ import annotations
 
-import asyncio
-import contextlib
-import time
-from collections.abc import Iterable, Sequence
+import logging
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from functools import cached_property
+from typing import Any
 
 from asyncua import ua
+from pydantic import ValidationError
 
-from ..statemachine import State
+from ..codec import SkillNodes, range_of, type_name, unit_of
+from ..contract import (
+    CONDITION_FOLDERS,
+    REQUIRED_PROPERTY,
+    SKILL_METHODS,
+    TYPES_URI,
+    UNSET_PROPERTY,
+    State,
+    decode_state,
+    skill_key,
+)
+from ..model import (
+    CapabilitySpec,
+    ConditionSpec,
+    DeviceSpec,
+    IdentificationSpec,
+    MethodSpec,
+    ParameterSpec,
+    RangedSpec,
+    ResultSpec,
+    SkillSpec,
+    StateVarSpec,
+    ValueSpec,
+)
 from .connection import Connection
-
-if TYPE_CHECKING:
-    from .remote import RemoteCondition, RemoteSkill
 
 __all__ = [
     "CapabilityHandle",
     "ConditionHandle",
     "DeviceHandle",
+    "DeviceNodes",
     "MethodHandle",
     "SkillHandle",
     "ValueInfo",
     "browse_devices",
-    "python_type",
 ]
 
-TYPES_URI = "urn:opcua-skills:types"
+log = logging.getLogger(__name__)
+
 HIERARCHICAL = ua.NodeId(ua.ObjectIds.HierarchicalReferences)
-_FINAL_CODES = frozenset({int(State.COMPLETED), int(State.STOPPED), int(State.ABORTED)})
-SKILL_METHODS = ("Start", "Halt", "Reset", "Suspend", "Resume", "Abort")
-
-_PY_TYPES: dict[str, type] = {
-    "Boolean": bool, "Float": float, "Double": float, "String": str,
-    **{t: int for t in ("SByte", "Byte", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")},
-}  # fmt: skip
+DEVICE_FOLDERS = ("Identification", "State", "Conditions", "Capabilities", "Skills", "Methods")
+IDENTIFICATION = {"Manufacturer": "manufacturer", "Model": "model", "SerialNumber": "serial_number",
+                  "SoftwareRevision": "software_revision"}
 
 
-def python_type(type_name: str) -> type:
-    """The Python type of an OPC UA built-in type name (``object`` if unknown)."""
-    return _PY_TYPES.get(type_name, object)
+class Undecodable(ValueError):
+    """A device on the wire that does not follow the contract."""
 
 
-@dataclass
+# -- what browse returns ------------------------------------------------------------------------
+
+
+@dataclass(eq=False)
 class ValueInfo:
-    """A typed variable: a state variable, a skill parameter or a result."""
+    """A state variable, parameter or result: its spec and node; ``current`` is its live value."""
 
     name: str
     nodeid: ua.NodeId
-    type: str = ""
-    unit: str | None = None
-    range: tuple[float, float] | None = None
-    description: str = ""
-    writable: bool = False
-    value: Any = None
+    spec: ValueSpec
     connection: Connection | None = field(default=None, repr=False)
 
     @property
+    def type(self) -> str:
+        return self.spec.type
+
+    @property
+    def unit(self) -> str | None:
+        return self.spec.unit
+
+    @property
+    def description(self) -> str:
+        return self.spec.description
+
+    @property
+    def writable(self) -> bool:
+        return isinstance(self.spec, ParameterSpec) or bool(getattr(self.spec, "writable", False))
+
+    @property
+    def range(self) -> tuple[float, float] | None:
+        """(min, max) when the spec has a bound (a missing one is infinite)."""
+        spec = self.spec
+        if not isinstance(spec, RangedSpec) or (spec.min is None and spec.max is None):
+            return None
+        return (spec.min if spec.min is not None else float("-inf"), spec.max if spec.max is not None else float("inf"))
+
+    @property
     def current(self) -> Any:
-        """The cached (subscribed) value, else the value read while browsing."""
+        """The live (subscribed) value, else the value read while browsing."""
         if self.connection is not None and self.nodeid in self.connection.values:
             return self.connection.values[self.nodeid]
-        return self.value
+        if isinstance(self.spec, StateVarSpec):
+            return self.spec.initial
+        if isinstance(self.spec, ParameterSpec):
+            return self.spec.default
+        return None
 
     def to_json(self) -> dict[str, Any]:
         return {"name": self.name, "type": self.type, "unit": self.unit,
@@ -79,16 +128,14 @@ class ValueInfo:
                 "description": self.description}
 
 
-@dataclass
+@dataclass(eq=False)
 class ConditionHandle:
     """A condition variable (device-level or mirrored under a skill)."""
 
     device: str
     name: str
     nodeid: ua.NodeId
-    expression: str = ""
-    predicate: str = ""
-    description: str = ""
+    spec: ConditionSpec
     connection: Connection | None = field(default=None, repr=False)
 
     @property
@@ -96,86 +143,92 @@ class ConditionHandle:
         return f"{self.device}.{self.name}"
 
     @property
+    def expression(self) -> str:
+        return self.spec.expr
+
+    @property
+    def predicate(self) -> str:
+        return self.spec.predicate or ""
+
+    @property
+    def description(self) -> str:
+        return self.spec.description
+
+    @property
     def value(self) -> bool | None:
-        """The cached value; None when unknown (not subscribed or the connection is lost)."""
+        """The live value; None when unknown (not subscribed or the connection is lost)."""
         if self.connection is None:
             return None
         v = self.connection.values.get(self.nodeid)
         return None if v is None else bool(v)
 
-    def __call__(self, name: str | None = None) -> RemoteCondition:
-        """A RemoteCondition leaf over this condition variable."""
-        from .remote import RemoteCondition
-
-        return RemoteCondition(self, name=name)
-
     def to_json(self) -> dict[str, Any]:
         return {"name": self.name, "expression": self.expression, "predicate": self.predicate, "value": self.value}
 
 
-@dataclass
+@dataclass(eq=False)
 class MethodHandle:
+    """A device method (``Methods/<name>``)."""
+
     device: str
     name: str
     object_id: ua.NodeId
     nodeid: ua.NodeId
-    inputs: list[str] = field(default_factory=list)
+    spec: MethodSpec
+
+    @property
+    def inputs(self) -> list[str]:
+        return list(self.spec.inputs)
 
 
-@dataclass
-class SkillHandle:
-    """A skill on a device: what a RemoteSkill leaf needs, plus what a planner matches on."""
-
+@dataclass(eq=False)
+class CapabilityHandle:
     device: str
     name: str
-    root: ua.NodeId
+    nodeid: ua.NodeId
+    spec: CapabilitySpec
+
+    @property
+    def description(self) -> str:
+        return self.spec.description
+
+    @property
+    def realized_by(self) -> list[str]:
+        return list(self.spec.realized_by)
+
+
+@dataclass(eq=False)
+class SkillHandle:
+    """A skill on a device: its spec, its nodes and its connection (the live view is ``Module.monitor``)."""
+
+    name: str
+    spec: SkillSpec
+    device_spec: DeviceSpec = field(repr=False)
+    nodes: SkillNodes = field(repr=False)
     connection: Connection = field(repr=False)
-    description: str = ""
-    methods: dict[str, ua.NodeId] = field(default_factory=dict)
-    state_cur: ua.NodeId | None = None
-    exec_state: ua.NodeId | None = None
-    current_state: ua.NodeId | None = None
-    result: ua.NodeId | None = None
-    failure_reason: ua.NodeId | None = None
-    last_refusal: ua.NodeId | None = None
-    command_en: ua.NodeId | None = None
-    command_op: ua.NodeId | None = None
-    parameters: dict[str, ValueInfo] = field(default_factory=dict)
-    results: dict[str, ValueInfo] = field(default_factory=dict)
-    conditions: dict[str, dict[str, ConditionHandle]] = field(default_factory=dict)
-    priority: int = 0
-    cost: float = 1.0
-    #: STARTING notifications seen; a RemoteSkill compares it before and after its Start call
-    start_epoch: int = 0
-    #: perf_counter when the cache last saw a final state (Completed/Stopped/Aborted)
-    final_seen_at: float | None = None
-    _node_class: Any = field(default=None, repr=False)
-    _waiters: list[asyncio.Future[None]] = field(default_factory=list, repr=False)
 
-    def state_changed(self, value: Any) -> None:
-        """Called by the module for every StateCur notification (and with None on a loss)."""
-        if value == State.STARTING:
-            self.start_epoch += 1
-        elif value in _FINAL_CODES:
-            self.final_seen_at = time.perf_counter()
-        waiters, self._waiters = self._waiters, []
-        for f in waiters:
-            if not f.done():
-                f.set_result(None)
-
-    async def changed(self, timeout: float | None = None) -> None:
-        """Wait for the next state notification (or connection change)."""
-        f: asyncio.Future[None] = asyncio.get_running_loop().create_future()
-        self._waiters.append(f)
-        with contextlib.suppress(TimeoutError):
-            await asyncio.wait_for(f, timeout)
+    @property
+    def device(self) -> str:
+        return self.device_spec.device
 
     @property
     def qualified_name(self) -> str:
-        return f"{self.device}.{self.name}"
+        return skill_key(self.device, self.name)
+
+    @property
+    def description(self) -> str:
+        return self.spec.description
+
+    @property
+    def priority(self) -> int:
+        return self.spec.priority
+
+    @property
+    def cost(self) -> float:
+        return self.spec.cost
 
     def _conds(self, kind: str) -> list[tuple[str, str]]:
-        return [(c.name, c.predicate) for c in self.conditions.get(kind, {}).values()]
+        return [(c, self.device_spec.predicate(c)) for c in getattr(self.spec, kind)]
 
     @property
     def pre(self) -> list[tuple[str, str]]:
@@ -190,44 +243,31 @@ class SkillHandle:
     def post(self) -> list[tuple[str, str]]:
         return self._conds("post")
 
+    @cached_property
+    def parameters(self) -> dict[str, ValueInfo]:
+        return {p: ValueInfo(p, self.nodes.parameters[p], s, self.connection) for p, s in self.spec.parameters.items()}
+
+    @cached_property
+    def results(self) -> dict[str, ValueInfo]:
+        return {r: ValueInfo(r, self.nodes.results[r], s, self.connection) for r, s in self.spec.results.items()}
+
+    @cached_property
+    def conditions(self) -> dict[str, dict[str, ConditionHandle]]:
+        """kind (pre, inv, post) -> condition name -> the condition's mirror under the skill."""
+        return {kind: {c: ConditionHandle(self.device, c, nid, self.device_spec.conditions[c], self.connection)
+                       for c, nid in self.nodes.conditions.get(kind, {}).items()} for kind in CONDITION_FOLDERS}
+
     @property
     def state(self) -> State | None:
         """The harmonized state from the subscription cache (None when unknown)."""
-        if self.state_cur is None:
-            return None
-        code = self.connection.values.get(self.state_cur)
-        if code is None:
-            return None
-        try:
-            return State(int(code))
-        except ValueError:
-            return None
-
-    def cached(self, nodeid: ua.NodeId | None, default: Any = None) -> Any:
-        if nodeid is None:
-            return default
-        return self.connection.values.get(nodeid, default)
+        return decode_state(self.connection.values.get(self.nodes.state_cur))
 
     def watched_nodes(self) -> list[ua.NodeId]:
-        """Nodes a RemoteSkill reads from the cache: state, result, reason, results, conditions."""
-        nodes = [self.state_cur, self.exec_state, self.result, self.failure_reason, self.last_refusal, self.command_en]
-        nodes += [v.nodeid for v in self.results.values()]
-        nodes += [c.nodeid for group in self.conditions.values() for c in group.values()]
-        return [n for n in nodes if n is not None]
-
-    @property
-    def node_class(self) -> type[RemoteSkill]:
-        """A RemoteSkill subclass named ``<Device>.<Skill>`` with one port per parameter/result."""
-        if self._node_class is None:
-            from .remote import remote_skill_class
-
-            self._node_class = remote_skill_class(self)
-        cls: type[RemoteSkill] = self._node_class
-        return cls
-
-    def __call__(self, name: str | None = None, **params: Any) -> RemoteSkill:
-        """A RemoteSkill leaf: ``skill(Target=0.5)`` or ``skill(Target="{target}")``."""
-        return self.node_class(name=name, remap=params)
+        """What a RemoteSkill reads: state, result, reason, refusal, commands, results, conditions, parameters."""
+        n = self.nodes
+        nodes = [n.state_cur, n.exec_state, n.result, n.failure_reason, n.last_refusal, n.command_en]
+        nodes += [*n.results.values(), *n.parameters.values()]
+        return nodes + [nid for group in n.conditions.values() for nid in group.values()]
 
     def to_json(self) -> dict[str, Any]:
         state = self.state
@@ -236,41 +276,81 @@ class SkillHandle:
             "state": state.label if state else None,
             "parameters": [p.to_json() for p in self.parameters.values()],
             "results": [r.to_json() for r in self.results.values()],
-            **{kind: [c.to_json() for c in self.conditions.get(kind, {}).values()] for kind in ("pre", "inv", "post")},
+            **{kind: [c.to_json() for c in self.conditions[kind].values()] for kind in CONDITION_FOLDERS},
             "priority": self.priority, "cost": self.cost,
         }  # fmt: skip
 
 
 @dataclass
-class CapabilityHandle:
-    device: str
-    name: str
-    nodeid: ua.NodeId
-    description: str = ""
-    realized_by: list[str] = field(default_factory=list)
+class DeviceNodes:
+    """Where one device's variables, conditions, capabilities and methods are."""
+
+    root: ua.NodeId
+    last_refusal: ua.NodeId | None = None  # None: an older server without DeviceType.LastRefusal
+    methods_folder: ua.NodeId | None = None
+    state: dict[str, ua.NodeId] = field(default_factory=dict)
+    conditions: dict[str, ua.NodeId] = field(default_factory=dict)
+    capabilities: dict[str, ua.NodeId] = field(default_factory=dict)
+    methods: dict[str, ua.NodeId] = field(default_factory=dict)
+    skills: dict[str, SkillNodes] = field(default_factory=dict)
 
 
-@dataclass
+@dataclass(eq=False)
 class DeviceHandle:
-    """One device on a server, found by browsing."""
+    """One device on a server: its spec (as decoded), its nodes, its skills."""
 
-    name: str
-    nodeid: ua.NodeId
+    spec: DeviceSpec
+    nodes: DeviceNodes = field(repr=False)
     endpoint: str
     connection: Connection = field(repr=False)
-    identification: dict[str, str] = field(default_factory=dict)
-    state: dict[str, ValueInfo] = field(default_factory=dict)
-    conditions: dict[str, ConditionHandle] = field(default_factory=dict)
-    capabilities: dict[str, CapabilityHandle] = field(default_factory=dict)
-    skills: dict[str, SkillHandle] = field(default_factory=dict)
-    methods: dict[str, MethodHandle] = field(default_factory=dict)
-    last_refusal: ua.NodeId | None = None  # why the device last refused a call or write (None: an older server)
+
+    @property
+    def name(self) -> str:
+        return self.spec.device
+
+    @property
+    def nodeid(self) -> ua.NodeId:
+        return self.nodes.root
+
+    @property
+    def last_refusal(self) -> ua.NodeId | None:
+        return self.nodes.last_refusal
+
+    @property
+    def identification(self) -> dict[str, str]:
+        ident = self.spec.identification
+        return {wire: getattr(ident, attr) for wire, attr in IDENTIFICATION.items()}
+
+    @cached_property
+    def state(self) -> dict[str, ValueInfo]:
+        return {v: ValueInfo(v, self.nodes.state[v], s, self.connection) for v, s in self.spec.state.items()}
+
+    @cached_property
+    def conditions(self) -> dict[str, ConditionHandle]:
+        return {c: ConditionHandle(self.name, c, self.nodes.conditions[c], s, self.connection)
+                for c, s in self.spec.conditions.items()}
+
+    @cached_property
+    def capabilities(self) -> dict[str, CapabilityHandle]:
+        return {c: CapabilityHandle(self.name, c, self.nodes.capabilities[c], s)
+                for c, s in self.spec.capabilities.items()}
+
+    @cached_property
+    def skills(self) -> dict[str, SkillHandle]:
+        return {s: SkillHandle(s, spec, self.spec, self.nodes.skills[s], self.connection)
+                for s, spec in self.spec.skills.items()}
+
+    @cached_property
+    def methods(self) -> dict[str, MethodHandle]:
+        folder = self.nodes.methods_folder
+        assert folder is not None or not self.spec.methods
+        return {m: MethodHandle(self.name, m, folder, self.nodes.methods[m], s)  # type: ignore[arg-type]
+                for m, s in self.spec.methods.items()}
 
     def watched_nodes(self) -> list[ua.NodeId]:
-        nodes = [v.nodeid for v in self.state.values()] + [c.nodeid for c in self.conditions.values()]
+        nodes = [*self.nodes.state.values(), *self.nodes.conditions.values()]
         for s in self.skills.values():
             nodes += s.watched_nodes()
-            nodes += [p.nodeid for p in s.parameters.values()]
         return nodes
 
     async def call(self, method: str, *args: Any) -> list[Any]:
@@ -307,8 +387,8 @@ class _Tree:
     def __init__(self) -> None:
         self.children: dict[ua.NodeId, dict[str, ua.ReferenceDescription]] = {}
 
-    def child(self, parent: ua.NodeId, *names: str) -> ua.NodeId | None:
-        node: ua.NodeId | None = parent
+    def child(self, parent: ua.NodeId | None, *names: str) -> ua.NodeId | None:
+        node = parent
         for name in names:
             if node is None:
                 return None
@@ -318,6 +398,9 @@ class _Tree:
 
     def names(self, parent: ua.NodeId | None) -> dict[str, ua.ReferenceDescription]:
         return {} if parent is None else self.children.get(parent, {})
+
+    def kids(self, parents: Iterable[ua.NodeId | None]) -> list[ua.NodeId]:
+        return [ref.NodeId for p in parents for ref in self.names(p).values()]
 
 
 async def _browse(conn: Connection, nodeids: Sequence[ua.NodeId], reftype: ua.NodeId = HIERARCHICAL,
@@ -347,21 +430,17 @@ async def _browse(conn: Connection, nodeids: Sequence[ua.NodeId], reftype: ua.No
     return out
 
 
-async def _expand(conn: Connection, tree: _Tree, nodeids: Iterable[ua.NodeId]) -> None:
-    todo = [n for n in dict.fromkeys(nodeids) if n not in tree.children]
+async def _expand(conn: Connection, tree: _Tree, nodeids: Iterable[ua.NodeId | None]) -> None:
+    todo = [n for n in dict.fromkeys(nodeids) if n is not None and n not in tree.children]
     if not todo:
         return
     for nid, refs in zip(todo, await _browse(conn, todo), strict=True):
         tree.children[nid] = {ref.BrowseName.Name: ref for ref in refs}
 
 
-def _type_name(dt: Any) -> str:
-    if isinstance(dt, ua.NodeId) and dt.NamespaceIndex == 0 and isinstance(dt.Identifier, int):
-        try:
-            return ua.VariantType(dt.Identifier).name
-        except ValueError:
-            return f"i={dt.Identifier}"
-    return str(dt)
+_SKILL_FOLDERS = ("ParameterSet", "FinalResultData", *CONDITION_FOLDERS.values())
+_VALUE_ATTRIBUTES = (ua.AttributeIds.Value, ua.AttributeIds.DataType, ua.AttributeIds.Description,
+                     ua.AttributeIds.ArrayDimensions, ua.AttributeIds.AccessLevel)
 
 
 async def browse_devices(conn: Connection) -> list[DeviceHandle]:
@@ -374,176 +453,256 @@ async def browse_devices(conn: Connection) -> list[DeviceHandle]:
     objects = ua.NodeId(ua.ObjectIds.ObjectsFolder)
     tree = _Tree()
     await _expand(conn, tree, [objects])
-    roots = {name: ref.NodeId for name, ref in tree.names(objects).items()
-             if ref.TypeDefinition == device_type}
+    roots = {name: ref.NodeId for name, ref in tree.names(objects).items() if ref.TypeDefinition == device_type}
     # level by level, only where our model puts something
     await _expand(conn, tree, roots.values())
-    folders = [tree.child(r, f) for r in roots.values()
-               for f in ("Identification", "State", "Conditions", "Capabilities", "Skills", "Methods")]
-    await _expand(conn, tree, [f for f in folders if f is not None])
-    level3: list[ua.NodeId] = []
-    for r in roots.values():
-        for folder in ("State", "Conditions", "Skills", "Methods"):
-            level3 += [ref.NodeId for ref in tree.names(tree.child(r, folder)).values()]
-    await _expand(conn, tree, level3)
-    level4: list[ua.NodeId] = []
-    for r in roots.values():
-        for ref in tree.names(tree.child(r, "Skills")).values():
-            for sub in ("ParameterSet", "FinalResultData", "Preconditions", "Invariants", "Postconditions",
-                        "ExecutionState"):
-                n = tree.child(ref.NodeId, sub)
-                if n is not None:
-                    level4.append(n)
-    await _expand(conn, tree, level4)
-    level5: list[ua.NodeId] = []
-    for r in roots.values():
-        for ref in tree.names(tree.child(r, "Skills")).values():
-            for sub in ("ParameterSet", "FinalResultData", "Preconditions", "Invariants", "Postconditions"):
-                level5 += [c.NodeId for c in tree.names(tree.child(ref.NodeId, sub)).values()]
-    await _expand(conn, tree, level5)
-    cap_nodes = [ref.NodeId for r in roots.values() for ref in tree.names(tree.child(r, "Capabilities")).values()]
+    await _expand(conn, tree, [tree.child(r, f) for r in roots.values() for f in DEVICE_FOLDERS])
+    await _expand(conn, tree, tree.kids(tree.child(r, f) for r in roots.values()
+                                        for f in ("State", "Conditions", "Skills", "Methods")))
+    skills = tree.kids(tree.child(r, "Skills") for r in roots.values())
+    await _expand(conn, tree, [tree.child(s, sub) for s in skills
+                               for sub in (*_SKILL_FOLDERS, "ExecutionState", "CurrentState", "LastTransition")])
+    await _expand(conn, tree, [*tree.kids(tree.child(s, f) for s in skills for f in _SKILL_FOLDERS),
+                               *(tree.child(s, "ExecutionState", "CurrentState") for s in skills)])
+    cap_nodes = tree.kids(tree.child(r, "Capabilities") for r in roots.values())
     realized = await _browse(conn, cap_nodes, ua.NodeId("IsRealizedBy", tidx)) if cap_nodes else []
     await _expand(conn, tree, cap_nodes)
+    realized_by = dict(zip(cap_nodes, realized, strict=True))
 
-    reads: dict[tuple[ua.NodeId, int], Any] = {}
-    want: list[tuple[ua.NodeId, int]] = []
-
-    def need(nid: ua.NodeId | None, attr: int = ua.AttributeIds.Value) -> ua.NodeId | None:
-        if nid is not None:
-            want.append((nid, attr))
-        return nid
-
-    devices: list[DeviceHandle] = []
-    for dname, root in roots.items():
-        dev = DeviceHandle(dname, root, conn.endpoint, conn)
-        dev.last_refusal = tree.child(root, "LastRefusal")
-        for pname in tree.names(tree.child(root, "Identification")):
-            need(tree.child(root, "Identification", pname))
-        for vname, ref in tree.names(tree.child(root, "State")).items():
-            dev.state[vname] = _value_info(vname, ref.NodeId, tree, need, conn)
-        for cname, ref in tree.names(tree.child(root, "Conditions")).items():
-            dev.conditions[cname] = _condition(dname, cname, ref.NodeId, tree, need, conn)
-        for sname, ref in tree.names(tree.child(root, "Skills")).items():
-            dev.skills[sname] = _skill(dname, sname, ref.NodeId, tree, need, conn)
-        for mname, ref in tree.names(tree.child(root, "Methods")).items():
-            if ref.NodeClass == ua.NodeClass.Method:
-                methods = tree.child(root, "Methods")
-                assert methods is not None
-                dev.methods[mname] = MethodHandle(dname, mname, methods, ref.NodeId)
-                need(tree.child(ref.NodeId, "InputArguments"))
-        devices.append(dev)
-    skill_by_node = {s.root: (d, s) for d in devices for s in d.skills.values()}
-    for cnode, refs in zip(cap_nodes, realized, strict=True):
-        for d in devices:
-            for cname, ref in tree.names(tree.child(d.nodeid, "Capabilities")).items():
-                if ref.NodeId == cnode:
-                    cap = CapabilityHandle(d.name, cname, cnode)
-                    cap.realized_by = [skill_by_node[r.NodeId][1].name for r in refs
-                                       if r.NodeId in skill_by_node]
-                    d.capabilities[cname] = cap
-                    need(tree.child(cnode, "Description"))
-    values = await conn.read_many([n for n, a in want if a == ua.AttributeIds.Value]) if want else []
-    others = [(n, a) for n, a in want if a != ua.AttributeIds.Value]
-    for (n, _a), v in zip([w for w in want if w[1] == ua.AttributeIds.Value], values, strict=True):
-        reads[(n, ua.AttributeIds.Value)] = v
-    for attr in {a for _n, a in others}:
-        nodes = [n for n, a in others if a == attr]
-        for n, v in zip(nodes, await conn.read_many(nodes, ua.AttributeIds(attr)), strict=True):
-            reads[(n, attr)] = v
-    for dev in devices:
-        _fill(dev, tree, reads)
+    reader = _Reader()
+    decoders = {name: _DeviceDecoder(name, root, tree, reader, realized_by) for name, root in roots.items()}
+    await reader.read(conn)
+    devices = []
+    for name, decoder in decoders.items():
+        try:
+            spec, nodes = decoder.decode()
+        except (Undecodable, ValidationError) as exc:
+            log.warning("%s: device %s left out: %s", conn.endpoint, name, _reason(exc))
+            continue
+        devices.append(DeviceHandle(spec, nodes, conn.endpoint, conn))
     return devices
 
 
-def _value_info(name: str, nid: ua.NodeId, tree: _Tree, need: Any, conn: Connection) -> ValueInfo:
-    info = ValueInfo(name, nid, connection=conn)
-    need(nid)
-    need(nid, ua.AttributeIds.DataType)
-    need(nid, ua.AttributeIds.Description)
-    need(tree.child(nid, "EngineeringUnits"))
-    need(tree.child(nid, "EURange"))
-    return info
+def _reason(exc: Exception) -> str:
+    if isinstance(exc, ValidationError):
+        err = exc.errors()[0]
+        return f"{'.'.join(map(str, err['loc']))}: {err['msg']}"
+    return str(exc)
 
 
-def _condition(device: str, name: str, nid: ua.NodeId, tree: _Tree, need: Any, conn: Connection) -> ConditionHandle:
-    need(tree.child(nid, "Expression"))
-    need(tree.child(nid, "Predicate"))
-    need(nid, ua.AttributeIds.Description)
-    return ConditionHandle(device, name, nid, connection=conn)
+class _Reader:
+    """Attribute reads collected while walking the tree, made in one request per attribute."""
 
+    def __init__(self) -> None:
+        self.wanted: dict[int, list[ua.NodeId]] = {}
+        self.values: dict[tuple[ua.NodeId, int], Any] = {}
 
-def _skill(device: str, name: str, root: ua.NodeId, tree: _Tree, need: Any, conn: Connection) -> SkillHandle:
-    s = SkillHandle(device, name, root, conn)
-    for m in SKILL_METHODS:
-        n = tree.child(root, m)
-        if n is not None:
-            s.methods[m] = n
-    s.state_cur = tree.child(root, "StateCur")
-    s.exec_state = tree.child(root, "ExecutionState", "CurrentState")
-    s.current_state = tree.child(root, "CurrentState")
-    s.result = tree.child(root, "Result")
-    s.failure_reason = tree.child(root, "FailureReason")
-    s.last_refusal = tree.child(root, "LastRefusal")
-    s.command_en = tree.child(root, "CommandEn")
-    s.command_op = tree.child(root, "CommandOp")
-    need(tree.child(root, "Priority"))
-    need(tree.child(root, "Cost"))
-    need(root, ua.AttributeIds.Description)
-    for pname, ref in tree.names(tree.child(root, "ParameterSet")).items():
-        s.parameters[pname] = _value_info(pname, ref.NodeId, tree, need, conn)
-        s.parameters[pname].writable = True
-    for rname, ref in tree.names(tree.child(root, "FinalResultData")).items():
-        s.results[rname] = _value_info(rname, ref.NodeId, tree, need, conn)
-    for kind, folder in (("pre", "Preconditions"), ("inv", "Invariants"), ("post", "Postconditions")):
-        s.conditions[kind] = {c: _condition(device, c, ref.NodeId, tree, need, conn)
-                              for c, ref in tree.names(tree.child(root, folder)).items()}
-    return s
+    def need(self, nid: ua.NodeId | None, *attributes: int) -> None:
+        if nid is not None:
+            for attr in attributes or (ua.AttributeIds.Value,):
+                self.wanted.setdefault(attr, []).append(nid)
 
+    async def read(self, conn: Connection) -> None:
+        for attr, nodes in self.wanted.items():
+            nodes = list(dict.fromkeys(nodes))
+            for nid, value in zip(nodes, await conn.read_many(nodes, ua.AttributeIds(attr)), strict=True):
+                self.values[(nid, attr)] = value
 
-def _fill(dev: DeviceHandle, tree: _Tree, reads: dict[tuple[ua.NodeId, int], Any]) -> None:
-    def val(nid: ua.NodeId | None, attr: int = ua.AttributeIds.Value) -> Any:
-        return None if nid is None else reads.get((nid, attr))
+    def get(self, nid: ua.NodeId | None, attr: int = ua.AttributeIds.Value) -> Any:
+        return None if nid is None else self.values.get((nid, attr))
 
-    def text(v: Any) -> str:
+    def text(self, nid: ua.NodeId | None, attr: int = ua.AttributeIds.Value) -> str:
+        v = self.get(nid, attr)
         if isinstance(v, ua.LocalizedText):
             return v.Text or ""
         return "" if v is None else str(v)
 
-    def fill_value(info: ValueInfo) -> None:
-        info.value = val(info.nodeid)
-        info.type = _type_name(val(info.nodeid, ua.AttributeIds.DataType))
-        info.description = text(val(info.nodeid, ua.AttributeIds.Description))
-        eu = val(tree.child(info.nodeid, "EngineeringUnits"))
-        if isinstance(eu, ua.EUInformation):
-            info.unit = text(eu.DisplayName) or None
-        rng = val(tree.child(info.nodeid, "EURange"))
-        if isinstance(rng, ua.Range):
-            info.range = (rng.Low, rng.High)
 
-    def fill_condition(c: ConditionHandle) -> None:
-        c.expression = text(val(tree.child(c.nodeid, "Expression")))
-        c.predicate = text(val(tree.child(c.nodeid, "Predicate")))
-        c.description = text(val(c.nodeid, ua.AttributeIds.Description))
+class _DeviceDecoder:
+    """One device: asks for the attributes it needs while walking, decodes them after the read."""
 
-    ident = tree.child(dev.nodeid, "Identification")
-    for pname in tree.names(ident):
-        dev.identification[pname] = text(val(tree.child(dev.nodeid, "Identification", pname)))
-    for info in dev.state.values():
-        fill_value(info)
-    for c in dev.conditions.values():
-        fill_condition(c)
-    for cap in dev.capabilities.values():
-        cap.description = text(val(tree.child(cap.nodeid, "Description")))
-    for s in dev.skills.values():
-        prio, cost = val(tree.child(s.root, "Priority")), val(tree.child(s.root, "Cost"))
-        s.priority = int(prio) if isinstance(prio, int) else 0
-        s.cost = float(cost) if isinstance(cost, int | float) else 1.0
-        s.description = text(val(s.root, ua.AttributeIds.Description))
-        for info in [*s.parameters.values(), *s.results.values()]:
-            fill_value(info)
-        for group in s.conditions.values():
-            for c in group.values():
-                fill_condition(c)
-    for m in dev.methods.values():
-        args = val(tree.child(m.nodeid, "InputArguments"))
-        m.inputs = [a.Name for a in args] if isinstance(args, list) else []
+    def __init__(self, name: str, root: ua.NodeId, tree: _Tree, reader: _Reader,
+                 realized_by: Mapping[ua.NodeId, list[ua.ReferenceDescription]]) -> None:
+        self.name, self.root, self.tree, self.reader, self.realized_by = name, root, tree, reader, realized_by
+        need = reader.need
+        for folder in ("Identification", "State", "Conditions", "Capabilities", "Methods"):
+            for nid in self.members(self.root, folder).values():
+                need(nid)
+                if folder == "State":
+                    self.need_value(nid)
+                elif folder == "Conditions":
+                    self.need_condition(nid)
+                elif folder == "Capabilities":
+                    need(tree.child(nid, "Description"))
+                elif folder == "Methods":
+                    need(tree.child(nid, "InputArguments"))
+        for nid in self.members(self.root, "Skills").values():
+            need(tree.child(nid, "Priority"))
+            need(tree.child(nid, "Cost"))
+            need(nid, ua.AttributeIds.Description)
+            for folder in ("ParameterSet", "FinalResultData"):
+                for value in self.members(nid, folder).values():
+                    self.need_value(value)
+                    need(tree.child(value, REQUIRED_PROPERTY))
+                    need(tree.child(value, UNSET_PROPERTY))
+            for folder in CONDITION_FOLDERS.values():
+                for cond in self.members(nid, folder).values():
+                    self.need_condition(cond)
+
+    def members(self, parent: ua.NodeId | None, folder: str) -> dict[str, ua.NodeId]:
+        return {n: ref.NodeId for n, ref in self.tree.names(self.tree.child(parent, folder)).items()}
+
+    def need_value(self, nid: ua.NodeId) -> None:
+        self.reader.need(nid, *_VALUE_ATTRIBUTES)
+        self.reader.need(self.tree.child(nid, "EngineeringUnits"))
+        self.reader.need(self.tree.child(nid, "EURange"))
+
+    def need_condition(self, nid: ua.NodeId) -> None:
+        self.reader.need(self.tree.child(nid, "Expression"))
+        self.reader.need(self.tree.child(nid, "Predicate"))
+        self.reader.need(nid, ua.AttributeIds.Description)
+
+    # -- decoding -------------------------------------------------------------------------------
+
+    def value_fields(self, nid: ua.NodeId, what: str) -> dict[str, Any]:
+        r = self.reader
+        tname = type_name(r.get(nid, ua.AttributeIds.DataType))
+        if tname is None:
+            raise Undecodable(f"{what} has the DataType {r.get(nid, ua.AttributeIds.DataType)}, not one of the contract")
+        dims = r.get(nid, ua.AttributeIds.ArrayDimensions)
+        fields: dict[str, Any] = {"type": tname, "unit": unit_of(r.get(self.tree.child(nid, "EngineeringUnits")))}
+        fields["description"] = _own(r.text(nid, ua.AttributeIds.Description), what.rpartition(".")[2])
+        if isinstance(dims, list) and len(dims) == 1 and dims[0]:
+            fields["length"] = dims[0]
+        return fields
+
+    def ranged(self, nid: ua.NodeId, what: str) -> dict[str, Any]:
+        fields = self.value_fields(nid, what)
+        lo, hi = range_of(self.reader.get(self.tree.child(nid, "EURange")))
+        return {**fields, **({"min": lo} if lo is not None else {}), **({"max": hi} if hi is not None else {})}
+
+    def state_var(self, nid: ua.NodeId, what: str) -> StateVarSpec:
+        fields = self.ranged(nid, what)
+        access = self.reader.get(nid, ua.AttributeIds.AccessLevel)
+        fields["writable"] = isinstance(access, int) and bool(access & ua.AccessLevel.CurrentWrite.mask)
+        return _with_value(StateVarSpec, fields, "initial", self.reader.get(nid))
+
+    def parameter(self, nid: ua.NodeId, what: str) -> ParameterSpec:
+        fields = self.ranged(nid, what)
+        required = self.reader.get(self.tree.child(nid, REQUIRED_PROPERTY))
+        unset = self.reader.get(self.tree.child(nid, UNSET_PROPERTY))
+        if required is True:
+            return ParameterSpec(**fields, required=True, unset=unset)
+        return _with_value(ParameterSpec, {**fields, "unset": unset}, "default", self.reader.get(nid))
+
+    def condition(self, nid: ua.NodeId, name: str) -> ConditionSpec:
+        r = self.reader
+        predicate = r.text(self.tree.child(nid, "Predicate")) or None
+        return ConditionSpec(expr=r.text(self.tree.child(nid, "Expression")), predicate=predicate,
+                             description=_own(r.text(nid, ua.AttributeIds.Description), name))
+
+    def skill(self, sname: str, root: ua.NodeId) -> tuple[SkillSpec, SkillNodes]:
+        tree, r = self.tree, self.reader
+        what = f"{self.name}.{sname}"
+        nodes = _skill_nodes(tree, root, what)
+        params, results = {}, {}
+        for pname, nid in self.members(root, "ParameterSet").items():
+            params[pname] = self.parameter(nid, f"{what}.{pname}")
+            nodes.parameters[pname] = nid
+        for rname, nid in self.members(root, "FinalResultData").items():
+            results[rname] = ResultSpec(**self.value_fields(nid, f"{what}.{rname}"))
+            nodes.results[rname] = nid
+        for kind, folder in CONDITION_FOLDERS.items():
+            nodes.conditions[kind] = self.members(root, folder)
+        prio, cost = r.get(tree.child(root, "Priority")), r.get(tree.child(root, "Cost"))
+        spec = SkillSpec(description=_own(r.text(root, ua.AttributeIds.Description), sname),
+                         parameters=params, results=results, pre=list(nodes.conditions["pre"]),
+                         inv=list(nodes.conditions["inv"]), post=list(nodes.conditions["post"]),
+                         priority=prio if isinstance(prio, int) else 0,
+                         cost=float(cost) if isinstance(cost, int | float) else 1.0)
+        return spec, nodes
+
+    def decode(self) -> tuple[DeviceSpec, DeviceNodes]:
+        tree, r = self.tree, self.reader
+        nodes = DeviceNodes(self.root, tree.child(self.root, "LastRefusal"), tree.child(self.root, "Methods"))
+        ident = IdentificationSpec(**{attr: r.text(tree.child(self.root, "Identification", wire))
+                                      for wire, attr in IDENTIFICATION.items()})
+        state = {}
+        for vname, nid in self.members(self.root, "State").items():
+            state[vname] = self.state_var(nid, f"{self.name}.{vname}")
+            nodes.state[vname] = nid
+        conditions = {}
+        for cname, nid in self.members(self.root, "Conditions").items():
+            conditions[cname] = self.condition(nid, cname)
+            nodes.conditions[cname] = nid
+        skills = {}
+        for sname, nid in self.members(self.root, "Skills").items():
+            skills[sname], nodes.skills[sname] = self.skill(sname, nid)
+        for sname, sspec in skills.items():
+            unknown = [c for kind in CONDITION_FOLDERS for c in getattr(sspec, kind) if c not in conditions]
+            if unknown:
+                raise Undecodable(f"skill {sname} mirrors {', '.join(unknown)}, which the device does not publish")
+        skill_of = {n.root: s for s, n in nodes.skills.items()}
+        capabilities = {}
+        for capname, nid in self.members(self.root, "Capabilities").items():
+            capabilities[capname] = CapabilitySpec(
+                realized_by=[skill_of[ref.NodeId] for ref in self.realized_by.get(nid, []) if ref.NodeId in skill_of],
+                description=r.text(tree.child(nid, "Description")))
+            nodes.capabilities[capname] = nid
+        methods = {}
+        for mname, ref in tree.names(nodes.methods_folder).items():
+            if ref.NodeClass == ua.NodeClass.Method:
+                methods[mname] = self.method(ref.NodeId, f"{self.name}.{mname}")
+                nodes.methods[mname] = ref.NodeId
+        spec = DeviceSpec(device=self.name, identification=ident, state=state, conditions=conditions,
+                          capabilities=capabilities, skills=skills, methods=methods)
+        return spec, nodes
+
+    def method(self, nid: ua.NodeId, what: str) -> MethodSpec:
+        args = self.reader.get(self.tree.child(nid, "InputArguments"))
+        inputs = {}
+        for arg in args if isinstance(args, list) else []:
+            tname = type_name(arg.DataType)
+            if tname is None:
+                raise Undecodable(f"{what}: input {arg.Name} has the DataType {arg.DataType}, not one of the contract")
+            length = arg.ArrayDimensions[0] if arg.ValueRank == 1 and arg.ArrayDimensions else None
+            inputs[arg.Name] = RangedSpec(type=tname, length=length)  # type: ignore[arg-type]
+        return MethodSpec(inputs=inputs)
+
+
+def _own(description: str, name: str) -> str:
+    """A Description attribute, "" when it only repeats the browse name (asyncua's default)."""
+    return "" if description == name else description
+
+
+def _with_value(cls: type[Any], fields: dict[str, Any], key: str, value: Any) -> Any:
+    """``cls(**fields, key=value)``, or without the value when the spec refuses it."""
+    if value is not None:
+        try:
+            return cls(**fields, **{key: value})
+        except ValidationError:
+            pass
+    return cls(**fields)
+
+
+def _skill_nodes(tree: _Tree, root: ua.NodeId, what: str) -> SkillNodes:
+    def need(*path: str) -> ua.NodeId:
+        nid = tree.child(root, *path)
+        if nid is None:
+            raise Undecodable(f"skill {what} has no {'/'.join(path)}")
+        return nid
+
+    return SkillNodes(
+        root=root,
+        current_state=need("CurrentState"), current_state_id=need("CurrentState", "Id"),
+        current_state_number=need("CurrentState", "Number"),
+        last_transition=need("LastTransition"), last_transition_id=need("LastTransition", "Id"),
+        last_transition_number=need("LastTransition", "Number"),
+        last_transition_time=need("LastTransition", "TransitionTime"),
+        exec_state=need("ExecutionState", "CurrentState"), exec_state_id=need("ExecutionState", "CurrentState", "Id"),
+        exec_state_number=need("ExecutionState", "CurrentState", "Number"),
+        state_cur=need("StateCur"), command_en=need("CommandEn"), command_op=need("CommandOp"),
+        result=need("Result"), failure_reason=need("FailureReason"), last_refusal=need("LastRefusal"),
+        methods={m: need(m) for m in SKILL_METHODS},
+    )  # fmt: skip
+

@@ -18,8 +18,8 @@ methods, CommandOp, events and refusals are therefore exactly those of a device 
 The pre/inv/post conditions are the tree's goal conditions: names of remote conditions
 (``"Station.AtTarget"``, published with the remote predicate) or ``{name: expression}`` over
 remote variables (``{"Far": "Station.Position > 50"}``). The remote values they read are mirrored
-into the module's state (``Station__AtTarget``) so the module server evaluates and publishes the
-conditions like any device.
+into the module's state (``Station__AtTarget``, ``contract.state_mirror``) from the module's
+monitor, so the module server evaluates and publishes the conditions like any device.
 """
 
 from __future__ import annotations
@@ -28,17 +28,17 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from asyncua import ua
-
 from ..bt.blackboard import Blackboard
 from ..bt.core import Node
 from ..conditions import compile_expression
+from ..contract import CONDITION_FOLDERS, blackboard_key, mirrored_reference, state_mirror
 from ..drivers.base import DeviceState, Driver, SkillContext, SkillFailure, SkillFunction
 from ..model import ConditionSpec, DeviceSpec, ParameterSpec, ResultSpec, SkillSpec, StateVarSpec
 from ..security.config import SecurityConfig
+from ..server.device import DeviceServer
+from .monitor import Change
 
 if TYPE_CHECKING:
-    from ..server.device import DeviceServer
     from .module import Module
 
 __all__ = ["CompositeSkill", "ModuleSpec", "publish"]
@@ -69,8 +69,9 @@ class ModuleSpec(DeviceSpec):
     def name_map(self) -> dict[str, str]:
         names = super().name_map()
         for n in self.state:
-            if "__" in n:
-                names[n.replace("__", ".")] = n
+            ref = mirrored_reference(n)
+            if ref is not None:
+                names[ref] = n
         return names
 
 
@@ -120,7 +121,7 @@ def _condition_items(conds: Conditions, module: Module) -> list[tuple[str, str, 
         handle = module.conditions.get(ref)
         if handle is None:
             raise KeyError(f"{ref!r} is not a condition of the module's devices")
-        out.append((ref.replace(".", "_"), ref, handle.predicate or None))
+        out.append((blackboard_key(ref), ref, handle.predicate or None))
     return out
 
 
@@ -130,31 +131,28 @@ async def publish(module: Module, skills: Sequence[CompositeSkill], *, host: str
 
     ``security``: the server's secure mode (DESIGN section 10), as for any device server; by
     default the module's own connections' setting (secure modules publish securely)."""
-    from ..server.device import DeviceServer
-
     state_vars: dict[str, StateVarSpec] = {}
     conditions: dict[str, ConditionSpec] = {}
-    mirrors: dict[tuple[int, ua.NodeId], str] = {}
+    mirrors: dict[str, str] = {}  # remote reference -> the module's state variable
     skill_specs: dict[str, SkillSpec] = {}
     for comp in skills:
         kinds: dict[str, list[str]] = {}
-        for kind in ("pre", "inv", "post"):
+        for kind in CONDITION_FOLDERS:
             kinds[kind] = []
             for cname, expr, predicate in _condition_items(getattr(comp, kind), module):
                 compiled = compile_expression(expr)
                 for ref in compiled.names:
                     if "." not in ref or ref in comp.parameters:
                         continue  # the composite's own parameter
-                    var = ref.replace(".", "__")
+                    var = state_mirror(ref)
                     if var not in state_vars:
-                        conn, nid = module.resolve(ref)
-                        type_name = "Boolean"
+                        module.resolve(ref)  # KeyError for a name no device has
                         dev_name, _, rest = ref.partition(".")
                         info = module.devices[dev_name].state.get(rest)
-                        if info is not None and info.type:
-                            type_name = info.type
-                        state_vars[var] = StateVarSpec(type=type_name, description=f"mirror of {ref}")  # type: ignore[arg-type]
-                        mirrors[(id(conn), nid)] = var
+                        remote = info.spec if info is not None else StateVarSpec(type="Boolean")
+                        state_vars[var] = StateVarSpec(type=remote.type, unit=remote.unit, length=remote.length,
+                                                       description=f"mirror of {ref}")
+                        mirrors[ref] = var
                 if cname in conditions and conditions[cname].expr != expr:
                     raise ValueError(f"condition {cname} is defined twice")
                 conditions[cname] = ConditionSpec(expr=expr, predicate=predicate)
@@ -170,19 +168,19 @@ async def publish(module: Module, skills: Sequence[CompositeSkill], *, host: str
                       options={"halt_timeout": 10.0})
     state = DeviceState(spec)
     driver = ModuleDriver(spec, state, module, {c.name: c for c in skills})
-    conns = {id(c): c for c in module.connections.values()}
-    for (cid, nid), var in mirrors.items():
-        value = conns[cid].values.get(nid)
+    for ref, var in mirrors.items():
+        conn, nid = module.resolve(ref)
+        value = conn.values.get(nid)
         if value is not None:
             state.set(var, value)
 
-    for conn in module.connections.values():
-        def changed(nid: ua.NodeId, value: Any, _cid: int = id(conn)) -> None:
-            var = mirrors.get((_cid, nid))
-            if var is not None and value is not None:
-                state.set(var, value)
+    def changed(change: Change) -> None:
+        skill_state = change.kind == "skill"
+        var = mirrors.get(f"{change.key}.StateCur" if skill_state else change.key)
+        if var is not None and change.value is not None:
+            state.set(var, int(change.value) if skill_state else change.value)
 
-        module._unsubscribe.append(conn.on_change(changed))
+    module.monitor.listen(changed)
     if security is None:
         security = SecurityConfig(secure=module.connection_options.get("security", SecurityConfig()).secure)
     server = DeviceServer(spec, driver, host=host, port=port, security=security)

@@ -3,15 +3,15 @@
 ::
 
     async with Module.connect(["opc.tcp://127.0.0.1:4841/", ...]) as module:   # or discovery=URL
-        move = module.skills["Station.Move"]
-        tree = Fallback("Task", [move(Target=5.0), module.skills["Other.Move"](Target=5.0)])
+        tree = Fallback("Task", [module.skill("Station.Move", Target=5.0), module.skill("Other.Move", Target=5.0)])
         result = await module.run(tree)          # RunResult: status, failure_reason, trace, timing
         print(result, *result.trace, sep="\\n")
 
 On entry every endpoint is connected (in parallel), browsed by names into device handles
 (``module.devices``, ``module.skills["Dev.Skill"]``, ``module.conditions["Dev.Cond"]``) and
-subscribed: skill states, results, reasons, conditions, state variables and parameters. Every
-data change and every connection change wakes the running trees. Connections reconnect by
+subscribed: skill states, results, reasons, conditions, state variables and parameters, each
+node once, decoded once by ``module.monitor`` (the live view the leaves and the dashboard read).
+Every data change and every connection change wakes the running trees. Connections reconnect by
 themselves; after a reconnect the handles stay valid (NodeIds are stable strings). On exit every
 running tree is halted, every connection closed, no task is left behind.
 """
@@ -27,10 +27,16 @@ from asyncua import ua
 
 from ..bt.blackboard import Blackboard
 from ..bt.core import Node
+from ..bt.xml import NodeRegistry
+from ..security.config import SecurityConfig
+from ..server.device import DeviceServer
 from .browse import ConditionHandle, DeviceHandle, SkillHandle, browse_devices
+from .composite import CompositeSkill, publish
 from .connection import Connection, LinkState
-from .remote import RemoteCondition, RemoteSkill
+from .monitor import Change, Monitor
+from .remote import RemoteCondition, RemoteSkill, remote_skill_class
 from .ticker import RunResult, TickLoop
+from .xmltrees import module_registry
 
 __all__ = ["Module"]
 
@@ -52,7 +58,8 @@ class Module:
         self.devices: dict[str, DeviceHandle] = {}
         self.skills: dict[str, SkillHandle] = {}
         self.conditions: dict[str, ConditionHandle] = {}
-        self._state_nodes: dict[Connection, dict[ua.NodeId, SkillHandle]] = {}
+        self.monitor = Monitor()
+        self._leaf_classes: dict[str, type[RemoteSkill]] = {}
         self._loops: set[TickLoop] = set()
         self._unsubscribe: list[Any] = []
         self._published: list[Any] = []
@@ -132,8 +139,6 @@ class Module:
         self.connections[endpoint] = conn
         await conn.start(self.connect_timeout)
         devices = await browse_devices(conn)
-        nodes: list[ua.NodeId] = []
-        index = self._state_nodes.setdefault(conn, {})
         for dev in devices:
             if dev.name in self.devices:
                 raise ValueError(f"device {dev.name} is served twice ({self.devices[dev.name].endpoint}, {endpoint})")
@@ -141,17 +146,11 @@ class Module:
             self.devices[dev.name] = dev
             for s in dev.skills.values():
                 self.skills[s.qualified_name] = s
-                if s.state_cur is not None:
-                    index[s.state_cur] = s
             for c in dev.conditions.values():
                 self.conditions[c.qualified_name] = c
-            nodes += dev.watched_nodes()
-        def changed(nid: ua.NodeId, value: Any) -> None:
-            self._changed(index, nid, value)
-
-        self._unsubscribe.append(conn.on_change(changed))
-        self._unsubscribe.append(conn.on_state(self._link_changed))
-        await conn.watch_now(nodes)
+        if not self._unsubscribe:
+            self._unsubscribe.append(self.monitor.listen(self._changed))
+        await conn.watch_now(self.monitor.add(conn, devices))
         self._topology_changed()
         return devices
 
@@ -169,21 +168,13 @@ class Module:
         for un in self._unsubscribe:
             un()
         self._unsubscribe.clear()
+        self.monitor.close()
         await asyncio.gather(*(c.close() for c in self.connections.values()), return_exceptions=True)
 
     # -- events ------------------------------------------------------------------------------
 
-    def _changed(self, index: Mapping[ua.NodeId, SkillHandle], nid: ua.NodeId, value: Any) -> None:
-        h = index.get(nid)
-        if h is not None:
-            h.state_changed(value)
-        for loop in self._loops:
-            loop.wake()
-
-    def _link_changed(self, conn: Connection, state: LinkState) -> None:
-        for h in self._state_nodes.get(conn, {}).values():
-            h.state_changed(None)
-        if state in (LinkState.LOST, LinkState.CONNECTED):
+    def _changed(self, change: Change) -> None:
+        if change.kind == "link" and change.value in (LinkState.LOST, LinkState.CONNECTED):
             self._topology_changed()
         for loop in self._loops:
             loop.wake()
@@ -197,11 +188,18 @@ class Module:
 
     def skill(self, name: str, node_name: str | None = None, **params: Any) -> RemoteSkill:
         """A RemoteSkill leaf for ``Device.Skill`` with parameters (literals or ``"{key}"``)."""
-        try:
-            handle = self.skills[name]
-        except KeyError:
-            raise KeyError(f"no skill {name!r}; known: {', '.join(sorted(self.skills))}") from None
-        return handle(name=node_name, **params)
+        return self.leaf_class(name)(name=node_name, remap=params)
+
+    def leaf_class(self, name: str) -> type[RemoteSkill]:
+        """The RemoteSkill class of ``Device.Skill``: one port per parameter and result."""
+        cls = self._leaf_classes.get(name)
+        if cls is None:
+            try:
+                handle = self.skills[name]
+            except KeyError:
+                raise KeyError(f"no skill {name!r}; known: {', '.join(sorted(self.skills))}") from None
+            cls = self._leaf_classes[name] = remote_skill_class(handle, self.monitor.skills[name])
+        return cls
 
     def condition(self, source: str, name: str | None = None) -> RemoteCondition:
         """A RemoteCondition: ``Device.Condition`` or an expression over remote variables."""
@@ -215,25 +213,22 @@ class Module:
         dev = self.devices.get(parts[0])
         if dev is None or len(parts) < 2:
             raise KeyError(f"{name!r} names no device variable (devices: {', '.join(sorted(self.devices))})")
+        nodes = dev.nodes
         if len(parts) == 2:
-            if parts[1] in dev.state:
-                return dev.connection, dev.state[parts[1]].nodeid
-            if parts[1] in dev.conditions:
-                return dev.connection, dev.conditions[parts[1]].nodeid
-        elif len(parts) == 3 and parts[1] in dev.skills:
-            s = dev.skills[parts[1]]
-            if parts[2] in s.parameters:
-                return dev.connection, s.parameters[parts[2]].nodeid
-            if parts[2] in s.results:
-                return dev.connection, s.results[parts[2]].nodeid
-            if parts[2] == "StateCur" and s.state_cur is not None:
-                return dev.connection, s.state_cur
+            nid = nodes.state.get(parts[1]) or nodes.conditions.get(parts[1])
+            if nid is not None:
+                return dev.connection, nid
+        elif len(parts) == 3 and parts[1] in nodes.skills:
+            s = nodes.skills[parts[1]]
+            nid = s.parameters.get(parts[2]) or s.results.get(parts[2])
+            if nid is None and parts[2] == "StateCur":
+                nid = s.state_cur
+            if nid is not None:
+                return dev.connection, nid
         raise KeyError(f"{name!r}: {parts[0]} has no such state variable, condition, parameter or result")
 
-    def registry(self) -> Any:
+    def registry(self) -> NodeRegistry:
         """A BehaviorTree.CPP XML NodeRegistry with every skill and condition of the module."""
-        from .xmltrees import module_registry
-
         return module_registry(self)
 
     # -- running -----------------------------------------------------------------------------
@@ -254,13 +249,11 @@ class Module:
 
     # -- composite skills --------------------------------------------------------------------
 
-    async def publish(self, skills: Sequence[Any], *, host: str = "127.0.0.1", port: int = 0,
-                      security: Any = None) -> Any:
+    async def publish(self, skills: Sequence[CompositeSkill], *, host: str = "127.0.0.1", port: int = 0,
+                      security: SecurityConfig | None = None) -> DeviceServer:
         """Publish composite skills (``CompositeSkill``) as ``Objects/<Module>/Skills/<Task>``
         on this module's own server; returns the started DeviceServer (stopped on close).
         ``security`` (a SecurityConfig): secure mode, by default as the module's connections."""
-        from .composite import publish
-
         server = await publish(self, skills, host=host, port=port, security=security)
         self._published.append(server)
         return server

@@ -13,7 +13,8 @@ port per parameter and an output port per result)::
     halt         Halt, stay halting until the skill reports Stopped (bounded by halt_timeout),
                  then Reset; a halt that times out is reported in ``last_halt_reason``
 
-An input port left unset sends a Null argument: the server keeps its ParameterSet value.
+An input port that is not set (``contract.is_unset``: None, or the parameter's ``unset`` value)
+sends a Null argument: the server keeps its ParameterSet value.
 
 ``RemoteCondition`` is SUCCESS while a condition variable (or an expression over other devices'
 variables, ``Axis.Position > 0.2``) is true; FAILURE with the reason otherwise, also when a
@@ -34,10 +35,12 @@ from asyncua import ua
 
 from ..bt.blackboard import InputPort, OutputPort, Port
 from ..bt.core import FAILURE, RUNNING, SUCCESS, Action, Condition, Status, judge
+from ..codec import VARIANT_TYPES
 from ..conditions import compile_expression
-from ..statemachine import State
-from .browse import ConditionHandle, SkillHandle, python_type
+from ..contract import FINAL_STATES, State, is_unset, python_type
+from .browse import ConditionHandle, SkillHandle
 from .connection import Connection, ConnectionLost
+from .monitor import SkillLive
 
 if TYPE_CHECKING:
     from .module import Module
@@ -46,8 +49,6 @@ __all__ = ["RemoteCondition", "RemoteSkill", "remote_skill_class"]
 
 log = logging.getLogger(__name__)
 
-FINAL = (State.COMPLETED, State.STOPPED, State.ABORTED)
-VARIANTS = {t.name: t for t in ua.VariantType}
 
 
 def _lost_reason(conn: Connection, what: str) -> str:
@@ -58,11 +59,11 @@ def _lost_reason(conn: Connection, what: str) -> str:
 class RemoteSkill(Action):
     """A skill on a device server as a BT action; see the module docstring for the contract.
 
-    Build one from a handle: ``module.skills["Station.Move"](Target=5.0)`` or
-    ``RemoteSkill.of(handle, Target="{target}")``.
+    Build one with ``module.skill("Station.Move", Target=5.0)`` (or ``Target="{target}"``).
     """
 
     handle: ClassVar[SkillHandle]
+    live: ClassVar[SkillLive]
     ports: ClassVar[tuple[Port, ...]] = ()
 
     def __init__(self, name: str | None = None, *, remap: Mapping[str, Any] | None = None,
@@ -78,10 +79,6 @@ class RemoteSkill(Action):
         self.stamps: dict[str, float] = {}
         self.status_code = ""
 
-    @classmethod
-    def of(cls, handle: SkillHandle, name: str | None = None, **params: Any) -> RemoteSkill:
-        return handle(name=name, **params)
-
     # -- hooks -------------------------------------------------------------------------------
 
     def on_start(self) -> Status:
@@ -93,14 +90,14 @@ class RemoteSkill(Action):
             self.failure_reason = _lost_reason(conn, h.qualified_name)
             return FAILURE
         args = []
-        for pname, info in h.parameters.items():
+        for pname, spec in h.spec.parameters.items():
             v = self.get_input(pname)
-            if v is None or (isinstance(v, float) and math.isnan(v)):
+            if is_unset(spec, v) or (isinstance(v, float) and math.isnan(v)):
                 args.append(ua.Variant())
             else:
-                args.append(ua.Variant(v, VARIANTS.get(info.type, ua.VariantType.Variant)))
+                args.append(ua.Variant(v, VARIANT_TYPES[spec.type], is_array=spec.length is not None))
         self._gen = conn.generation
-        self._epoch0 = h.start_epoch
+        self._epoch0 = self.live.start_epoch
         self._started = False
         self._error = None
         task = asyncio.get_running_loop().create_task(self._start(args), name=f"start {h.qualified_name}")
@@ -120,19 +117,20 @@ class RemoteSkill(Action):
             return FAILURE
         if not self._started:
             return RUNNING
-        state = h.state
-        if h.start_epoch == self._epoch0 and not (state is not None and state.is_active):
+        live = self.live
+        state = live.state
+        if live.start_epoch == self._epoch0 and not (state is not None and state.is_active):
             return RUNNING  # the notifications of our Start have not arrived yet
         if "running_seen" not in self.stamps:
             self.stamps["running_seen"] = time.perf_counter()
         if state is State.COMPLETED:
-            self.stamps.setdefault("final_seen", h.final_seen_at or time.perf_counter())
+            self.stamps.setdefault("final_seen", live.final_seen_at or time.perf_counter())
             self._publish_results()
             self.stamps["done"] = time.perf_counter()
             return SUCCESS
         if state in (State.STOPPED, State.ABORTED):
-            reason = h.cached(h.failure_reason) or ""
-            result = h.cached(h.result) or state.label
+            reason = conn.values.get(h.nodes.failure_reason) or ""
+            result = conn.values.get(h.nodes.result) or state.label
             self.failure_reason = f"{h.qualified_name} {state.label.lower()}" + (f": {reason}" if reason else
                                                                                 f" (Result {result})")
             self.stamps["done"] = time.perf_counter()
@@ -142,8 +140,8 @@ class RemoteSkill(Action):
     def _publish_results(self) -> None:
         """Write the skill's results (FinalResultData) to the connected output ports."""
         h = self.handle
-        for rname in h.results:
-            value = h.cached(h.results[rname].nodeid)
+        for rname, nid in h.nodes.results.items():
+            value = h.connection.values.get(nid)
             if value is not None and self._bind is not None and rname in self._bind:
                 self.set_output(rname, value)
 
@@ -177,22 +175,23 @@ class RemoteSkill(Action):
     async def _start(self, args: list[ua.Variant]) -> None:
         h = self.handle
         conn = h.connection
+        nodes = h.nodes
         what = f"{h.qualified_name}.Start"
         try:
-            if h.state in FINAL:
+            if self.live.state in FINAL_STATES:
                 try:
-                    await conn.call(h.root, h.methods["Reset"])
+                    await conn.call(nodes.root, nodes.methods["Reset"])
                 except ua.UaStatusCodeError as exc:
                     # the cache lags: someone (e.g. the halt of a replaced subtree) reset it already
                     if exc.code != ua.StatusCodes.BadInvalidState:
                         raise
-            await conn.call(h.root, h.methods["Start"], *args)
+            await conn.call(nodes.root, nodes.methods["Start"], *args)
         except ua.UaStatusCodeError as exc:
             code = ua.StatusCode(exc.code)
             self.status_code = code.name
             refusal = ""
             with contextlib.suppress(Exception):
-                refusal = str(await conn.read(h.last_refusal) or "") if h.last_refusal else ""
+                refusal = str(await conn.read(nodes.last_refusal) or "")
             self._error = f"{what} refused ({code.name})" + (f": {refusal.removeprefix(code.name + ': ')}"
                                                              if refusal else "")
         except ConnectionLost as exc:
@@ -204,24 +203,25 @@ class RemoteSkill(Action):
             self.stamps["start_returned"] = time.perf_counter()
 
     async def _halt(self) -> None:
-        h = self.handle
-        conn = h.connection
+        conn = self.handle.connection
+        nodes = self.handle.nodes
+        live = self.live
         try:
             if self._call is not None and not self._call.done():
                 await asyncio.gather(self._call, return_exceptions=True)
             if self._started and conn.generation == self._gen:
-                if h.state not in FINAL or h.start_epoch == self._epoch0:
+                if live.state not in FINAL_STATES or live.start_epoch == self._epoch0:
                     with contextlib.suppress(ua.UaStatusCodeError):
-                        await conn.call(h.root, h.methods["Halt"])
-                while conn.connected and conn.generation == self._gen and h.state not in FINAL:
-                    await h.changed()
-                if h.state is State.COMPLETED and h.start_epoch != self._epoch0:
+                        await conn.call(nodes.root, nodes.methods["Halt"])
+                while conn.connected and conn.generation == self._gen and live.state not in FINAL_STATES:
+                    await live.changed()
+                if live.state is State.COMPLETED and live.start_epoch != self._epoch0:
                     # halted because the postcondition came true as the skill completed (the
                     # Fallback in Skill_BT): its results still belong to the tree
                     self._publish_results()
-                if conn.connected and h.state in FINAL:
+                if conn.connected and live.state in FINAL_STATES:
                     with contextlib.suppress(ua.UaStatusCodeError):
-                        await conn.call(h.root, h.methods["Reset"])
+                        await conn.call(nodes.root, nodes.methods["Reset"])
         except ConnectionLost:
             pass
         finally:
@@ -229,19 +229,20 @@ class RemoteSkill(Action):
         self.confirm_halted()
 
 
-def remote_skill_class(handle: SkillHandle) -> type[RemoteSkill]:
-    """A RemoteSkill subclass for one skill: ports from its parameters and results."""
+def remote_skill_class(handle: SkillHandle, live: SkillLive) -> type[RemoteSkill]:
+    """A RemoteSkill subclass for one skill (named ``Device.Skill``): ports from its spec's
+    parameters and results; a parameter port defaults to "not set"."""
     ports: list[Port] = []
-    for pname, info in handle.parameters.items():
-        desc = info.description + (f" [{info.unit}]" if info.unit else "")
-        t = python_type(info.type)
-        # "unset" default: the server keeps its ParameterSet value (NaN for floats, which the
-        # blackboard's converter cannot take None for)
+    for pname, spec in handle.spec.parameters.items():
+        desc = spec.description + (f" [{spec.unit}]" if spec.unit else "")
+        t = python_type(spec.type) if spec.length is None else list
+        # bt's converter takes no None for a float port, so a float port's "not set" is NaN there
         ports.append(InputPort(pname, t, math.nan if t is float else None, desc))
-    for rname, info in handle.results.items():
-        if rname not in handle.parameters:
-            ports.append(OutputPort(rname, python_type(info.type), info.description))
-    return type(handle.qualified_name, (RemoteSkill,), {"handle": handle, "ports": tuple(ports),
+    for rname, result in handle.spec.results.items():
+        if rname not in handle.spec.parameters:
+            ports.append(OutputPort(rname, python_type(result.type) if result.length is None else list,
+                                    result.description))
+    return type(handle.qualified_name, (RemoteSkill,), {"handle": handle, "live": live, "ports": tuple(ports),
                                                         "__doc__": handle.description or RemoteSkill.__doc__})
 
 

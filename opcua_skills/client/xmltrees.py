@@ -25,8 +25,8 @@ __all__ = ["module_registry"]
 def module_registry(module: Module, registry: NodeRegistry | None = None) -> NodeRegistry:
     """Register the module's skills and conditions (into ``registry`` or a new one)."""
     reg = registry if registry is not None else NodeRegistry()
-    for qname, handle in module.skills.items():
-        reg.register(qname, handle.node_class)
+    for qname in module.skills:
+        reg.register(qname, module.leaf_class(qname))
     for qname, cond in module.conditions.items():
         reg.register(qname, _condition_factory(cond), ports=(), kind="Condition")
 

@@ -25,7 +25,16 @@ from asyncua import Node, ua
 from asyncua.common.instantiate_util import instantiate
 from asyncua.crypto.permission_rules import User
 
-from ..codec import Refusal, argument, check_variant, data_type_id, eu_information, eu_range, variant
+from ..codec import (
+    Refusal,
+    SkillNodes,
+    argument,
+    check_variant,
+    data_type_id,
+    eu_information,
+    eu_range,
+    variant,
+)
 from ..contract import CONDITION_FOLDERS, REQUIRED_PROPERTY, SKILL_METHODS, UNSET_PROPERTY, device_uri
 from ..drivers.base import Clock, DeviceState, Driver, MethodRefused, WallClock, load_driver
 from ..model import DeviceSpec, ParameterSpec, RangedSpec, ValueSpec
@@ -36,7 +45,7 @@ from ..state import state_dir
 from ..statemachine import Command, Transition
 from .host import ServerHost
 from .journal import Journal
-from .skill import SkillNodes, SkillRuntime
+from .skill import SkillRuntime
 from .typemodel import state_node_id
 
 __all__ = ["DeviceServer"]
@@ -310,6 +319,7 @@ class DeviceServer:
             for cname in getattr(sspec, kind):
                 nid = await self._add_condition(parent, f"Skills.{sname}.{folder}.{cname}", cname)
                 self._condition_nodes.setdefault(cname, []).append(nid)
+                nodes.conditions[kind][cname] = nid
         start = server.get_node(nodes.methods["Start"])
         args = [argument(n, p) for n, p in sspec.parameters.items()]
         if args:

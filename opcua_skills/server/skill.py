@@ -13,7 +13,6 @@ import asyncio
 import contextlib
 import logging
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING, Any
 
@@ -21,7 +20,7 @@ from asyncua import ua
 
 from ..bt.core import AsyncAction, Condition, Node, Status
 from ..bt.skill import skill_bt
-from ..codec import BAD_CONDITION_NOT_SATISFIED, Refusal, check_variant, variant
+from ..codec import BAD_CONDITION_NOT_SATISFIED, Refusal, SkillNodes, check_variant, variant
 from ..conditions import CompiledExpression
 from ..drivers.base import SkillContext, SkillFailure
 from ..model import SkillSpec
@@ -31,7 +30,7 @@ from .typemodel import state_node_id, transition_node_id
 if TYPE_CHECKING:
     from .device import DeviceServer
 
-__all__ = ["SkillNodes", "SkillRuntime"]
+__all__ = ["SkillRuntime"]
 
 log = logging.getLogger(__name__)
 
@@ -46,53 +45,6 @@ PART10_TRANSITION_NUMBERS = {
     "SuspendedToReady": (8, ua.ObjectIds.ProgramStateMachineType_SuspendedToReady),
     "ReadyToHalted": (9, ua.ObjectIds.ProgramStateMachineType_ReadyToHalted),
 }
-
-
-@dataclass
-class SkillNodes:
-    """NodeIds of one skill instance (found under its string NodeId root)."""
-
-    root: ua.NodeId
-    current_state: ua.NodeId
-    current_state_id: ua.NodeId
-    current_state_number: ua.NodeId
-    last_transition: ua.NodeId
-    last_transition_id: ua.NodeId
-    last_transition_number: ua.NodeId
-    last_transition_time: ua.NodeId
-    exec_state: ua.NodeId
-    exec_state_id: ua.NodeId
-    exec_state_number: ua.NodeId
-    state_cur: ua.NodeId
-    command_en: ua.NodeId
-    command_op: ua.NodeId
-    result: ua.NodeId
-    failure_reason: ua.NodeId
-    last_refusal: ua.NodeId
-    methods: dict[str, ua.NodeId] = field(default_factory=dict)
-    parameters: dict[str, ua.NodeId] = field(default_factory=dict)
-    results: dict[str, ua.NodeId] = field(default_factory=dict)
-
-    @classmethod
-    def under(cls, root: ua.NodeId) -> SkillNodes:
-        s, ns = str(root.Identifier), root.NamespaceIndex
-
-        def n(path: str) -> ua.NodeId:
-            return ua.NodeId(f"{s}.{path}", ns)
-
-        return cls(
-            root=root,
-            current_state=n("CurrentState"), current_state_id=n("CurrentState.Id"),
-            current_state_number=n("CurrentState.Number"),
-            last_transition=n("LastTransition"), last_transition_id=n("LastTransition.Id"),
-            last_transition_number=n("LastTransition.Number"),
-            last_transition_time=n("LastTransition.TransitionTime"),
-            exec_state=n("ExecutionState.CurrentState"), exec_state_id=n("ExecutionState.CurrentState.Id"),
-            exec_state_number=n("ExecutionState.CurrentState.Number"),
-            state_cur=n("StateCur"), command_en=n("CommandEn"), command_op=n("CommandOp"),
-            result=n("Result"), failure_reason=n("FailureReason"), last_refusal=n("LastRefusal"),
-            methods={m: n(m) for m in METHOD_COMMANDS},
-        )  # fmt: skip
 
 
 class SkillRuntime:

@@ -125,7 +125,8 @@ class Actions:
         handle = self.module.skills.get(skill)
         if handle is None:
             raise ActionRefused(f"no skill {skill!r}", http=404)
-        if command not in SKILL_COMMANDS or command not in handle.methods:
+        if command not in SKILL_COMMANDS or command not in handle.nodes.methods:
             raise ActionRefused(f"{skill}: {command!r} is not one of {', '.join(SKILL_COMMANDS)}", http=400)
-        await self._attempt(user, skill, command, handle.connection.call(handle.root, handle.methods[command]),
-                            handle.connection, handle.last_refusal)
+        nodes = handle.nodes
+        await self._attempt(user, skill, command, handle.connection.call(nodes.root, nodes.methods[command]),
+                            handle.connection, nodes.last_refusal)

@@ -5,10 +5,11 @@ Topics on the :class:`~opcua_skills.web.feed.Feed`:
 - ``devices``: every device (state variables, conditions, skills with harmonized state,
   parameters and pre/inv/post with current values, methods), its connection, and for an
   operator panel (a device with ``Waiting``, ``Request``, ``Entry`` and ``Confirm``) the request.
-  Touched on every subscribed data change and connection change.
+  Touched on every change the module's monitor reports (data and connections).
 - ``tree``: the shown tree's JSON snapshot (``bt.render.snapshot``), sampled every
   ``sample_s`` seconds; touched only when a status or reason changed.
 
+The observer reads the module's monitor (``Module.monitor``): no subscription or index of its own.
 Log entries: skill transitions (from ``StateCur`` notifications), skill failure reasons and
 refusals (``FailureReason``/``LastRefusal``), Boolean and text state changes (errors, emergency
 stop, requests), the tree's result and its failing actions with their reasons.
@@ -22,14 +23,11 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from asyncua import ua
-
 from ..bt.core import FAILURE, IDLE, Action, Node
 from ..bt.render import snapshot
 from ..client.browse import DeviceHandle, SkillHandle
-from ..client.connection import Connection, LinkState
 from ..client.module import Module
-from ..statemachine import State
+from ..client.monitor import Change
 from .feed import Feed
 
 __all__ = ["ModuleObserver", "is_panel"]
@@ -40,13 +38,6 @@ PANEL_STATE = ("Waiting", "Request", "Entry")
 def is_panel(device: DeviceHandle) -> bool:
     """An operator panel: it asks (Request, Waiting) and takes an answer (Entry + Confirm)."""
     return all(v in device.state for v in PANEL_STATE) and "Confirm" in device.methods
-
-
-def _state_label(code: Any) -> str:
-    try:
-        return State(int(code)).label
-    except (TypeError, ValueError):
-        return "unknown"
 
 
 class ModuleObserver:
@@ -60,10 +51,8 @@ class ModuleObserver:
         self.tree_changed_at = 0.0
         self._signature: tuple[Any, ...] = ()
         self._previous: dict[int, tuple[Any, str]] = {}
-        self._index: dict[Connection, dict[ua.NodeId, tuple[str, str, Any]]] = {}
         self._skill_state: dict[str, str] = {}
-        self._off: list[Callable[[], None]] = []  # the connection listeners
-        self._topology_off: Callable[[], None] | None = None
+        self._off: Callable[[], None] | None = None
         self._sampler: asyncio.Task[None] | None = None
         feed.topic("devices", self.devices_json)
         feed.topic("tree", self.tree_json)
@@ -72,17 +61,16 @@ class ModuleObserver:
 
     def start(self) -> None:
         if self.module is not None:
-            self._topology_off = self.module.on_topology(self._reindex)
-            self._reindex()
+            for name, live in self.module.monitor.skills.items():
+                self._skill_state[name] = live.state.label if live.state else "unknown"
+            self._off = self.module.monitor.listen(self._changed)
+            self.feed.touch("devices")
         self._sampler = asyncio.get_running_loop().create_task(self._sample(), name="dashboard: tree sampler")
 
     async def stop(self) -> None:
-        if self._topology_off is not None:
-            self._topology_off()
-            self._topology_off = None
-        for off in self._off:
-            off()
-        self._off.clear()
+        if self._off is not None:
+            self._off()
+            self._off = None
         if self._sampler is not None:
             self._sampler.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -100,59 +88,25 @@ class ModuleObserver:
 
     # -- devices --------------------------------------------------------------------------------
 
-    def _reindex(self) -> None:
-        """(Re)build the nodeid index and listen to every connection of the module."""
-        assert self.module is not None
-        for off in self._off:
-            off()
-        self._off.clear()
-        self._index = {}
-        for dev in self.module.devices.values():
-            idx = self._index.setdefault(dev.connection, {})
-            for vname, info in dev.state.items():
-                idx[info.nodeid] = ("state", dev.name, vname)
-            for skill in dev.skills.values():
-                if skill.state_cur is not None:
-                    idx[skill.state_cur] = ("skill", skill.qualified_name, skill)
-                    self._skill_state.setdefault(skill.qualified_name, _state_label(skill.cached(skill.state_cur)))
-                if skill.failure_reason is not None:
-                    idx[skill.failure_reason] = ("reason", skill.qualified_name, skill)
-                if skill.last_refusal is not None:
-                    idx[skill.last_refusal] = ("refusal", skill.qualified_name, skill)
-        for conn, idx in self._index.items():
-            self._off.append(conn.on_change(self._listener(idx)))
-            self._off.append(conn.on_state(self._link))
+    def _changed(self, change: Change) -> None:
         self.feed.touch("devices")
-
-    def _listener(self, idx: dict[ua.NodeId, tuple[str, str, Any]]) -> Callable[[ua.NodeId, Any], None]:
-        def changed(nid: ua.NodeId, value: Any) -> None:
-            self._changed(idx, nid, value)
-
-        return changed
-
-    def _changed(self, idx: dict[ua.NodeId, tuple[str, str, Any]], nid: ua.NodeId, value: Any) -> None:
-        self.feed.touch("devices")
-        hit = idx.get(nid)
-        if hit is None:
-            return
-        kind, name, extra = hit
-        if kind == "skill":
-            new = _state_label(value)
+        kind, name, value = change.kind, change.key, change.value
+        if kind == "link":
+            self.feed.add("info", change.connection.name, f"connection {value.name.lower()}")
+        elif kind == "skill":
+            if value is None:
+                return  # unknown while the connection is down: the next notification tells
             old = self._skill_state.get(name)
-            self._skill_state[name] = new
-            if old != new:
-                self.feed.add("transition", name, f"{old or '?'} → {new}")
+            self._skill_state[name] = value.label
+            if old != value.label:
+                self.feed.add("transition", name, f"{old or '?'} → {value.label}")
         elif kind in ("reason", "refusal") and isinstance(value, str) and value.strip():
             what = "failed" if kind == "reason" else "refused"
             self.feed.add("failure" if kind == "reason" else "refusal", name, f"{what}: {value.strip()}")
-        elif kind == "state" and isinstance(value, bool | str) and not isinstance(value, float):
+        elif kind == "state" and isinstance(value, bool | str):
             if isinstance(value, str) and not value:
                 return
-            self.feed.add("state", f"{name}.{extra}", repr(value) if isinstance(value, str) else str(value))
-
-    def _link(self, conn: Connection, state: LinkState) -> None:
-        self.feed.add("info", conn.name, f"connection {state.name.lower()}")
-        self.feed.touch("devices")
+            self.feed.add("state", name, repr(value) if isinstance(value, str) else str(value))
 
     def devices_json(self) -> list[dict[str, Any]]:
         """Every device as JSON (browse's to_json, current values) plus connection and panel."""
@@ -163,9 +117,10 @@ class ModuleObserver:
             d = dev.to_json()
             d["connected"] = dev.connection.connected
             d["methods"] = [{"name": m.name, "inputs": m.inputs} for m in dev.methods.values()]
+            values = dev.connection.values
             for sj, skill in zip(d["skills"], dev.skills.values(), strict=True):
-                sj["failure_reason"] = str(skill.cached(skill.failure_reason) or "").strip()
-                sj["last_refusal"] = str(skill.cached(skill.last_refusal) or "").strip()
+                sj["failure_reason"] = str(values.get(skill.nodes.failure_reason) or "").strip()
+                sj["last_refusal"] = str(values.get(skill.nodes.last_refusal) or "").strip()
             if is_panel(dev):
                 entry = dev.state["Entry"]
                 d["panel"] = {
