@@ -1,19 +1,28 @@
-"""Skill cycles per second against raw asyncua method calls, and server RSS per device.
+"""A skill cycle against asyncua's floor for the same calls and notifications, and RSS per device.
 
 ::
 
     python bench/skill_cycle.py            # full run (about a minute and a half)
     python bench/skill_cycle.py --quick    # smoke run (a few seconds)
 
-**skill_cycle_ms**: one full cycle of a zero-duration skill (Station's ``Count`` with Duration 0)
-from one asyncua client: call ``Start`` and wait until the subscription on ``StateCur`` reports
-Completed (131072), call ``Reset`` and wait for Idle (16). The subscription is created with
-explicit parameters (publishing interval 0, so the server publishes each change at once;
-sampling interval 0). Nothing is polled. Baseline, in the same run and process, interleaved
-round by round with the cycles: a raw asyncua method call round trip to a trivial async method
-added to the same server's Objects folder by this script. A third row, for reading the ratio:
-the "asyncua floor", two trivial methods that write a monitored variable through the same six
-states (no skill logic), cycled the same way from a second session.
+The server runs in its own process (``--serve``): one Station DeviceServer, journal on (in a
+fresh state directory, so every Completed is fsync'ed on this machine's disk), plus two
+baselines this script adds to the same server. The client (this process) drives three things in
+interleaved rounds, so that machine noise hits all alike:
+
+- **skill_cycle_ms**: one full cycle of a zero-duration skill (Station's ``Count``, Duration 0):
+  call ``Start`` and wait until the subscription on ``StateCur`` reports Completed (131072),
+  call ``Reset`` and wait for Idle (16). Baseline: **the asyncua floor** - two trivial methods
+  that write a monitored UInt32 through the same six states (Start writes the first and leaves
+  the rest to a task, like a skill; Reset writes both), no skill logic, cycled the same way from
+  a second session on the same server: what asyncua itself costs for the same two calls and six
+  notifications. Target: at most 1.5 floors.
+- **raw_call_ms**: a raw asyncua method call round trip to a trivial async method.
+- **server_cpu_ms_per_cycle**: the server process's CPU time (user + system, ``/proc/<pid>/stat``)
+  per skill cycle, against the same per floor cycle.
+
+Subscriptions are created with explicit parameters (publishing interval 0, so the server
+publishes each change at once; sampling interval 0); nothing is polled.
 
 **rss_mb_per_device**: a fresh child process (``--rss-child``) imports everything and starts one
 warm-up DeviceServer (module imports and caches would otherwise be charged to the first device),
@@ -21,8 +30,6 @@ reads ``VmRSS`` from ``/proc/self/status``, starts N more Station DeviceServers 
 asyncua server and port), collects garbage, reads ``VmRSS`` again; the figure is the growth
 divided by N.
 
-Server and client share one process and one event loop (as in the test suite), so a round trip
-includes the server's and the client's work alike; both figures are measured the same way.
 The last line of the output is one JSON object (DESIGN section 11).
 """
 
@@ -33,9 +40,11 @@ import asyncio
 import gc
 import json
 import logging
+import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -49,7 +58,7 @@ from opcua_skills.server import DeviceServer
 ROOT = Path(__file__).resolve().parents[1]
 STATION = ROOT / "devices" / "station.yaml"
 IDLE, COMPLETED = 16, 131072
-TARGET_RATIO = 4.0
+TARGET_RATIO = 1.5
 
 for _name in ("asyncua", "asyncua.server", "asyncua.client", "asyncua.common", "opcua_skills"):
     logging.getLogger(_name).setLevel(logging.ERROR)
@@ -165,28 +174,49 @@ class Cycler:
         await self.sub.delete()
 
 
-async def measure_cycles(device: DeviceServer, *, rounds: int, per_round_s: float) -> dict[str, Any]:
-    noop_id = await add_baseline_method(device)
-    floor_state, floor_start, floor_reset = await add_floor_skill(device)
-    skill = device.skills["Count"]
-    async with Client(device.endpoint, timeout=10) as client, Client(device.endpoint, timeout=10) as floor_client:
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_seconds(pid: int) -> float:
+    """User plus system CPU time of a process so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+    return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
+
+
+async def serve(state_dir: str) -> None:
+    """The server process: Station plus the two baselines; prints their NodeIds, serves until stdin closes."""
+    spec = load_device(STATION)
+    async with DeviceServer(spec, journal=Path(state_dir) / "journal.jsonl") as device:
+        noop_id = await add_baseline_method(device)
+        floor_state, floor_start, floor_reset = await add_floor_skill(device)
+        skill = device.skills["Count"]
+        n = skill.nodes
+        ids = {"endpoint": device.endpoint, "noop": noop_id, "floor_state": floor_state, "floor_start": floor_start,
+               "floor_reset": floor_reset, "root": n.root, "start": n.methods["Start"], "reset": n.methods["Reset"],
+               "state_cur": n.state_cur}
+        print(json.dumps({k: v if isinstance(v, str) else v.to_string() for k, v in ids.items()}), flush=True)
+        await asyncio.get_running_loop().run_in_executor(None, sys.stdin.read)
+
+
+async def measure_cycles(server_pid: int, ids: dict[str, str], *, rounds: int, per_round_s: float) -> dict[str, Any]:
+    nid = {k: ua.NodeId.from_string(v) for k, v in ids.items() if k != "endpoint"}
+    async with Client(ids["endpoint"], timeout=10) as client, Client(ids["endpoint"], timeout=10) as floor_client:
         objects = client.nodes.objects
-        noop_node = client.get_node(noop_id)
-        ours = Cycler(client, skill.nodes.root, skill.nodes.methods["Start"], skill.nodes.methods["Reset"],
-                      skill.nodes.state_cur)
-        floor = Cycler(floor_client, objects.nodeid, floor_start, floor_reset, floor_state)
+        noop_node = client.get_node(nid["noop"])
+        ours = Cycler(client, nid["root"], nid["start"], nid["reset"], nid["state_cur"])
+        floor = Cycler(floor_client, objects.nodeid, nid["floor_start"], nid["floor_reset"], nid["floor_state"])
         await ours.open()
         await floor.open()
 
         async def call() -> None:
             await objects.call_method(noop_node)
 
-        async def block(fn: Any) -> tuple[float, int]:
-            n, t0 = 0, time.perf_counter()
+        async def block(fn: Any) -> tuple[float, int, float]:
+            n, cpu0, t0 = 0, cpu_seconds(server_pid), time.perf_counter()
             while (elapsed := time.perf_counter() - t0) < per_round_s:
                 await fn()
                 n += 1
-            return elapsed / n, n
+            return elapsed / n, n, cpu_seconds(server_pid) - cpu0
 
         for _ in range(20):  # warm-up
             await ours.cycle()
@@ -194,19 +224,21 @@ async def measure_cycles(device: DeviceServer, *, rounds: int, per_round_s: floa
             await call()
         per_op: dict[str, list[float]] = {"raw": [], "cycle": [], "floor": []}
         count = dict.fromkeys(per_op, 0)
-        for _ in range(rounds):  # interleaved, so that machine noise hits all alike
+        cpu = dict.fromkeys(per_op, 0.0)
+        for _ in range(rounds):
             for key, fn in (("raw", call), ("cycle", ours.cycle), ("floor", floor.cycle)):
-                per, n = await block(fn)
+                per, n, used = await block(fn)
                 per_op[key].append(per * 1e3)
                 count[key] += n
+                cpu[key] += used
         await ours.close()
         await floor.close()
-    assert skill.state.value == IDLE
     out: dict[str, Any] = {"rounds": rounds}
     for key, values in per_op.items():
         out[f"{key}_ms"] = statistics.median(values)
         out[f"{key}_n"] = count[key]
         out[f"{key}_spread"] = (min(values), max(values))
+        out[f"{key}_cpu_ms"] = cpu[key] / count[key] * 1e3
     return out
 
 
@@ -219,7 +251,7 @@ def vm_rss_kb() -> int:
 
 async def rss_child(n: int) -> dict[str, Any]:
     spec = load_device(STATION)
-    warm = DeviceServer(spec)
+    warm = DeviceServer(spec, journal=None)
     await warm.start()
     devices = []
     try:
@@ -227,7 +259,7 @@ async def rss_child(n: int) -> dict[str, Any]:
         await asyncio.sleep(0.2)
         before = vm_rss_kb()
         for _ in range(n):
-            d = DeviceServer(load_device(STATION))
+            d = DeviceServer(load_device(STATION), journal=None)
             await d.start()
             devices.append(d)
         gc.collect()
@@ -250,9 +282,20 @@ def measure_rss(n: int) -> dict[str, Any]:
     return result
 
 
-async def run(quick: bool) -> dict[str, Any]:
-    async with DeviceServer(load_device(STATION)) as device:
-        return await measure_cycles(device, rounds=3 if quick else 10, per_round_s=0.3 if quick else 2.0)
+def run(quick: bool) -> dict[str, Any]:
+    """Start the server process, measure from this one, stop it."""
+    with tempfile.TemporaryDirectory(dir=Path.home()) as state:  # the home's disk: fsync as a device's journal
+        proc = subprocess.Popen([sys.executable, __file__, "--serve", state], stdin=subprocess.PIPE,
+                                stdout=subprocess.PIPE, text=True, cwd=ROOT)
+        try:
+            assert proc.stdout is not None and proc.stdin is not None
+            ids = json.loads(proc.stdout.readline())
+            return asyncio.run(measure_cycles(proc.pid, ids, rounds=3 if quick else 10,
+                                              per_round_s=0.3 if quick else 2.0))
+        finally:
+            if proc.stdin is not None:
+                proc.stdin.close()
+            proc.wait(timeout=30)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -260,33 +303,38 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="a small run for the smoke test")
     parser.add_argument("--devices", type=int, default=None, help="devices for the RSS figure (default 5, quick 2)")
     parser.add_argument("--rss-child", type=int, metavar="N", help=argparse.SUPPRESS)
+    parser.add_argument("--serve", metavar="STATE_DIR", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.serve:
+        asyncio.run(serve(args.serve))
+        return 0
     if args.rss_child:
         print(json.dumps(asyncio.run(rss_child(args.rss_child))))
         return 0
 
     n_devices = args.devices or (2 if args.quick else 5)
-    cyc = asyncio.run(run(args.quick))
+    cyc = run(args.quick)
     rss = measure_rss(n_devices)
-    ratio = cyc["cycle_ms"] / cyc["raw_ms"]
-    print(f"skill_cycle bench ({'quick' if args.quick else 'full'}): Station.Count, Duration 0, one client, "
-          f"{cyc['rounds']} interleaved rounds, medians")
-    print(f"{'measure':34} {'ms/op':>9} {'ops/s':>9} {'n':>7}  spread (ms)")
-    print(f"{'skill cycle (Start..Idle)':34} {cyc['cycle_ms']:9.3f} {1e3 / cyc['cycle_ms']:9.1f} "
-          f"{cyc['cycle_n']:7d}  {cyc['cycle_spread'][0]:.3f}..{cyc['cycle_spread'][1]:.3f}")
-    print(f"{'raw asyncua call (round trip)':34} {cyc['raw_ms']:9.3f} {1e3 / cyc['raw_ms']:9.1f} "
-          f"{cyc['raw_n']:7d}  {cyc['raw_spread'][0]:.3f}..{cyc['raw_spread'][1]:.3f}")
-    print(f"{'asyncua floor (2 calls, 6 notifs)':34} {cyc['floor_ms']:9.3f} {1e3 / cyc['floor_ms']:9.1f} "
-          f"{cyc['floor_n']:7d}  {cyc['floor_spread'][0]:.3f}..{cyc['floor_spread'][1]:.3f}")
+    ratio = cyc["cycle_ms"] / cyc["floor_ms"]
+    print(f"skill_cycle bench ({'quick' if args.quick else 'full'}): Station.Count, Duration 0, server in its own "
+          f"process, one client per row, {cyc['rounds']} interleaved rounds, medians")
+    print(f"{'measure':34} {'ms/op':>9} {'ops/s':>9} {'n':>7}  {'server CPU ms/op':>16}  spread (ms)")
+    for key, label in (("cycle", "skill cycle (Start..Idle)"), ("floor", "asyncua floor (2 calls, 6 notifs)"),
+                       ("raw", "raw asyncua call (round trip)")):
+        print(f"{label:34} {cyc[key + '_ms']:9.3f} {1e3 / cyc[key + '_ms']:9.1f} {cyc[key + '_n']:7d}  "
+              f"{cyc[key + '_cpu_ms']:16.3f}  {cyc[key + '_spread'][0]:.3f}..{cyc[key + '_spread'][1]:.3f}")
     verdict = "met" if ratio <= TARGET_RATIO else "MISSED"
-    print(f"ratio: one cycle = {ratio:.2f} raw calls (target <= {TARGET_RATIO:g}: {verdict}); "
-          f"the same calls and notifications with no skill logic = {cyc['floor_ms'] / cyc['raw_ms']:.2f} raw calls; "
-          f"skill logic adds {cyc['cycle_ms'] - cyc['floor_ms']:.3f} ms per cycle")
+    print(f"one skill cycle = {ratio:.2f} asyncua floors (target <= {TARGET_RATIO:g}: {verdict}), "
+          f"{cyc['cycle_ms'] / cyc['raw_ms']:.1f} raw calls; server CPU per cycle "
+          f"{cyc['cycle_cpu_ms'] / cyc['floor_cpu_ms']:.2f} floors")
     print(f"server RSS: {rss['mb_per_device']:.2f} MB per device (VmRSS {rss['rss_before_kb']} -> "
           f"{rss['rss_after_kb']} kB for {rss['devices']} more Station DeviceServers in a fresh process, "
           f"after one warm-up device)")
     emit("skill_cycle", [
-        figure("skill_cycle_ms", cyc["cycle_ms"], "ms", baseline=cyc["raw_ms"], baseline_name="raw asyncua call"),
+        figure("skill_cycle_ms", cyc["cycle_ms"], "ms", baseline=cyc["floor_ms"], baseline_name="asyncua floor"),
+        figure("raw_call_ms", cyc["raw_ms"], "ms"),
+        figure("server_cpu_ms_per_cycle", cyc["cycle_cpu_ms"], "ms", baseline=cyc["floor_cpu_ms"],
+               baseline_name="asyncua floor"),
         figure("rss_mb_per_device", rss["mb_per_device"], "MB", digits=2),
     ])
     return 0
