@@ -6,8 +6,8 @@
     python bench/skill_cycle.py --quick    # smoke run (a few seconds)
 
 The server runs in its own process (``--serve``): one Station DeviceServer, journal on (in a
-fresh state directory, so every Completed is fsync'ed on this machine's disk), plus two
-baselines this script adds to the same server. The client (this process) drives three things in
+fresh state directory under the home directory, so every Completed is fsync'ed on that disk),
+plus two baselines this script adds to the same server. The client (this process) drives three things in
 interleaved rounds, so that machine noise hits all alike:
 
 - **skill_cycle_ms**: one full cycle of a zero-duration skill (Station's ``Count``, Duration 0):
@@ -18,6 +18,8 @@ interleaved rounds, so that machine noise hits all alike:
   a second session on the same server: what asyncua itself costs for the same two calls and six
   notifications. Target: at most 1.5 floors.
 - **raw_call_ms**: a raw asyncua method call round trip to a trivial async method.
+- a row for reading the figures: the same cycle on a second Station in the same process with
+  no journal, so that the journal's share (its fsync at Completed, on this disk) shows apart.
 - **server_cpu_ms_per_cycle**: the server process's CPU time (user + system, ``/proc/<pid>/stat``)
   per skill cycle, against the same per floor cycle.
 
@@ -184,29 +186,33 @@ def cpu_seconds(pid: int) -> float:
 
 
 async def serve(state_dir: str) -> None:
-    """The server process: Station plus the two baselines; prints their NodeIds, serves until stdin closes."""
+    """The server process: Station (journal in ``state_dir``) plus the two baselines, and the same
+    Station without a journal on a second server; prints their NodeIds, serves until stdin closes."""
     spec = load_device(STATION)
-    async with DeviceServer(spec, journal=Path(state_dir) / "journal.jsonl") as device:
+    async with DeviceServer(spec, journal=Path(state_dir) / "journal.jsonl") as device, \
+            DeviceServer(load_device(STATION), journal=None) as unjournalled:
         noop_id = await add_baseline_method(device)
         floor_state, floor_start, floor_reset = await add_floor_skill(device)
-        skill = device.skills["Count"]
-        n = skill.nodes
+        n, u = device.skills["Count"].nodes, unjournalled.skills["Count"].nodes
         ids = {"endpoint": device.endpoint, "noop": noop_id, "floor_state": floor_state, "floor_start": floor_start,
                "floor_reset": floor_reset, "root": n.root, "start": n.methods["Start"], "reset": n.methods["Reset"],
-               "state_cur": n.state_cur}
+               "state_cur": n.state_cur, "bare_endpoint": unjournalled.endpoint, "bare_root": u.root,
+               "bare_start": u.methods["Start"], "bare_reset": u.methods["Reset"], "bare_state_cur": u.state_cur}
         print(json.dumps({k: v if isinstance(v, str) else v.to_string() for k, v in ids.items()}), flush=True)
         await asyncio.get_running_loop().run_in_executor(None, sys.stdin.read)
 
 
 async def measure_cycles(server_pid: int, ids: dict[str, str], *, rounds: int, per_round_s: float) -> dict[str, Any]:
-    nid = {k: ua.NodeId.from_string(v) for k, v in ids.items() if k != "endpoint"}
-    async with Client(ids["endpoint"], timeout=10) as client, Client(ids["endpoint"], timeout=10) as floor_client:
+    nid = {k: ua.NodeId.from_string(v) for k, v in ids.items() if not k.endswith("endpoint")}
+    async with Client(ids["endpoint"], timeout=10) as client, Client(ids["endpoint"], timeout=10) as floor_client, \
+            Client(ids["bare_endpoint"], timeout=10) as bare_client:
         objects = client.nodes.objects
         noop_node = client.get_node(nid["noop"])
         ours = Cycler(client, nid["root"], nid["start"], nid["reset"], nid["state_cur"])
         floor = Cycler(floor_client, objects.nodeid, nid["floor_start"], nid["floor_reset"], nid["floor_state"])
-        await ours.open()
-        await floor.open()
+        bare = Cycler(bare_client, nid["bare_root"], nid["bare_start"], nid["bare_reset"], nid["bare_state_cur"])
+        for cycler in (ours, floor, bare):
+            await cycler.open()
 
         async def call() -> None:
             await objects.call_method(noop_node)
@@ -221,18 +227,19 @@ async def measure_cycles(server_pid: int, ids: dict[str, str], *, rounds: int, p
         for _ in range(20):  # warm-up
             await ours.cycle()
             await floor.cycle()
+            await bare.cycle()
             await call()
-        per_op: dict[str, list[float]] = {"raw": [], "cycle": [], "floor": []}
+        per_op: dict[str, list[float]] = {"raw": [], "cycle": [], "floor": [], "bare": []}
         count = dict.fromkeys(per_op, 0)
         cpu = dict.fromkeys(per_op, 0.0)
         for _ in range(rounds):
-            for key, fn in (("raw", call), ("cycle", ours.cycle), ("floor", floor.cycle)):
+            for key, fn in (("raw", call), ("cycle", ours.cycle), ("floor", floor.cycle), ("bare", bare.cycle)):
                 per, n, used = await block(fn)
                 per_op[key].append(per * 1e3)
                 count[key] += n
                 cpu[key] += used
-        await ours.close()
-        await floor.close()
+        for cycler in (ours, floor, bare):
+            await cycler.close()
     out: dict[str, Any] = {"rounds": rounds}
     for key, values in per_op.items():
         out[f"{key}_ms"] = statistics.median(values)
@@ -319,14 +326,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"skill_cycle bench ({'quick' if args.quick else 'full'}): Station.Count, Duration 0, server in its own "
           f"process, one client per row, {cyc['rounds']} interleaved rounds, medians")
     print(f"{'measure':34} {'ms/op':>9} {'ops/s':>9} {'n':>7}  {'server CPU ms/op':>16}  spread (ms)")
-    for key, label in (("cycle", "skill cycle (Start..Idle)"), ("floor", "asyncua floor (2 calls, 6 notifs)"),
-                       ("raw", "raw asyncua call (round trip)")):
+    for key, label in (("cycle", "skill cycle (Start..Idle)"), ("bare", "the same cycle, no journal"),
+                       ("floor", "asyncua floor (2 calls, 6 notifs)"), ("raw", "raw asyncua call (round trip)")):
         print(f"{label:34} {cyc[key + '_ms']:9.3f} {1e3 / cyc[key + '_ms']:9.1f} {cyc[key + '_n']:7d}  "
               f"{cyc[key + '_cpu_ms']:16.3f}  {cyc[key + '_spread'][0]:.3f}..{cyc[key + '_spread'][1]:.3f}")
     verdict = "met" if ratio <= TARGET_RATIO else "MISSED"
     print(f"one skill cycle = {ratio:.2f} asyncua floors (target <= {TARGET_RATIO:g}: {verdict}), "
           f"{cyc['cycle_ms'] / cyc['raw_ms']:.1f} raw calls; server CPU per cycle "
-          f"{cyc['cycle_cpu_ms'] / cyc['floor_cpu_ms']:.2f} floors")
+          f"{cyc['cycle_cpu_ms'] / cyc['floor_cpu_ms']:.2f} floors; without the journal (its fsync at Completed) "
+          f"{cyc['bare_ms'] / cyc['floor_ms']:.2f} floors, CPU {cyc['bare_cpu_ms'] / cyc['floor_cpu_ms']:.2f}")
     print(f"server RSS: {rss['mb_per_device']:.2f} MB per device (VmRSS {rss['rss_before_kb']} -> "
           f"{rss['rss_after_kb']} kB for {rss['devices']} more Station DeviceServers in a fresh process, "
           f"after one warm-up device)")

@@ -42,7 +42,7 @@ from ..security.config import SecurityConfig
 from ..security.roles import Permission
 from ..security.server import current_caller
 from ..state import state_dir
-from ..statemachine import Command, Transition
+from ..statemachine import Command, State, Transition
 from .host import ServerHost
 from .journal import Journal
 from .skill import SkillRuntime
@@ -109,6 +109,7 @@ class DeviceServer:
         self._publisher: asyncio.Task[None] | None = None
         self._unlisten: Any = None
         self._events: list[Any] = []
+        self._transition_fields: dict[tuple[str, State, State], dict[str, tuple[Any, ua.VariantType]]] = {}
         self.transition_listeners: list[Any] = []
         if journal is True:
             journal = state_dir(spec.device) / "journal.jsonl"
@@ -148,10 +149,7 @@ class DeviceServer:
             if skill.state.is_active and skill.sm.allows(Command.STOP):
                 await skill.command(Command.STOP)
         for skill in self.skills.values():
-            task = skill._task
-            if task is not None and not task.done():
-                task.cancel()
-                await asyncio.gather(task, return_exceptions=True)
+            await skill.cancel()
         if self._unlisten is not None:
             self._unlisten()
             self._unlisten = None
@@ -427,7 +425,7 @@ class DeviceServer:
         self._pending |= names
         self._dirty.set()
         for skill in self.skills.values():
-            skill.wake()
+            skill.values_changed(names)
 
     async def _publish_loop(self) -> None:
         while True:
@@ -531,31 +529,40 @@ class DeviceServer:
                 extra["results"] = skill.last_results
         self.journal.transition(skill.name, transition.source.label, target, transition.cause, **extra)
 
-    async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
-        """Fire SkillTransitionEventType from the skill and the Server object."""
-        types = self.types_idx
-        for emitter, gen in self._events:
-            if emitter not in ("server", skill.name):
-                continue
-            ev = gen.event
-            ev.SourceNode = skill.nodes.root
-            ev.SourceName = f"{self.name}.{skill.name}"
-            ev.Message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
-            ev.Severity = 100
-            fields = {
+    def _event_fields(self, skill: SkillRuntime, transition: Transition) -> dict[str, tuple[Any, ua.VariantType]]:
+        """A transition's SkillTransitionEventType fields but IntermediateResult, made once per transition."""
+        key = (skill.name, transition.source, transition.target)
+        fields = self._transition_fields.get(key)
+        if fields is None:
+            types = self.types_idx
+            fields = self._transition_fields[key] = {
                 "FromState": (ua.LocalizedText(transition.source.label), ua.VariantType.LocalizedText),
                 "FromState/Id": (state_node_id(types, transition.source), ua.VariantType.NodeId),
                 "ToState": (ua.LocalizedText(transition.target.label), ua.VariantType.LocalizedText),
                 "ToState/Id": (state_node_id(types, transition.target), ua.VariantType.NodeId),
                 "Transition": (ua.LocalizedText(transition.name), ua.VariantType.LocalizedText),
                 "Transition/Id": (skill.transition_node(transition), ua.VariantType.NodeId),
-                "IntermediateResult": (skill.result, ua.VariantType.String),
                 "FromStateCur": (int(transition.source), ua.VariantType.UInt32),
                 "ToStateCur": (int(transition.target), ua.VariantType.UInt32),
                 "SkillName": (skill.name, ua.VariantType.String),
             }
+        return fields
+
+    async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
+        """Fire SkillTransitionEventType from the skill and the Server object."""
+        fields = self._event_fields(skill, transition)
+        message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
+        for emitter, gen in self._events:
+            if emitter not in ("server", skill.name):
+                continue
+            ev = gen.event
+            ev.SourceNode = skill.nodes.root
+            ev.SourceName = f"{self.name}.{skill.name}"
+            ev.Message = message
+            ev.Severity = 100
             for key, (value, vtype) in fields.items():
                 ev.add_property(key, value, vtype)
+            ev.add_property("IntermediateResult", skill.result, ua.VariantType.String)
             await gen.trigger()
         for listener in self.transition_listeners:
             listener(skill, transition)

@@ -3,8 +3,9 @@
 ``SkillRuntime`` is the contract of DESIGN section 4 in code: every command is checked against
 the state table, every argument against its parameter, preconditions before anything moves;
 a refused call returns its status and changes nothing. ``Start`` returns at once and the skill
-runs ``skill_bt(pre, inv, post, F_skill)`` as a task, ticked whenever a value it reads changes
-(and at least every ``period``), so the invariant is checked at the device's rate.
+runs ``skill_bt(pre, inv, post, F_skill)`` as a task, ticked when a value its conditions read
+changes (``values_changed``, from the device), when F_skill finishes, or when a command
+(Halt, Hold, Unhold) arrives - never by a timer.
 """
 
 from __future__ import annotations
@@ -24,7 +25,15 @@ from ..codec import BAD_CONDITION_NOT_SATISFIED, Refusal, SkillNodes, check_vari
 from ..conditions import CompiledExpression
 from ..drivers.base import SkillContext, SkillFailure
 from ..model import SkillSpec
-from ..statemachine import METHOD_COMMANDS, Command, SkillStateMachine, State, Transition
+from ..statemachine import (
+    METHOD_COMMANDS,
+    Command,
+    Part10,
+    SkillStateMachine,
+    State,
+    Transition,
+    command_enable,
+)
 from .typemodel import state_node_id, transition_node_id
 
 if TYPE_CHECKING:
@@ -59,7 +68,6 @@ class SkillRuntime:
         self.result = "None"
         self.failure_reason = ""
         self.last_results: dict[str, Any] = {}
-        self.period = float(device.spec.options.get("tick_period", 0.05))
         self.halt_timeout = float(device.spec.options.get("halt_timeout", 5.0))
         self._lock = asyncio.Lock()
         self._task: asyncio.Task[None] | None = None
@@ -67,7 +75,11 @@ class SkillRuntime:
         self._wake = asyncio.Event()
         self._stop_cause: str | None = None
         self._conditions: dict[str, CompiledExpression] = device.conditions
+        #: the device values this skill's conditions read: only their changes wake its tree
+        self.reads: frozenset[str] = frozenset().union(
+            *(self._conditions[c].names for c in (*spec.pre, *spec.inv, *spec.post)))
         self._executable: dict[str, bool] = {}
+        self._state_variants: dict[State, list[tuple[ua.NodeId, ua.Variant]]] = {}
 
     # -- state -------------------------------------------------------------------------------
 
@@ -79,9 +91,17 @@ class SkillRuntime:
         values = self.device.state.values
         return {p: values[f"{self.name}.{p}"] for p in self.spec.parameters}
 
-    def wake(self) -> None:
-        """A value the skill's tree reads has changed: tick soon."""
-        self._wake.set()
+    def values_changed(self, names: frozenset[str]) -> None:
+        """Device values changed: tick soon if the skill runs and its conditions read one of them."""
+        if self._task is not None and not names.isdisjoint(self.reads):
+            self._wake.set()
+
+    async def cancel(self) -> None:
+        """Cancel the skill's task (the device is stopping) and wait for it."""
+        task = self._task
+        if task is not None and not task.done():
+            task.cancel()
+            await asyncio.gather(task, return_exceptions=True)
 
     async def publish_initial(self) -> None:
         await self._write_state(None)
@@ -233,7 +253,6 @@ class SkillRuntime:
     async def _execute(self, ctx: SkillContext) -> None:
         tree, outcome = self.build_tree(ctx)
         install_wake(tree, self._wake.set)
-        unlisten = self.device.state.listen(lambda _names: self._wake.set())
         try:
             async with self._lock:
                 if self.state is State.STARTING:
@@ -252,8 +271,7 @@ class SkillRuntime:
                         await self._finish(tree, status, outcome(), ctx)
                         return
                 self._wake.clear()
-                with contextlib.suppress(TimeoutError):
-                    await asyncio.wait_for(self._wake.wait(), self.period)
+                await self._wake.wait()
         except Exception as exc:  # a bug in a driver must not leave the skill running
             log.exception("%s.%s: execution failed", self.device.name, self.name)
             async with self._lock:
@@ -262,16 +280,17 @@ class SkillRuntime:
                     await self._move(self.sm.fail())
                     await self._move(self.sm.complete())
         finally:
-            unlisten()
             self._ctx = None
 
     async def _halt_tree(self, tree: Node) -> None:
         """Halt the tree and wait until the action confirms (bounded by the nodes' halt_timeout)."""
         tree.halt()
+        deadline = asyncio.get_running_loop().time() + self.halt_timeout
         while tree.is_halting and not tree.poll_halt():
+            # the action's confirmation wakes us (request_tick); the deadline is halt_timeout's
             self._wake.clear()
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._wake.wait(), 0.01)
+                await asyncio.wait_for(self._wake.wait(), max(0.0, deadline - asyncio.get_running_loop().time()))
         timed_out = [n.last_halt_reason for n in tree.iterate() if n.last_halt_timed_out]
         if timed_out:
             self.failure_reason = timed_out[0]
@@ -305,32 +324,45 @@ class SkillRuntime:
         await self._write_state(transition)
         await self.device.transition_happened(self, transition)
 
+    def _state_writes(self, state: State) -> list[tuple[ua.NodeId, ua.Variant]]:
+        """The writes that publish ``state`` (harmonized, MTP, CommandEn), made once per state."""
+        writes = self._state_variants.get(state)
+        if writes is None:
+            n = self.nodes
+            writes = self._state_variants[state] = [
+                (n.command_en, ua.Variant(command_enable(state), ua.VariantType.UInt32)),
+                (n.exec_state, ua.Variant(ua.LocalizedText(state.label), ua.VariantType.LocalizedText)),
+                (n.exec_state_id, ua.Variant(state_node_id(self.device.types_idx, state), ua.VariantType.NodeId)),
+                (n.exec_state_number, ua.Variant(int(state), ua.VariantType.UInt32)),
+                (n.state_cur, ua.Variant(int(state), ua.VariantType.UInt32)),
+            ]
+        return writes
+
+    def _part10_writes(self, part10: Part10) -> list[tuple[ua.NodeId, ua.Variant]]:
+        n = self.nodes
+        return [
+            (n.current_state, ua.Variant(ua.LocalizedText(part10.label), ua.VariantType.LocalizedText)),
+            (n.current_state_id, ua.Variant(ua.NodeId(part10.value), ua.VariantType.NodeId)),
+            (n.current_state_number, ua.Variant(part10.number, ua.VariantType.UInt32)),
+        ]
+
     async def _write_state(self, transition: Transition | None) -> None:
         n = self.nodes
         state = self.state
-        p10 = state.part10
-        types = self.device.types_idx
         now = datetime.now(UTC)
         # Result and FailureReason first: a client that reacts to the state finds them current
         writes: list[tuple[ua.NodeId, ua.Variant]] = [
             (n.result, ua.Variant(self.result, ua.VariantType.String)),
             (n.failure_reason, ua.Variant(self.failure_reason, ua.VariantType.String)),
-            (n.command_en, ua.Variant(self.sm.command_enable, ua.VariantType.UInt32)),
-            (n.exec_state, ua.Variant(ua.LocalizedText(state.label), ua.VariantType.LocalizedText)),
-            (n.exec_state_id, ua.Variant(state_node_id(types, state), ua.VariantType.NodeId)),
-            (n.exec_state_number, ua.Variant(int(state), ua.VariantType.UInt32)),
-            (n.state_cur, ua.Variant(int(state), ua.VariantType.UInt32)),
+            *self._state_writes(state),
         ]
-        if transition is None or transition.part10_name is not None:
+        part10 = None if transition is None else transition.part10_name
+        if transition is None or part10 is not None:
+            writes += self._part10_writes(state.part10)
+        if part10 in PART10_TRANSITION_NUMBERS:
+            number, nid = PART10_TRANSITION_NUMBERS[part10]
             writes += [
-                (n.current_state, ua.Variant(ua.LocalizedText(p10.label), ua.VariantType.LocalizedText)),
-                (n.current_state_id, ua.Variant(ua.NodeId(p10.value), ua.VariantType.NodeId)),
-                (n.current_state_number, ua.Variant(p10.number, ua.VariantType.UInt32)),
-            ]
-        if transition is not None and transition.part10_name in PART10_TRANSITION_NUMBERS:
-            number, nid = PART10_TRANSITION_NUMBERS[transition.part10_name]
-            writes += [
-                (n.last_transition, ua.Variant(ua.LocalizedText(transition.part10_name), ua.VariantType.LocalizedText)),
+                (n.last_transition, ua.Variant(ua.LocalizedText(part10), ua.VariantType.LocalizedText)),
                 (n.last_transition_id, ua.Variant(ua.NodeId(nid), ua.VariantType.NodeId)),
                 (n.last_transition_number, ua.Variant(number, ua.VariantType.UInt32)),
                 (n.last_transition_time, ua.Variant(now, ua.VariantType.DateTime)),
