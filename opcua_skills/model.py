@@ -338,7 +338,8 @@ Path_ = tuple[str | int, ...]
 
 
 class _LineLoader(yaml.SafeLoader):
-    """A SafeLoader that refuses duplicate keys and records the line of every mapping key."""
+    """The SafeLoader that composes the node tree ``load_yaml`` walks (which records every key's
+    line and refuses duplicate keys)."""
 
 
 def load_yaml(text: str, file: str = "<string>") -> tuple[Any, dict[Path_, int]]:

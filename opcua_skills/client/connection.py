@@ -125,7 +125,6 @@ class Connection:
         self.values: dict[ua.NodeId, Any] = {}
         self.namespaces: list[str] = []
         self.last_error = ""
-        self.lost_at: float | None = None
         self.connected_at: float | None = None
         self.client: Client | None = None
         self._watched: dict[ua.NodeId, None] = {}  # insertion-ordered set, NodeIds in the original indices
@@ -235,9 +234,6 @@ class Connection:
                 if nid not in self.values and value is not None:
                     self._changed(self.to_server(nid), value)
 
-    def value(self, nodeid: ua.NodeId, default: Any = None) -> Any:
-        return self.values.get(nodeid, default)
-
     # -- requests ----------------------------------------------------------------------------
 
     def to_server(self, nodeid: ua.NodeId) -> ua.NodeId:
@@ -343,7 +339,6 @@ class Connection:
             return
         log.info("%s: connection lost: %s", self.name, reason)
         self.last_error = reason
-        self.lost_at = time.monotonic()
         self.values.clear()
         self._set_state(LinkState.LOST)
         self._lost_event.set()

@@ -19,14 +19,11 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..bt.core import Node
+from ..contract import blackboard_key
 from ..planning import SkillDescription, SkillLibrary
 from .module import Module
 
 __all__ = ["ModuleFactory", "describe", "module_library", "refresh_library"]
-
-
-def _key(target: str) -> str:
-    return target.replace(".", "_")
 
 
 class ModuleFactory:
@@ -47,7 +44,7 @@ class ModuleFactory:
         for source, target in self.dataflow.items():
             skill, _, result = source.rpartition(".")
             if skill == skill_key:
-                out[result] = "{" + _key(target) + "}"
+                out[result] = "{" + blackboard_key(target) + "}"
         return out
 
     def consumes(self, skill_key: str) -> dict[str, str]:
@@ -55,12 +52,12 @@ class ModuleFactory:
         for target in self.dataflow.values():
             skill, _, param = target.rpartition(".")
             if skill == skill_key:
-                out[param] = "{" + _key(target) + "}"
+                out[param] = "{" + blackboard_key(target) + "}"
         return out
 
     def blackboard(self) -> dict[str, Any]:
         """Initial blackboard: every data-flow key, unset."""
-        return {_key(t): None for t in self.dataflow.values()}
+        return {blackboard_key(t): None for t in self.dataflow.values()}
 
     def skill_leaf(self, desc: SkillDescription) -> Node:
         params: dict[str, Any] = dict(self.parameters.get(desc.key, {}))

@@ -22,25 +22,23 @@ import importlib
 from collections.abc import Awaitable, Callable, Iterable, Mapping
 from typing import Any, Protocol
 
-from ..bt.clock import WallClock
+from ..bt.clock import Clock, WallClock
 from ..model import DeviceSpec, snake_case
 
 __all__ = [
-    "Clock",
     "DeviceState",
     "Driver",
     "MethodRefused",
     "SkillContext",
+    "SkillClock",
     "SkillFailure",
     "WallClock",
     "load_driver",
 ]
 
 
-class Clock(Protocol):
-    """Time as skills see it: seconds from ``now()``; ``sleep`` waits in that time."""
-
-    def now(self) -> float: ...
+class SkillClock(Clock, Protocol):
+    """Time as skills see it: the engine's clock (seconds from ``now()``) that can also ``sleep``."""
 
     async def sleep(self, seconds: float) -> None: ...
 
@@ -64,8 +62,11 @@ Listener = Callable[[frozenset[str]], None]
 class DeviceState:
     """The device's values: state variables by name and skill parameters as ``Skill.Param``.
 
-    ``set``/``update`` type-check against the spec and notify listeners with the names that
-    changed; conditions are evaluated against ``values`` directly.
+    ``update`` checks state variables against their specs (a driver's wrong value fails
+    loudly) unless ``checked`` says the caller already did (a write from the wire, checked by
+    ``codec.check_variant``); parameters arrive checked at Start (``SkillRuntime``) and are
+    stored as they are. Listeners hear the names that changed; conditions are evaluated against
+    ``values`` directly.
     """
 
     def __init__(self, spec: DeviceSpec) -> None:
@@ -82,15 +83,15 @@ class DeviceState:
     def get(self, name: str, default: Any = None) -> Any:
         return self.values.get(name, default)
 
-    def set(self, name: str, value: Any) -> None:
-        self.update({name: value})
+    def set(self, name: str, value: Any, *, checked: bool = False) -> None:
+        self.update({name: value}, checked=checked)
 
-    def update(self, changes: Mapping[str, Any]) -> None:
+    def update(self, changes: Mapping[str, Any], *, checked: bool = False) -> None:
         """Set several values at once; listeners hear once, with the names that changed."""
         changed = []
         for name, value in changes.items():
             var = self.spec.state.get(name)
-            if var is not None:
+            if var is not None and not checked:
                 value = var.check(value, name)
             elif name not in self.values:
                 raise KeyError(f"{self.spec.device} has no state variable {name!r}")
@@ -111,7 +112,7 @@ class DeviceState:
 class SkillContext:
     """What a running skill function sees: its latched parameters, the state, the clock."""
 
-    def __init__(self, skill: str, params: Mapping[str, Any], state: DeviceState, clock: Clock) -> None:
+    def __init__(self, skill: str, params: Mapping[str, Any], state: DeviceState, clock: SkillClock) -> None:
         self.skill = skill
         self.params = dict(params)
         self.state = state
@@ -145,10 +146,10 @@ SkillFunction = Callable[[SkillContext], Awaitable[Mapping[str, Any] | None]]
 class Driver:
     """Base class of device behaviour. Subclasses add one coroutine per skill (see module doc)."""
 
-    def __init__(self, spec: DeviceSpec, state: DeviceState, clock: Clock | None = None) -> None:
+    def __init__(self, spec: DeviceSpec, state: DeviceState, clock: SkillClock | None = None) -> None:
         self.spec = spec
         self.state = state
-        self.clock: Clock = clock or WallClock()
+        self.clock: SkillClock = clock or WallClock()
         self.options: dict[str, Any] = dict(spec.options)
 
     async def start(self) -> None:

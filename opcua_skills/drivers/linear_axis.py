@@ -27,6 +27,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from ..contract import is_unset
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
 from ..sim.models import AxisModel, build_linear_axis
@@ -206,10 +207,11 @@ class LinearAxis(SimulatedDriver):
 
     async def move_absolute(self, ctx: SkillContext) -> dict[str, Any]:
         """MoveAbsolute(Target, Velocity) -> ReachedPosition."""
-        target = float(ctx.params.get("Target", -1.0))
-        if target < 0:
-            raise SkillFailure("no target position set (Target < 0)")
-        await self._move(ctx, target, float(ctx.params.get("Velocity", self.max_velocity)))
+        spec = self.spec.skills[ctx.skill].parameters.get("Target")
+        target = ctx.params.get("Target")
+        if spec is None or target is None or is_unset(spec, target):
+            raise SkillFailure("no target position set")
+        await self._move(ctx, float(target), float(ctx.params.get("Velocity", self.max_velocity)))
         return {"ReachedPosition": self.state["Position"]}
 
     async def home(self, ctx: SkillContext) -> dict[str, Any]:

@@ -23,7 +23,7 @@ import contextlib
 from typing import Any
 
 from ..model import DeviceSpec
-from .base import Clock, DeviceState, Driver, MethodRefused, SkillContext, SkillFailure
+from .base import DeviceState, Driver, MethodRefused, SkillClock, SkillContext, SkillFailure
 
 __all__ = ["DRIVER", "OperatorPanel"]
 
@@ -31,7 +31,7 @@ __all__ = ["DRIVER", "OperatorPanel"]
 class OperatorPanel(Driver):
     """The driver behind ``devices/hmi.yaml`` (see the module docstring)."""
 
-    def __init__(self, spec: DeviceSpec, state: DeviceState, clock: Clock | None = None) -> None:
+    def __init__(self, spec: DeviceSpec, state: DeviceState, clock: SkillClock | None = None) -> None:
         super().__init__(spec, state, clock)
         entry = spec.state.get("Entry")
         self.minimum = entry.min if entry is not None else None

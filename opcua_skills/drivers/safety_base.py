@@ -16,7 +16,7 @@ Clock: the one given (a ``SimClock`` in a simulated cell), or a WallClock; no ph
 from __future__ import annotations
 
 from ..model import DeviceSpec
-from .base import Clock, DeviceState, Driver, MethodRefused, SkillContext, SkillFailure
+from .base import DeviceState, Driver, MethodRefused, SkillClock, SkillContext, SkillFailure
 
 __all__ = ["DRIVER", "SafetyBase"]
 
@@ -24,7 +24,7 @@ __all__ = ["DRIVER", "SafetyBase"]
 class SafetyBase(Driver):
     """The driver behind ``devices/safety.yaml`` (see the module docstring)."""
 
-    def __init__(self, spec: DeviceSpec, state: DeviceState, clock: Clock | None = None) -> None:
+    def __init__(self, spec: DeviceSpec, state: DeviceState, clock: SkillClock | None = None) -> None:
         super().__init__(spec, state, clock)
         self.acknowledge_s = float(self.options.get("acknowledge_s", 0.2))
 

@@ -36,7 +36,7 @@ from ..codec import (
     variant,
 )
 from ..contract import CONDITION_FOLDERS, REQUIRED_PROPERTY, SKILL_METHODS, UNSET_PROPERTY, device_uri
-from ..drivers.base import Clock, DeviceState, Driver, MethodRefused, WallClock, load_driver
+from ..drivers.base import DeviceState, Driver, MethodRefused, SkillClock, WallClock, load_driver
 from ..model import DeviceSpec, ParameterSpec, RangedSpec, ValueSpec
 from ..security.config import SecurityConfig
 from ..security.roles import Permission
@@ -77,7 +77,7 @@ class DeviceServer:
         *,
         host: str = "127.0.0.1",
         port: int = 0,
-        clock: Clock | None = None,
+        clock: SkillClock | None = None,
         shared: ServerHost | None = None,
         security: SecurityConfig | None = None,
         journal: str | os.PathLike[str] | bool | None = True,
@@ -86,7 +86,7 @@ class DeviceServer:
         self.name = spec.device
         self.state = driver.state if driver is not None else DeviceState(spec)
         self.driver = driver or load_driver(spec.driver)(spec, self.state, clock or WallClock())
-        self.clock: Clock = self.driver.clock  # simulated drivers bring their own clock
+        self.clock: SkillClock = self.driver.clock  # simulated drivers bring their own clock
         missing = list(self.driver.missing_functions())
         if missing:
             raise ValueError(f"{spec.device}: " + "; ".join(missing))
@@ -379,7 +379,7 @@ class DeviceServer:
             except Refusal as refusal:
                 self.refused(None, refusal.reason)
                 return refusal.status_code
-            self.state.set(name, checked)
+            self.state.set(name, checked, checked=True)
             await self._flush()
             return ua.StatusCode(ua.StatusCodes.Good)
 

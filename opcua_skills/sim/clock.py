@@ -1,6 +1,6 @@
 """SimClock: simulated time stepped at a fixed dt, in real time or accelerated.
 
-The clock implements the driver ``Clock`` protocol (``now()``, ``async sleep()``) in simulated
+The clock implements the driver ``SkillClock`` protocol (``now()``, ``async sleep()``) in simulated
 seconds. A stepping task, started by ``start()`` (or ``async with clock``, or ``acquire()``),
 advances time one step of ``dt`` at a time; every step calls the registered step callbacks in
 ascending ``order`` (``CONTROL`` laws, then ``PHYSICS`` = pybullet's stepSimulation, then
@@ -84,7 +84,7 @@ class SimClock:
         """
         return cls(dt=float(sim.get("dt", 1.0 / 240.0)), speed=parse_speed(sim.get("speed", 1.0)))
 
-    # -- the Clock protocol ------------------------------------------------------------------
+    # -- the SkillClock protocol ------------------------------------------------------------------
 
     @property
     def steps(self) -> int:
