@@ -430,7 +430,28 @@ def device_from_data(data: Any, lines: Mapping[Path_, int], file: str) -> Device
             if sname not in spec.skills:
                 raise SpecError(f"capability {capname}: realized_by names undefined skill {sname!r}", file,
                                 _line_for(lines, ("capabilities", capname, "realized_by", i)))
+    _check_sim(spec, lines, file)
     return spec
+
+
+def _check_sim(spec: DeviceSpec, lines: Mapping[Path_, int], file: str) -> None:
+    """The ``sim:`` block against its driver's ``sim_spec``: unknown keys and wrong types fail here."""
+    from .drivers.base import load_driver  # the file names its driver, which types its sim: block
+
+    try:
+        driver = load_driver(spec.driver)
+    except ValueError:
+        return  # an unknown driver is refused when the device is served
+    if driver.sim_spec is None:
+        if spec.sim:
+            raise SpecError(f"driver {spec.driver} takes no sim: options", file, _line_for(lines, ("sim",)))
+        return
+    try:
+        driver.sim_spec.model_validate(spec.sim)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        loc = ("sim", *first["loc"])
+        raise SpecError(_pydantic_reason({**first, "loc": loc}), file, _line_for(lines, loc)) from None
 
 
 def load_cell(source: str | Path) -> tuple[CellSpec, list[DeviceSpec]]:

@@ -23,7 +23,6 @@ sim:
   sample_period_s: 0.02              # state variables follow the simulation at 50 Hz
   # the Reachable condition below is this region: around the shoulder (0, 0, 0.36),
   # 0.4 m <= distance <= 0.8 m, Z >= 0.05 m, at least 0.1 m off the base axis
-  shoulder_height_m: 0.36
 state:
   JointPositions: {type: Double, unit: rad, length: 7}
   TcpPosition:    {type: Double, unit: m, length: 3, description: "End-effector position [x, y, z]"}

@@ -20,7 +20,9 @@ from __future__ import annotations
 import asyncio
 import importlib
 from collections.abc import Awaitable, Callable, Iterable, Mapping
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
+
+from pydantic import BaseModel
 
 from ..bt.clock import Clock, WallClock
 from ..model import DeviceSpec, snake_case
@@ -144,7 +146,12 @@ SkillFunction = Callable[[SkillContext], Awaitable[Mapping[str, Any] | None]]
 
 
 class Driver:
-    """Base class of device behaviour. Subclasses add one coroutine per skill (see module doc)."""
+    """Base class of device behaviour. Subclasses add one coroutine per skill (see module doc).
+
+    ``sim_spec``: the model of the device file's ``sim:`` block (``SimulatedDriver``'s);
+    None for a driver that takes no ``sim:`` keys."""
+
+    sim_spec: ClassVar[type[BaseModel] | None] = None
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: SkillClock | None = None) -> None:
         self.spec = spec

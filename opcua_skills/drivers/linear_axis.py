@@ -27,41 +27,64 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+from pydantic import Field
+
 from ..contract import is_unset
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
 from ..sim.models import AxisModel, build_linear_axis
 from ..sim.profile import Ramp
 from .base import DeviceState, MethodRefused, SkillContext, SkillFailure
-from .simulated import SimulatedDriver
+from .simulated import SimSpec, SimulatedDriver
 
-__all__ = ["DRIVER", "DRIVE_FAULT", "FOLLOWING_ERROR", "LinearAxis"]
+__all__ = ["DRIVER", "DRIVE_FAULT", "FOLLOWING_ERROR", "AxisSim", "LinearAxis"]
 
 FOLLOWING_ERROR = 1
 DRIVE_FAULT = 2
 
 
+class AxisSim(SimSpec):
+    """The ``sim:`` block of a linear axis (``devices/axis.yaml`` explains each key)."""
+
+    stroke_m: float = Field(default=1.0, gt=0)
+    max_velocity_m_s: float = Field(default=0.5, gt=0)
+    max_acceleration_m_s2: float = Field(default=2.0, gt=0)
+    max_force_n: float = Field(default=200.0, gt=0)
+    brake_force_n: float | None = Field(default=None, gt=0, description="default: max_force_n")
+    carriage_mass_kg: float = Field(default=5.0, gt=0)
+    position_gain_1_s: float = Field(default=20.0, ge=0)
+    following_error_m: float = Field(default=0.01, gt=0)
+    in_position_m: float = Field(default=0.0002, gt=0)
+    homing_velocity_m_s: float = Field(default=0.1, gt=0)
+    power_on_s: float = Field(default=0.2, ge=0)
+    reset_s: float = Field(default=0.1, ge=0)
+    initial_position_m: float = 0.0
+
+
 class LinearAxis(SimulatedDriver):
     """The driver behind ``devices/axis.yaml`` (see the module docstring)."""
+
+    sim_spec = AxisSim
+    sim: AxisSim
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:
         super().__init__(spec, state, clock, sim=sim)
-        opts = self.sim_options
-        self.stroke = float(opts.get("stroke_m", 1.0))
-        self.max_velocity = float(opts.get("max_velocity_m_s", 0.5))
-        self.max_acceleration = float(opts.get("max_acceleration_m_s2", 2.0))
-        self.max_force = float(opts.get("max_force_n", 200.0))
-        self.brake_force = float(opts.get("brake_force_n", self.max_force))
-        self.mass = float(opts.get("carriage_mass_kg", 5.0))
-        self.gain = float(opts.get("position_gain_1_s", 20.0))
-        self.following_limit = float(opts.get("following_error_m", 0.01))
-        self.in_position = float(opts.get("in_position_m", 0.0002))
-        self.homing_velocity = float(opts.get("homing_velocity_m_s", 0.1))
-        self.power_on_s = float(opts.get("power_on_s", 0.2))
-        self.reset_s = float(opts.get("reset_s", 0.1))
-        self.sample_period = float(opts.get("sample_period_s", 0.01))
-        self.initial_position = float(opts.get("initial_position_m", 0.0))
+        opts = self.sim
+        self.stroke = opts.stroke_m
+        self.max_velocity = opts.max_velocity_m_s
+        self.max_acceleration = opts.max_acceleration_m_s2
+        self.max_force = opts.max_force_n
+        self.brake_force = opts.brake_force_n if opts.brake_force_n is not None else self.max_force
+        self.mass = opts.carriage_mass_kg
+        self.gain = opts.position_gain_1_s
+        self.following_limit = opts.following_error_m
+        self.in_position = opts.in_position_m
+        self.homing_velocity = opts.homing_velocity_m_s
+        self.power_on_s = opts.power_on_s
+        self.reset_s = opts.reset_s
+        self.sample_period = opts.sample_period_s
+        self.initial_position = opts.initial_position_m
         self.ramp = Ramp(self.initial_position, self.max_velocity, self.max_acceleration)
         self.model: AxisModel | None = None
         self._velocity_limit = self.max_velocity

@@ -26,37 +26,56 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
+from pydantic import Field
+
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
 from ..sim.kinematics import IkSolver
 from ..sim.models import ArmModel, load_arm
 from ..sim.profile import Ramp
 from .base import DeviceState, SkillContext, SkillFailure
-from .simulated import SimulatedDriver
+from .simulated import SimSpec, SimulatedDriver
 
-__all__ = ["DRIVER", "RobotArm"]
+__all__ = ["DRIVER", "ArmSim", "RobotArm"]
 
 DEFAULT_HOME = [0.0, 0.5, 0.0, -1.2, 0.0, 1.0, 0.0]
 IK_ACCEPT_M = 0.0005
 
 
+class ArmSim(SimSpec):
+    """The ``sim:`` block of a robot arm (``devices/robot.yaml`` explains each key)."""
+
+    home_pose_rad: list[float] = Field(default_factory=lambda: list(DEFAULT_HOME), min_length=7, max_length=7)
+    max_joint_velocity_rad_s: float = Field(default=1.5, gt=0)
+    max_joint_acceleration_rad_s2: float = Field(default=3.0, gt=0)
+    position_gain: float = Field(default=0.3, gt=0)
+    velocity_gain: float = Field(default=1.0, gt=0)
+    ik_tolerance_m: float = Field(default=1e-5, gt=0)
+    tcp_tolerance_m: float = Field(default=0.0002, gt=0)
+    joint_tolerance_rad: float = Field(default=0.0002, gt=0)
+    settle_timeout_s: float = Field(default=2.0, gt=0)
+
+
 class RobotArm(SimulatedDriver):
     """The driver behind ``devices/robot.yaml`` (see the module docstring)."""
+
+    sim_spec = ArmSim
+    sim: ArmSim
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:
         super().__init__(spec, state, clock, sim=sim)
-        opts = self.sim_options
-        self.home_pose = [float(v) for v in opts.get("home_pose_rad", DEFAULT_HOME)]
-        self.max_velocity = float(opts.get("max_joint_velocity_rad_s", 1.5))
-        self.max_acceleration = float(opts.get("max_joint_acceleration_rad_s2", 3.0))
-        self.position_gain = float(opts.get("position_gain", 0.3))
-        self.velocity_gain = float(opts.get("velocity_gain", 1.0))
-        self.ik_tolerance = float(opts.get("ik_tolerance_m", 1e-5))
-        self.tcp_tolerance = float(opts.get("tcp_tolerance_m", 0.0002))
-        self.joint_tolerance = float(opts.get("joint_tolerance_rad", 0.0002))
-        self.settle_timeout = float(opts.get("settle_timeout_s", 2.0))
-        self.sample_period = float(opts.get("sample_period_s", 0.01))
+        opts = self.sim
+        self.home_pose = list(opts.home_pose_rad)
+        self.max_velocity = opts.max_joint_velocity_rad_s
+        self.max_acceleration = opts.max_joint_acceleration_rad_s2
+        self.position_gain = opts.position_gain
+        self.velocity_gain = opts.velocity_gain
+        self.ik_tolerance = opts.ik_tolerance_m
+        self.tcp_tolerance = opts.tcp_tolerance_m
+        self.joint_tolerance = opts.joint_tolerance_rad
+        self.settle_timeout = opts.settle_timeout_s
+        self.sample_period = opts.sample_period_s
         self.arm: ArmModel | None = None
         self.ik: IkSolver | None = None
         self._q = list(self.home_pose)

@@ -1,25 +1,61 @@
-"""The base of drivers whose device lives in its own pybullet world, stepped by a SimClock."""
+"""The base of drivers whose device lives in its own pybullet world, stepped by a SimClock.
+
+A simulated driver types its device file's ``sim:`` block with a :class:`SimSpec` subclass
+(``sim_spec``): every key, its type and its default in one place. ``load_device`` validates the
+block against it, so a misspelled key fails at load with the file and line; the driver reads
+``self.sim``'s fields.
+"""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from ..model import DeviceSpec
+from ..sim.clock import parse_speed
 from ..sim.runtime import SimRuntime
 from .base import DeviceState, Driver
 
-__all__ = ["SimulatedDriver"]
+__all__ = ["SimSpec", "SimulatedDriver"]
+
+class SimSpec(BaseModel):
+    """The ``sim:`` keys every simulated device has; drivers add their own in a subclass."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    speed: float | str = Field(default=1.0, description='1.0 real time, a factor, or "max" (as fast as possible)')
+    dt: float = Field(default=1.0 / 240.0, gt=0, description="simulation step (s)")
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    gui: bool = Field(default=False, description="show pybullet's window")
+    sample_period_s: float = Field(default=0.01, gt=0, description="state variables follow the simulation at this period")
+
+    @field_validator("speed")
+    @classmethod
+    def _speed(cls, value: float | str) -> float | str:
+        parse_speed(value)  # ValueError names what is wrong
+        return value
+
+    @field_validator("dt", "sample_period_s")
+    @classmethod
+    def _finite(cls, value: float) -> float:
+        if not math.isfinite(value):
+            raise ValueError(f"must be a finite number, not {value}")
+        return value
 
 
 class SimulatedDriver(Driver):
     """``clock``: a SimClock to share (tests pass an accelerated one), else one from ``spec.sim``;
     ``sim`` overrides keys of ``spec.sim``. Skills and timeouts run on ``self.clock``."""
 
+    sim_spec: ClassVar[type[SimSpec]] = SimSpec
+
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:
         super().__init__(spec, state, None)
-        self.sim_options: dict[str, Any] = {**spec.sim, **(sim or {})}
-        self.runtime = SimRuntime(self.sim_options, clock)
+        self.sim = self.sim_spec.model_validate({**spec.sim, **(sim or {})})
+        self.runtime = SimRuntime(self.sim.model_dump(), clock)
         self.sim_clock = self.runtime.clock  # typed as SimClock (dt, lag), the same as self.clock
         self.clock = self.sim_clock
