@@ -7,7 +7,8 @@ The server publishes with it, the client's browse decodes with it:
 - a unit as EngineeringUnits (:func:`eu_information`, :func:`unit_of` back), a range as EURange
   (:func:`eu_range`, :func:`range_of` back), parameters as Start's InputArguments
   (:func:`argument`);
-- :class:`SkillNodes`: where one skill's variables and methods are;
+- :class:`SkillNodes`, :class:`DeviceNodes`: where a skill's and a device's nodes are (the
+  server builds them, the client finds them by browse names);
 - ``check_variant``: the one place where a value from a client (a method argument or a write) is
   accepted or refused, with the status code DESIGN section 4 names for each refusal.
 """
@@ -26,6 +27,7 @@ from .model import OutOfRange, RangedSpec, TypeMismatch, ValueSpec, check_value
 __all__ = [
     "BAD_CONDITION_NOT_SATISFIED",
     "MAX_STRING",
+    "DeviceNodes",
     "Refusal",
     "SkillNodes",
     "VARIANT_TYPES",
@@ -219,3 +221,17 @@ class SkillNodes:
             methods={m: n(m) for m in SKILL_METHODS},
             conditions={kind: {} for kind in CONDITION_FOLDERS},
         )  # fmt: skip
+
+
+@dataclass
+class DeviceNodes:
+    """Where one device's variables, conditions, capabilities and methods are."""
+
+    root: ua.NodeId
+    last_refusal: ua.NodeId | None = None  # None: an older server without DeviceType.LastRefusal
+    methods_folder: ua.NodeId | None = None
+    state: dict[str, ua.NodeId] = field(default_factory=dict)
+    conditions: dict[str, ua.NodeId] = field(default_factory=dict)
+    capabilities: dict[str, ua.NodeId] = field(default_factory=dict)
+    methods: dict[str, ua.NodeId] = field(default_factory=dict)
+    skills: dict[str, SkillNodes] = field(default_factory=dict)

@@ -26,7 +26,7 @@ from typing import Any
 from asyncua import ua
 from pydantic import ValidationError
 
-from ..codec import SkillNodes, range_of, type_name, unit_of
+from ..codec import DeviceNodes, SkillNodes, range_of, type_name, unit_of
 from ..contract import (
     CONDITION_FOLDERS,
     REQUIRED_PROPERTY,
@@ -279,20 +279,6 @@ class SkillHandle:
             **{kind: [c.to_json() for c in self.conditions[kind].values()] for kind in CONDITION_FOLDERS},
             "priority": self.priority, "cost": self.cost,
         }  # fmt: skip
-
-
-@dataclass
-class DeviceNodes:
-    """Where one device's variables, conditions, capabilities and methods are."""
-
-    root: ua.NodeId
-    last_refusal: ua.NodeId | None = None  # None: an older server without DeviceType.LastRefusal
-    methods_folder: ua.NodeId | None = None
-    state: dict[str, ua.NodeId] = field(default_factory=dict)
-    conditions: dict[str, ua.NodeId] = field(default_factory=dict)
-    capabilities: dict[str, ua.NodeId] = field(default_factory=dict)
-    methods: dict[str, ua.NodeId] = field(default_factory=dict)
-    skills: dict[str, SkillNodes] = field(default_factory=dict)
 
 
 @dataclass(eq=False)

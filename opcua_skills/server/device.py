@@ -6,7 +6,9 @@
         print(device.endpoint)          # opc.tcp://127.0.0.1:<free port>/
         await device.serve_forever()
 
-Every NodeId is a stable string, ``<Device>.<path>`` in ``urn:opcua-skills:<Device>``. State
+The nodes are built by ``addressspace.py`` (every NodeId a stable string, ``<Device>.<path>``
+in ``urn:opcua-skills:<Device>``); this class binds the behaviour to them: one ``SkillRuntime``
+per skill, method handlers, write guards, authorization, events and the journal. State
 variables follow the driver; conditions are re-evaluated whenever a value they read changes and
 published as Boolean variables (under ``Conditions`` and mirrored under each skill). Several
 devices can share one ``ServerHost`` (one port, one namespace each).
@@ -21,28 +23,24 @@ from collections.abc import Iterable, Mapping, Sequence
 from datetime import UTC, datetime
 from typing import Any
 
-from asyncua import Node, ua
-from asyncua.common.instantiate_util import instantiate
+from asyncua import ua
 from asyncua.crypto.permission_rules import User
 
 from ..codec import (
+    DeviceNodes,
     Refusal,
-    SkillNodes,
-    argument,
     check_variant,
-    data_type_id,
-    eu_information,
-    eu_range,
     variant,
 )
-from ..contract import CONDITION_FOLDERS, REQUIRED_PROPERTY, SKILL_METHODS, UNSET_PROPERTY, device_uri
+from ..contract import SKILL_METHODS, device_uri
 from ..drivers.base import DeviceState, Driver, MethodRefused, SkillClock, WallClock, load_driver
-from ..model import DeviceSpec, ParameterSpec, RangedSpec, ValueSpec
+from ..model import DeviceSpec, ValueSpec
 from ..security.config import SecurityConfig
 from ..security.roles import Permission
 from ..security.server import current_caller
 from ..state import state_dir
 from ..statemachine import Command, State, Transition
+from .addressspace import build_address_space
 from .host import ServerHost
 from .journal import Journal
 from .skill import SkillRuntime
@@ -51,16 +49,6 @@ from .typemodel import state_node_id
 __all__ = ["DeviceServer"]
 
 log = logging.getLogger(__name__)
-
-class _QuietInstantiation(logging.Filter):
-    """Instantiating a variable of our ConditionVariableType makes asyncua warn that the type has
-    no AccessLevel (VariableTypes have none); the instance gets its defaults, so drop the noise."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        return not str(record.msg).startswith("Instantiate: while copying attributes")
-
-
-logging.getLogger("asyncua.common.copy_node_util").addFilter(_QuietInstantiation())
 
 
 class DeviceServer:
@@ -100,6 +88,7 @@ class DeviceServer:
         self.written_parameters: dict[str, set[str]] = {}
         self.last_refusal = ""
         self.idx = 0
+        self.nodes = DeviceNodes(ua.NodeId(spec.device))  # where everything is, once built
         self._value_nodes: dict[str, ua.NodeId] = {}
         self._condition_nodes: dict[str, list[ua.NodeId]] = {}
         self._published: dict[ua.NodeId, Any] = {}
@@ -173,58 +162,26 @@ class DeviceServer:
     async def serve_forever(self) -> None:
         await asyncio.Event().wait()
 
-    # -- address space -----------------------------------------------------------------------
-
-    def _nid(self, path: str) -> ua.NodeId:
-        return ua.NodeId(f"{self.name}.{path}" if path else self.name, self.idx)
-
-    def _qn(self, name: str) -> ua.QualifiedName:
-        return ua.QualifiedName(name, self.idx)
-
-    def _type_qn(self, name: str) -> ua.QualifiedName:
-        return ua.QualifiedName(name, self.types_idx)
-
-    def _type(self, name: str) -> Node:
-        return self.server.get_node(ua.NodeId(name, self.types_idx))
+    # -- address space and behaviour -----------------------------------------------------------
 
     async def _build(self) -> None:
-        server = self.server
+        """Build the nodes (``addressspace.py``), then bind the behaviour: skills, handlers, guards."""
+        server, host, spec = self.server, self.host, self.spec
         self.idx = await server.register_namespace(device_uri(self.name))
-        objects = server.nodes.objects
-        await objects.add_object(self._nid(""), self._qn(self.name), objecttype=self._type("DeviceType").nodeid,
-                                 instantiate_optional=False)
-        ident = self.spec.identification
-        for prop, value in (("Manufacturer", ident.manufacturer), ("Model", ident.model or self.spec.driver),
-                            ("SerialNumber", ident.serial_number or self.name),
-                            ("SoftwareRevision", ident.software_revision or _version())):
-            await server.write_attribute_value(self._nid(f"Identification.{prop}"),
-                                               ua.DataValue(ua.Variant(value, ua.VariantType.String)))
-        state_folder = server.get_node(self._nid("State"))
-        for name, var in self.spec.state.items():
-            node = await self._add_value(state_folder, f"State.{name}", name, var, var.initial, var.writable)
-            self._value_nodes[name] = node.nodeid
+        nodes = self.nodes = await build_address_space(server, spec, self.idx, self.types_idx, _version())
+        for name, var in spec.state.items():
+            nid = self._value_nodes[name] = nodes.state[name]
             if var.writable:
-                self.host.guards[node.nodeid] = self._state_write_guard(name, var)
-                self.host.authorizer.protect_write(node.nodeid, Permission.CONFIGURE)
-        cond_folder = server.get_node(self._nid("Conditions"))
-        for cname in self.spec.conditions:
-            nid = await self._add_condition(cond_folder, f"Conditions.{cname}", cname)
+                host.guards[nid] = self._state_write_guard(name, var)
+                host.authorizer.protect_write(nid, Permission.CONFIGURE)
+        for cname, nid in nodes.conditions.items():
             self._condition_nodes.setdefault(cname, []).append(nid)
-        for sname, sspec in self.spec.skills.items():
-            await self._build_skill(sname, sspec)
-        for capname, cap in self.spec.capabilities.items():
-            cnode = await server.get_node(self._nid("Capabilities")).add_object(
-                self._nid(f"Capabilities.{capname}"), self._qn(capname), objecttype=self._type("CapabilityType").nodeid,
-                instantiate_optional=False)
-            await server.write_attribute_value(self._nid(f"Capabilities.{capname}.Description"),
-                                               ua.DataValue(ua.Variant(cap.description, ua.VariantType.String)))
-            for sname in cap.realized_by:
-                await cnode.add_reference(self.skills[sname].nodes.root, ua.NodeId("IsRealizedBy", self.types_idx),
-                                          True, bidirectional=True)
-        methods = server.get_node(self._nid("Methods"))
-        for mname, mspec in self.spec.methods.items():
-            await self._add_method(methods, f"Methods.{mname}", mname, mspec.inputs, self._device_method(mname))
-        skill_type = self._type("SkillTransitionEventType")
+        for sname, sspec in spec.skills.items():
+            self._bind_skill(SkillRuntime(self, sname, sspec, nodes.skills[sname]))
+        for mname, nid in nodes.methods.items():
+            server.link_method(server.get_node(nid), self._device_method(mname))
+            host.authorizer.protect_call(nid, Permission.COMMAND)
+        skill_type = server.get_node(ua.NodeId("SkillTransitionEventType", self.types_idx))
         for emitter in ("server", *self.skills):
             node = server.nodes.server if emitter == "server" else server.get_node(self.skills[emitter].nodes.root)
             gen = await server.get_event_generator(skill_type, emitting_node=node)
@@ -232,106 +189,22 @@ class DeviceServer:
         for skill in self.skills.values():
             await skill.publish_initial()
 
-    async def _add_value(self, parent: Node, path: str, name: str, spec: ValueSpec, value: Any,
-                         writable: bool) -> Node:
-        node = await parent.add_variable(self._nid(path), self._qn(name), variant(spec, value),
-                                         datatype=data_type_id(spec))
-        if spec.length is not None:
-            await node.write_value_rank(1)
-            await node.write_array_dimensions([spec.length])
-        if writable:
-            await node.set_writable(True)
-        if spec.description:
-            await node.write_attribute(ua.AttributeIds.Description,
-                                       ua.DataValue(ua.Variant(ua.LocalizedText(spec.description))))
-        if spec.unit:
-            await node.add_property(self._nid(f"{path}.EngineeringUnits"), ua.QualifiedName("EngineeringUnits", 0),
-                                    eu_information(spec.unit))
-        rng = eu_range(spec) if isinstance(spec, RangedSpec) else None
-        if rng is not None:
-            await node.add_property(self._nid(f"{path}.EURange"), ua.QualifiedName("EURange", 0), rng)
-        if isinstance(spec, ParameterSpec):
-            await self._parameter_properties(node, path, spec)
-        return node
-
-    async def _parameter_properties(self, node: Node, path: str, spec: ParameterSpec) -> None:
-        """What a client must know to start the skill: Required, and Unset where declared."""
-        parameter_type = self._type("SkillParameterType").nodeid
-        await node.delete_reference(ua.NodeId(ua.ObjectIds.BaseDataVariableType), ua.ObjectIds.HasTypeDefinition)
-        await node.add_reference(parameter_type, ua.ObjectIds.HasTypeDefinition)
-        await node.add_property(self._nid(f"{path}.{REQUIRED_PROPERTY}"), self._type_qn(REQUIRED_PROPERTY),
-                                ua.Variant(spec.required, ua.VariantType.Boolean))
-        if spec.unset is not None:
-            await node.add_property(self._nid(f"{path}.{UNSET_PROPERTY}"), self._type_qn(UNSET_PROPERTY),
-                                    variant(spec, spec.unset), datatype=data_type_id(spec))
-
-    async def _add_condition(self, parent: Node, path: str, cname: str) -> ua.NodeId:
-        cvt = self._type("ConditionVariableType")
-        node, *_ = await instantiate(parent, cvt, nodeid=self._nid(path), bname=self._qn(cname),
-                                     instantiate_optional=False)
-        cond = self.spec.conditions[cname]
-        await self.server.write_attribute_value(node.nodeid, ua.DataValue(ua.Variant(False, ua.VariantType.Boolean)))
-        for prop, value in (("Expression", cond.expr), ("Predicate", self.spec.predicate(cname))):
-            await self.server.write_attribute_value(self._nid(f"{path}.{prop}"),
-                                                    ua.DataValue(ua.Variant(value, ua.VariantType.String)))
-        if cond.description:
-            await node.write_attribute(ua.AttributeIds.Description,
-                                       ua.DataValue(ua.Variant(ua.LocalizedText(cond.description))))
-        return node.nodeid
-
-    async def _add_method(self, parent: Node, path: str, name: str, inputs: Mapping[str, ValueSpec],
-                          handler: Any) -> Node:
-        args = [argument(n, s) for n, s in inputs.items()]
-        node = await parent.add_method(self._nid(path), self._qn(name), handler, args, [])
-        self.host.authorizer.protect_call(node.nodeid, Permission.COMMAND)
-        return node
-
-    async def _build_skill(self, sname: str, sspec: Any) -> None:
-        server = self.server
-        root = self._nid(f"Skills.{sname}")
-        await instantiate(server.get_node(self._nid("Skills")), self._type("SkillType"), nodeid=root,
-                          bname=self._qn(sname), instantiate_optional=False)
-        if sspec.description:
-            await server.get_node(root).write_attribute(
-                ua.AttributeIds.Description, ua.DataValue(ua.Variant(ua.LocalizedText(sspec.description))))
-        await server.write_attribute_value(ua.NodeId(f"{root.Identifier}.Priority", self.idx),
-                                           ua.DataValue(ua.Variant(sspec.priority, ua.VariantType.Int32)))
-        await server.write_attribute_value(ua.NodeId(f"{root.Identifier}.Cost", self.idx),
-                                           ua.DataValue(ua.Variant(float(sspec.cost), ua.VariantType.Double)))
-        nodes = SkillNodes.under(root)
-        skill = SkillRuntime(self, sname, sspec, nodes)
-        self.skills[sname] = skill
-        pset = server.get_node(self._nid(f"Skills.{sname}.ParameterSet"))
-        for pname, pspec in sspec.parameters.items():
-            node = await self._add_value(pset, f"Skills.{sname}.ParameterSet.{pname}", pname, pspec, pspec.default, True)
-            nodes.parameters[pname] = node.nodeid
-            self._value_nodes[f"{sname}.{pname}"] = node.nodeid
-            self.host.guards[node.nodeid] = self._parameter_write_guard(skill, pname)
-            self.host.authorizer.protect_write(node.nodeid, Permission.WRITE_PARAMETER)
-        frd = server.get_node(self._nid(f"Skills.{sname}.FinalResultData"))
-        for rname, rspec in sspec.results.items():
-            node = await self._add_value(frd, f"Skills.{sname}.FinalResultData.{rname}", rname, rspec, rspec.zero(), False)
-            nodes.results[rname] = node.nodeid
-        for kind, folder in CONDITION_FOLDERS.items():
-            parent = server.get_node(self._nid(f"Skills.{sname}.{folder}"))
-            for cname in getattr(sspec, kind):
-                nid = await self._add_condition(parent, f"Skills.{sname}.{folder}.{cname}", cname)
+    def _bind_skill(self, skill: SkillRuntime) -> None:
+        server, host, nodes = self.server, self.host, skill.nodes
+        self.skills[skill.name] = skill
+        for pname, nid in nodes.parameters.items():
+            self._value_nodes[f"{skill.name}.{pname}"] = nid
+            host.guards[nid] = self._parameter_write_guard(skill, pname)
+            host.authorizer.protect_write(nid, Permission.WRITE_PARAMETER)
+        for group in nodes.conditions.values():
+            for cname, nid in group.items():
                 self._condition_nodes.setdefault(cname, []).append(nid)
-                nodes.conditions[kind][cname] = nid
-        start = server.get_node(nodes.methods["Start"])
-        args = [argument(n, p) for n, p in sspec.parameters.items()]
-        if args:
-            prop = await start.add_property(self._nid(f"Skills.{sname}.Start.InputArguments"),
-                                            ua.QualifiedName("InputArguments", 0),
-                                            ua.Variant(args, ua.VariantType.ExtensionObject))
-            await prop.write_value_rank(1)
-            await prop.write_array_dimensions([0])
         for method in SKILL_METHODS:
             server.link_method(server.get_node(nodes.methods[method]), self._skill_method(skill, method))
-            self.host.authorizer.protect_call(nodes.methods[method], Permission.COMMAND)
-        self.host.authorizer.protect_call(nodes.methods["Start"], _start_permission)
-        self.host.guards[nodes.command_op] = self._command_op_guard(skill)
-        self.host.authorizer.protect_write(nodes.command_op, Permission.COMMAND)
+            host.authorizer.protect_call(nodes.methods[method], Permission.COMMAND)
+        host.authorizer.protect_call(nodes.methods["Start"], _start_permission)
+        host.guards[nodes.command_op] = self._command_op_guard(skill)
+        host.authorizer.protect_write(nodes.command_op, Permission.COMMAND)
 
     # -- handlers ----------------------------------------------------------------------------
 
@@ -349,7 +222,7 @@ class DeviceServer:
     def _device_method(self, mname: str) -> Any:
         mspec = self.spec.methods[mname]
         fn = self.driver.method_function(mname)
-        owners = (self._nid("Methods"), self._nid(""))  # its folder (its parent) or the device itself
+        owners = (self.nodes.methods_folder, self.nodes.root)  # its folder (its parent) or the device itself
 
         async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode | list[ua.Variant]:
             if parent not in owners:  # asyncua runs a method for any ObjectId it is given
@@ -491,7 +364,8 @@ class DeviceServer:
         """Record why a call or write was refused: the device's LastRefusal (and ``last_refusal``),
         and the skill's own LastRefusal when a skill refused it."""
         self.last_refusal = reason
-        self._refusals[self._nid("LastRefusal")] = reason
+        assert self.nodes.last_refusal is not None
+        self._refusals[self.nodes.last_refusal] = reason
         if skill is not None:
             self._refusals[skill.nodes.last_refusal] = reason
         self._dirty.set()
