@@ -4,7 +4,7 @@ Skill ``GetAxisPosition(Prompt, Timeout)`` -> ``Position``: shows ``Prompt`` in 
 (``Request``, ``Waiting = True``, ``TargetProvided = False``) and waits until an operator
 answers - from any OPC UA client by writing the writable state variable ``Entry`` and calling
 the device method ``Confirm()``, or by ``ConfirmPosition(Position)`` in one call, or from Python
-with ``await driver.confirm(value)``. The value is range-checked against ``Entry``'s min/max in
+with ``await driver.confirm(value)``. The value is checked against ``Entry``'s spec (type, min/max) in
 the device file (out of range: ``MethodRefused(..., "BadOutOfRange")``, the request keeps
 waiting). On confirmation ``Position`` and ``TargetProvided`` are set and the skill returns the
 value. ``Cancel()`` makes it fail; ``Timeout > 0`` (clock seconds) fails it when nobody answers;
@@ -22,7 +22,7 @@ import asyncio
 import contextlib
 from typing import Any
 
-from ..model import DeviceSpec
+from ..model import DeviceSpec, OutOfRange, TypeMismatch
 from .base import DeviceState, Driver, MethodRefused, SkillClock, SkillContext, SkillFailure
 
 __all__ = ["DRIVER", "OperatorPanel"]
@@ -33,33 +33,26 @@ class OperatorPanel(Driver):
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: SkillClock | None = None) -> None:
         super().__init__(spec, state, clock)
-        entry = spec.state.get("Entry")
-        self.minimum = entry.min if entry is not None else None
-        self.maximum = entry.max if entry is not None else None
         self._answer: asyncio.Future[float] | None = None
 
     @property
     def waiting(self) -> bool:
         return self._answer is not None and not self._answer.done()
 
-    def check(self, value: Any) -> float:
-        """The value as a float within the range; MethodRefused otherwise."""
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise MethodRefused(f"the position must be a number, not {value!r}", "BadTypeMismatch")
-        value = float(value)
-        if value != value or (self.minimum is not None and value < self.minimum) or (
-                self.maximum is not None and value > self.maximum):
-            raise MethodRefused(f"position {value} is outside [{self.minimum}, {self.maximum}]", "BadOutOfRange")
-        return value
-
     async def confirm(self, value: float | None = None) -> None:
-        """Answer the waiting request with ``value`` (default: the state's ``Entry``); device method ``Confirm``."""
+        """Answer the waiting request with ``value`` (default: the state's ``Entry``); device method ``Confirm``.
+
+        The answer is ``Entry``'s: a value its spec refuses (type, range) is refused with that reason."""
         if not self.waiting:
             raise MethodRefused("no request is waiting for the operator", "BadInvalidState")
-        checked = self.check(self.state["Entry"] if value is None else value)
+        try:
+            self.state.set("Entry", self.state["Entry"] if value is None else value)
+        except TypeMismatch as exc:
+            raise MethodRefused(str(exc), "BadTypeMismatch") from None
+        except OutOfRange as exc:
+            raise MethodRefused(str(exc), "BadOutOfRange") from None
         assert self._answer is not None
-        self.state.set("Entry", checked)
-        self._answer.set_result(checked)
+        self._answer.set_result(float(self.state["Entry"]))
 
     async def confirm_position(self, Position: float) -> None:  # noqa: N803 - the OPC UA input name
         """Device method ``ConfirmPosition(Position)``."""
