@@ -361,7 +361,8 @@ class Connection:
                 self.last_error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
                 log.debug("%s: connect failed: %s", self.name, self.last_error)
                 if not self.generation and _refusal(exc):
-                    if "No matching endpoints" in str(exc):
+                    plain_refused = not self.security.secure and isinstance(exc, ua.uaerrors.BadSecurityModeRejected)
+                    if "No matching endpoints" in str(exc) or plain_refused:
                         self.last_error = ("the server offers no endpoint without security (connect with --secure)"
                                            if not self.security.secure else
                                            f"the server offers no {self.security.policy} {self.security.mode} endpoint")

@@ -1,7 +1,8 @@
 """Discovery: a local discovery server (LDS), device registration, and FindServers.
 
 - ``DiscoveryServer`` is an asyncua Server that answers RegisterServer and FindServers (asyncua
-  servers do both); ``opcua-skills discovery`` runs one.
+  servers do both), with the device servers' transport limits, sessions and quotas (it alone takes
+  registrations); ``opcua-skills discovery`` runs one.
 - ``register_forever(device, url)`` registers a running DeviceServer with it and renews the
   registration every ``period`` seconds until cancelled (then unregisters, best effort); an LDS
   that is not up yet is retried.
@@ -41,11 +42,22 @@ class DiscoveryServer:
         return f"opc.tcp://{self.host}:{self.port}/"
 
     async def start(self) -> None:
+        from ..security.server import Authorizer
+        from ..server.channels import bind_sessions
+        from ..server.limits import DEFAULT_LIMITS, apply_limits
+        from ..server.sessions import AnonymousUsers, SessionPolicy
+
         await self.server.init()
+        apply_limits(self.server, DEFAULT_LIMITS)
         self.server.set_endpoint(self.endpoint)
         self.server.set_server_name("opcua-skills discovery")
         await self.server.set_application_uri(LDS_URI)
         self.server.set_security_policy([ua.SecurityPolicyType.NoSecurity])
+        self.server.set_identity_tokens([ua.AnonymousIdentityToken])
+        self.server.iserver.set_user_manager(AnonymousUsers())  # asyncua's default makes "admin" an Admin
+        sessions = SessionPolicy(DEFAULT_LIMITS, Authorizer())
+        sessions.accept_registrations = True
+        bind_sessions(self.server, sessions)
         await self.server.start()
 
     async def stop(self) -> None:

@@ -3,8 +3,9 @@
 asyncua authenticates but authorizes nothing per method or node, and its method handlers never see
 the caller. ``secure_server`` therefore (1) offers only the Sign and SignAndEncrypt endpoints,
 (2) accepts only UserName tokens, checked against the user file, (3) validates client certificates
-against the trust folder, and (4) wraps every session's Call so that each method is checked against
-the caller's role before it runs; writes are checked by the host's write path, which sees the user.
+against the trust folder, and (4) checks each method of every Call against the caller's role
+before it runs (``Authorizer.call``, from ``server/sessions.py``); writes are checked by the host's
+write path, which sees the user.
 A refusal is BadUserAccessDenied for that item alone, and nothing changes.
 """
 
@@ -12,20 +13,21 @@ from __future__ import annotations
 
 import contextlib
 import logging
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Awaitable, Callable, Iterator, Sequence
 from contextvars import ContextVar
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from asyncua import Server, ua
-from asyncua.common.utils import ServiceError
 from asyncua.crypto.permission_rules import ADMIN_TYPES, USER_TYPES, PermissionRuleset, User, UserRole
-from cryptography import x509
 
 from .config import SECURE_POLICIES, SecurityConfig
 from .pki import TrustList, ensure_certificate
 from .roles import Permission, Role, allows
 from .users import UserStore
+
+if TYPE_CHECKING:
+    from ..server.sessions import SessionPolicy
 
 __all__ = ["SkillUser", "CallPermission", "Authorizer", "secure_server", "role_of", "acting_as", "current_caller"]
 
@@ -129,29 +131,17 @@ class Authorizer:
                     role.label if role else "no role", what, Role(int(permission)).label)
         return False
 
-    def install(self, server: Server) -> None:
-        """Check every Call of every session against the caller's role before it runs."""
-        iserver = server.iserver
-        aspace = iserver.aspace
-        create_session = iserver.create_session
-
-        def create(*args: Any, **kwargs: Any) -> Any:
-            session = create_session(*args, **kwargs)
-            call = session.call
-
-            async def authorized_call(requests: list[ua.CallMethodRequest]) -> list[ua.CallMethodResult]:
-                refusals = [_unknown(aspace, r) or (None if self.may_call(session.user, r) else
+    async def call(self, session: Any, requests: list[ua.CallMethodRequest],
+                   call: Callable[[list[ua.CallMethodRequest]], Awaitable[list[ua.CallMethodResult]]]
+                   ) -> list[ua.CallMethodResult]:
+        """Run the requests ``session``'s user may make through ``call``; the others are refused alone."""
+        refusals = [_unknown(session.aspace, r) or (None if self.may_call(session.user, r) else
                                                     ua.StatusCodes.BadUserAccessDenied) for r in requests]
-                allowed = [r for r, refused in zip(requests, refusals, strict=True) if refused is None]
-                with acting_as(session.user):
-                    done = iter(await call(allowed) if allowed else [])
-                return [next(done) if refused is None else ua.CallMethodResult(StatusCode=ua.StatusCode(refused))
-                        for refused in refusals]
-
-            session.call = authorized_call
-            return session
-
-        iserver.create_session = create
+        allowed = [r for r, refused in zip(requests, refusals, strict=True) if refused is None]
+        with acting_as(session.user):
+            done = iter(await call(allowed) if allowed else [])
+        return [next(done) if refused is None else ua.CallMethodResult(StatusCode=ua.StatusCode(refused))
+                for refused in refusals]
 
 
 def _unknown(aspace: Any, request: ua.CallMethodRequest) -> int | None:
@@ -165,8 +155,13 @@ def _unknown(aspace: Any, request: ua.CallMethodRequest) -> int | None:
 
 
 async def secure_server(server: Server, name: str, application_uri: str, config: SecurityConfig,
-                        authorizer: Authorizer) -> None:
-    """Turn an initialised asyncua server into a secure one (before ``start()``)."""
+                        authorizer: Authorizer, sessions: SessionPolicy) -> None:
+    """Turn an initialised asyncua server into a secure one (before ``start()``).
+
+    Sessions are then activated only over a signed channel whose own certificate is trusted
+    (``SkillSession.activate``): asyncua accepts a None secure channel for discovery even when no
+    None endpoint is offered, and checks only the certificate a client names in CreateSession.
+    """
     own = ensure_certificate(config.own_dir(name), application_uri)
     await server.load_certificate(str(own.cert))
     await server.load_private_key(str(own.key))
@@ -175,33 +170,5 @@ async def secure_server(server: Server, name: str, application_uri: str, config:
     server.iserver.set_user_manager(_UserManager(UserStore(config.users_path)))
     trust = TrustList(config.trust_folder)
     server.set_certificate_validator(trust)
-    _require_trusted_channel(server, trust)
+    sessions.trust = trust
     authorizer.enforce = True
-
-
-def _require_trusted_channel(server: Server, trust: TrustList) -> None:
-    """Activate a session only over a signed channel whose own certificate is trusted.
-
-    asyncua accepts a None secure channel for discovery even when no None endpoint is offered,
-    and checks only the certificate a client names in CreateSession: without this, a password
-    could travel in clear, or a session be activated over a channel of an untrusted certificate.
-    """
-    iserver = server.iserver
-    create_session = iserver.create_session
-
-    def create(*args: Any, **kwargs: Any) -> Any:
-        session = create_session(*args, **kwargs)
-        activate = session.activate_session
-
-        def activate_trusted(params: ua.ActivateSessionParameters, peer_certificate: bytes | None) -> Any:
-            if not peer_certificate:
-                log.warning("refused a session over an unsecured channel")
-                raise ServiceError(ua.StatusCodes.BadSecurityModeRejected)
-            if not trust.trusts(x509.load_der_x509_certificate(peer_certificate)):
-                raise ServiceError(ua.StatusCodes.BadCertificateUntrusted)
-            return activate(params, peer_certificate)
-
-        session.activate_session = activate_trusted
-        return session
-
-    iserver.create_session = create

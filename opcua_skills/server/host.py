@@ -3,7 +3,10 @@
 The host loads our type model from NodeSet2 XML, binds to 127.0.0.1 unless told otherwise, and
 routes client writes through per-node guards: asyncua itself checks neither ranges nor skill
 states on a write, so ``guard_writes`` replaces the write service's entry point with one that
-asks the node's guard first and answers with the guard's status code. In secure mode
+asks the node's guard first and answers with the guard's status code; only Value attributes are
+writable from the wire, and only where a node's AccessLevel says so. Sessions are bound to their
+connection, with quotas per client (``sessions.py``, ``channels.py``); open mode has anonymous
+clients only (asyncua's default user manager, which makes ``admin`` an Admin, is replaced). In secure mode
 (``security=SecurityConfig(secure=True)``) the host offers only signed and encrypted endpoints,
 and its ``authorizer`` checks the caller's role on every call and write (DESIGN section 10).
 """
@@ -16,11 +19,13 @@ from collections.abc import Awaitable, Callable
 from typing import Any
 
 from asyncua import Server, ua
-from asyncua.crypto.permission_rules import User
+from asyncua.crypto.permission_rules import User, UserRole
 
 from ..security.config import SecurityConfig
 from ..security.server import Authorizer, acting_as, secure_server
+from .channels import bind_sessions
 from .limits import DEFAULT_LIMITS, ServerLimits, apply_limits
+from .sessions import AnonymousUsers, SessionPolicy
 from .typemodel import load_type_model
 
 __all__ = ["ServerHost", "WriteGuard", "free_port"]
@@ -35,6 +40,11 @@ def free_port(host: str = "127.0.0.1") -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind((host, 0))
         return int(s.getsockname()[1])
+
+
+def _internal(user: User | None) -> bool:
+    """The server's own session (asyncua's Admin); no client session is an Admin (``sessions.py``)."""
+    return user is None or user.role is UserRole.Admin
 
 
 def _writable(aspace: Any, item: ua.WriteValue) -> bool:
@@ -53,7 +63,8 @@ class ServerHost:
         self.name = name
         self.security = security or SecurityConfig()
         self.authorizer = Authorizer()
-        self.limits = limits  # transport limits and the connection cap (server/limits.py)
+        self.limits = limits  # transport limits, connection cap and quotas (server/limits.py)
+        self.sessions = SessionPolicy(limits, self.authorizer)
         self.host = host
         self.port = port  # 0: chosen in init(), just before binding (not when many hosts are built)
         self.server = Server()
@@ -85,10 +96,13 @@ class ServerHost:
         self.server.set_server_name(f"opcua-skills {self.name}")
         await self.server.set_application_uri(self.application_uri)
         if self.security.secure:
-            await secure_server(self.server, self.name, self.application_uri, self.security, self.authorizer)
+            await secure_server(self.server, self.name, self.application_uri, self.security, self.authorizer,
+                                self.sessions)
         else:
             self.server.set_security_policy([ua.SecurityPolicyType.NoSecurity])
-        self.authorizer.install(self.server)
+            self.server.set_identity_tokens([ua.AnonymousIdentityToken])
+            self.server.iserver.set_user_manager(AnonymousUsers())
+        bind_sessions(self.server, self.sessions)
         self.types_idx = await load_type_model(self.server)
         self._guard_writes()
 
@@ -101,7 +115,9 @@ class ServerHost:
             results: list[ua.StatusCode] = []
             for item in params.NodesToWrite:
                 guard = self.guards.get(item.NodeId) if item.AttributeId == ua.AttributeIds.Value else None
-                if not self.authorizer.may_write(user, item.NodeId):
+                if item.AttributeId != ua.AttributeIds.Value and not _internal(user) and item.NodeId in aspace:
+                    results.append(ua.StatusCode(ua.StatusCodes.BadNotWritable))  # no model editing
+                elif not self.authorizer.may_write(user, item.NodeId):
                     results.append(ua.StatusCode(ua.StatusCodes.BadUserAccessDenied))
                 elif item.NodeId not in aspace:
                     results.append(ua.StatusCode(ua.StatusCodes.BadNodeIdUnknown))

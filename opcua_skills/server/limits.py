@@ -18,6 +18,25 @@ states tighter bounds and ``apply_limits`` installs them on an asyncua ``Server`
 Worst case held by peers is about ``max_connections * (max_message_size + max_pending_messages *
 max_chunk_size)``; the transport-limit test measures the real figure under a flood. Values from
 clients are bounded separately (``values.MAX_STRING`` characters per string).
+
+Quotas per client (enforced by ``server/sessions.py``), so that no one client exhausts what others
+need; a "user" is a named user in secure mode, and each connection counts as its own anonymous user
+in open mode. The global caps are set above what every connection at its quota would hold:
+
+- ``max_sessions_per_connection`` 2, ``max_sessions_per_user`` 16 (``BadTooManySessions``); a
+  session not activated within ``activation_timeout_s`` is closed, and every session of a
+  connection that closes is freed unless it is activated, has subscriptions and may still move to
+  a new secure channel (secure mode only), which it may do until its timeout;
+- ``max_session_timeout_s`` 60: what a client asks for is revised down to it;
+- ``max_subscriptions_per_session`` 8, ``max_subscriptions_per_user`` 32
+  (``BadTooManySubscriptions``);
+- ``max_monitored_items_per_session`` 2000 and ``max_monitored_items_per_node`` 4 (one session
+  watching one attribute of one node; a client needs one), each refused item
+  ``BadTooManyMonitoredItems``; ``max_queue_size`` 100: a larger queue is revised down to it;
+- ``max_operations_per_request`` 1000 nodes per Read, Write, Call, Browse,
+  TranslateBrowsePathsToNodeIds or CreateMonitoredItems (``BadTooManyOperations``), handled in
+  slices of ``operations_per_slice`` with the event loop free in between, so a long request does
+  not stall the other clients.
 """
 
 from __future__ import annotations
@@ -31,7 +50,7 @@ from asyncua import Server, ua
 from asyncua.common.connection import TransportLimits
 from asyncua.ua.ua_binary import uatcp_to_binary
 
-__all__ = ["DEFAULT_LIMITS", "ServerLimits", "apply_limits"]
+__all__ = ["DEFAULT_LIMITS", "ServerLimits", "apply_limits", "add_connection_hook"]
 
 log = logging.getLogger(__name__)
 
@@ -48,15 +67,41 @@ class ServerLimits:
     max_connections: int = 64
     max_pending_messages: int = 128
     activation_timeout_s: float = 10.0
+    max_sessions_per_connection: int = 2
+    max_sessions_per_user: int = 16
+    max_session_timeout_s: float = 60.0
+    max_subscriptions_per_session: int = 8
+    max_subscriptions_per_user: int = 32
+    max_monitored_items_per_session: int = 2000
+    max_monitored_items_per_node: int = 4
+    max_queue_size: int = 100
+    max_operations_per_request: int = 1000
+    max_nodes_per_browse: int = 250
+    slice_s: float = 0.005
 
     def __post_init__(self) -> None:
         if self.max_chunk_size < 8192:
             raise ValueError("max_chunk_size must be at least 8192 (OPC UA Part 6)")
-        for name in ("max_message_size", "max_chunk_count", "max_connections", "max_pending_messages"):
+        for name in ("max_message_size", "max_chunk_count", "max_connections", "max_pending_messages",
+                     "max_sessions_per_connection", "max_sessions_per_user", "max_subscriptions_per_session",
+                     "max_subscriptions_per_user", "max_monitored_items_per_session",
+                     "max_monitored_items_per_node", "max_queue_size", "max_operations_per_request",
+                     "max_nodes_per_browse"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive (0 would mean unlimited in asyncua)")
-        if self.activation_timeout_s <= 0:
-            raise ValueError("activation_timeout_s must be positive")
+        for name in ("activation_timeout_s", "max_session_timeout_s", "slice_s"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive")
+
+    @property
+    def max_sessions(self) -> int:
+        """The server-wide session cap: every connection at its quota fits under it."""
+        return self.max_connections * self.max_sessions_per_connection
+
+    @property
+    def max_subscriptions(self) -> int:
+        """The server-wide subscription cap: every session at its quota fits under it."""
+        return self.max_sessions * self.max_subscriptions_per_session
 
     def transport_limits(self) -> TransportLimits:
         return TransportLimits(max_recv_buffer=self.max_chunk_size, max_send_buffer=self.max_chunk_size,
@@ -73,32 +118,55 @@ def apply_limits(server: Server, limits: ServerLimits = DEFAULT_LIMITS) -> None:
     iserver.max_connections = limits.max_connections
     iserver.max_pending_messages_per_connection = limits.max_pending_messages
     iserver.max_pending_activation_seconds = limits.activation_timeout_s
+    iserver.max_session_timeout_ms = limits.max_session_timeout_s * 1000
+    iserver.min_session_timeout_ms = min(iserver.min_session_timeout_ms, iserver.max_session_timeout_ms)
+    iserver.max_subscriptions = limits.max_subscriptions
+    iserver.max_monitored_item_queue_size = limits.max_queue_size
+    add_connection_hook(server, lambda protocol: _guard_chunk_size(protocol, limits.max_chunk_size))
+
+
+ConnectionHook = Callable[[Any], None]
+
+
+def add_connection_hook(server: Server, hook: ConnectionHook) -> None:
+    """Call ``hook(protocol)`` for every accepted connection, before its first byte is processed.
+
+    asyncua has no such hook: its listening socket builds each connection's protocol and appends it
+    to ``bserver.clients`` (read at every accept) just before starting its receive loop, so a list
+    that runs the hooks in ``append`` reaches every connection. Hooks run in the order added.
+    """
+    hooks: list[ConnectionHook] | None = getattr(server, "_opcua_skills_connection_hooks", None)
+    if hooks is not None:
+        hooks.append(hook)
+        return
+    hooks = [hook]
+    server._opcua_skills_connection_hooks = hooks  # type: ignore[attr-defined]
     original_start = server.start
 
     async def start() -> None:
         await original_start()
-        # The listening socket builds each connection's protocol from ``bserver.clients`` (read at
-        # every accept); a list that guards each protocol as asyncua registers it reaches them all.
         bserver = server.bserver
-        bserver.clients = _GuardedClients(bserver.clients, limits.max_chunk_size)
+        bserver.clients = _HookedClients(bserver.clients, hooks)
 
     server.start = start  # type: ignore[method-assign]
 
 
-class _GuardedClients(list[Any]):
-    """asyncua's list of live connections; each protocol appended gets the chunk-size guard."""
+class _HookedClients(list[Any]):
+    """asyncua's list of live connections; each protocol appended is handed to the hooks first."""
 
-    def __init__(self, items: list[Any], max_chunk_size: int) -> None:
+    def __init__(self, items: list[Any], hooks: list[ConnectionHook]) -> None:
         super().__init__(items)
-        self.max_chunk_size = max_chunk_size
+        self.hooks = hooks
 
     def append(self, protocol: Any) -> None:
-        protocol.data_received = _guard_chunk_size(protocol, protocol.data_received, self.max_chunk_size)
+        for hook in self.hooks:
+            hook(protocol)
         super().append(protocol)
 
 
-def _guard_chunk_size(protocol: Any, received: Callable[[bytes], None], limit: int) -> Callable[[bytes], None]:
+def _guard_chunk_size(protocol: Any, limit: int) -> None:
     """Close the connection as soon as a chunk header declares more than ``limit`` bytes."""
+    received: Callable[[bytes], None] = protocol.data_received
 
     def data_received(data: bytes) -> None:
         received(data)
@@ -118,4 +186,4 @@ def _guard_chunk_size(protocol: Any, received: Callable[[bytes], None], limit: i
             transport.write(uatcp_to_binary(ua.MessageType.Error, error))
             transport.close()
 
-    return data_received
+    protocol.data_received = data_received

@@ -310,9 +310,8 @@ async def test_message_over_the_transport_limit_closes_only_that_connection(rig:
 
 
 async def test_requests_on_a_closed_session_are_refused_and_change_nothing(rig: Rig) -> None:
-    """After CloseSession, a read answers BadSessionNotActivated (asyncua's code for a channel whose
-    session is gone; Part 4 allows BadSessionClosed/BadSessionIdInvalid), the connection is dropped,
-    a Start sent on it does nothing, and the server goes on serving others."""
+    """After CloseSession, a read answers BadSessionIdInvalid (Part 4: the token names no session of
+    this channel), a Start sent on it does nothing, and the server goes on serving others."""
     station = rig.servers["Station"]
     before = await snapshot(rig, "Station")
     closed = Client(station.endpoint)
@@ -322,7 +321,7 @@ async def test_requests_on_a_closed_session_are_refused_and_change_nothing(rig: 
         move = station.skills["Move"].nodes
         with pytest.raises(ua.UaStatusCodeError) as info:
             await closed.get_node(move.state_cur).read_value()
-        assert info.value.code == S.BadSessionNotActivated
+        assert info.value.code == S.BadSessionIdInvalid
         with pytest.raises((ConnectionError, ua.UaError)):
             await closed.get_node(move.root).call_method(move.methods["Start"], 42.0)
     finally:

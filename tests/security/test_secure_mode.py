@@ -146,13 +146,14 @@ async def test_only_signed_and_encrypted_endpoints_are_offered(cell: SecureCell)
 
 
 async def test_a_client_without_security_finds_no_endpoint(cell: SecureCell) -> None:
-    with pytest.raises(ua.UaError, match="No matching endpoints"):
+    """Secure mode refuses CreateSession itself over a None channel (before any endpoint matching)."""
+    with pytest.raises(ua.UaError, match="BadSecurityModeRejected"):
         async with Client(cell.device.endpoint, timeout=3) as client:
             await client.nodes.server_state.read_value()
 
 
 async def test_a_right_password_over_an_unsecured_channel_is_refused(cell: SecureCell) -> None:
-    """asyncua opens a None channel for discovery; a session over it must never activate."""
+    """asyncua opens a None channel for discovery; no session is created over it, none activates."""
     client = Client(cell.device.endpoint, timeout=3)
     await client.connect_socket()
     try:
@@ -163,9 +164,10 @@ async def test_a_right_password_over_an_unsecured_channel_is_refused(cell: Secur
                                                         ApplicationType=ua.ApplicationType.Client),
             EndpointUrl=cell.device.endpoint, SessionName="intruder", ClientNonce=b"0" * 32,
             RequestedSessionTimeout=10_000)
-        await client.uaclient.create_session(params)
-        token = ua.UserNameIdentityToken(PolicyId="username", UserName="ada", Password=PASSWORDS["ada"][0].encode())
         with pytest.raises(ua.uaerrors.BadSecurityModeRejected):
+            await client.uaclient.create_session(params)
+        token = ua.UserNameIdentityToken(PolicyId="username", UserName="ada", Password=PASSWORDS["ada"][0].encode())
+        with pytest.raises(ua.uaerrors.BadSessionIdInvalid):
             await client.uaclient.activate_session(ua.ActivateSessionParameters(UserIdentityToken=token))
     finally:
         client.disconnect_socket()
