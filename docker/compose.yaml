@@ -1,44 +1,80 @@
-# The paper's cell (devices/cell.yaml): one container per device plus the orchestrator.
-#   docker compose -f docker/compose.yaml up --build
-# The orchestrator waits for the operator's entry on the HMI (any OPC UA client, e.g. UaExpert
-# on localhost:4844, writes HMI/State/Entry and calls HMI/Methods/Confirm); set
-# OPERATOR_VALUE to answer it automatically.
-x-device: &device
-  build: {context: .., dockerfile: docker/Dockerfile}
-  image: opcua-skills:latest
-  restart: unless-stopped
-  healthcheck:
-    test: ["CMD", "python", "-c", "import socket; socket.create_connection(('127.0.0.1', 4840), 2)"]
-    interval: 5s
-    timeout: 3s
-    retries: 10
-
+# The cell PaperModule, generated from ../devices/cell.yaml by `opcua-skills cell compose`: regenerate it after changing the cell's devices or ports.
+#   docker-compose -f FILE build
+#   OPERATOR_VALUE=... docker-compose -f FILE up --exit-code-from orchestrator
+#   docker-compose -f FILE down        # -v also deletes the state volumes (journals, certificates)
+# Host ports: <DEVICE>_PORT (default: the cell file's), bound to $OPCUA_SKILLS_PUBLISH (default 127.0.0.1).
 services:
   safety:
-    <<: *device
-    command: ["opcua-skills", "serve", "/app/opcua_skills/devices/safety.yaml", "--host", "0.0.0.0", "--port", "4840"]
-    ports: ["127.0.0.1:4841:4840"]
-  axis:
-    <<: *device
-    command: ["opcua-skills", "serve", "/app/opcua_skills/devices/axis.yaml", "--host", "0.0.0.0", "--port", "4840"]
-    ports: ["127.0.0.1:4842:4840"]
-  robot:
-    <<: *device
-    command: ["opcua-skills", "serve", "/app/opcua_skills/devices/robot.yaml", "--host", "0.0.0.0", "--port", "4840"]
-    ports: ["127.0.0.1:4843:4840"]
-  hmi:
-    <<: *device
-    command: ["opcua-skills", "serve", "/app/opcua_skills/devices/hmi.yaml", "--host", "0.0.0.0", "--port", "4840"]
-    ports: ["127.0.0.1:4844:4840"]
-  orchestrator:
-    build: {context: .., dockerfile: docker/Dockerfile}
     image: opcua-skills:latest
-    command: ["sh", "-c", "exec opcua-skills cell run /app/opcua_skills/devices/cell.yaml --no-live $${OPERATOR_VALUE:+--operator-value $$OPERATOR_VALUE}"]
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+    command: [opcua-skills, serve, /cell/safety.yaml, --host, 0.0.0.0, --port, '4841', --state-dir, /state]
+    ports: ['${OPCUA_SKILLS_PUBLISH:-127.0.0.1}:${SAFETY_PORT:-4841}:4841']
+    volumes: ['../devices:/cell:ro', 'safety-state:/state']
+    restart: unless-stopped
+    healthcheck:
+      test: [CMD-SHELL, 'python -m opcua_skills.containers.health opc.tcp://127.0.0.1:4841/']
+      interval: 5s
+      timeout: 20s
+      retries: 5
+      start_period: 60s
+  axis:
+    image: opcua-skills:latest
+    command: [opcua-skills, serve, /cell/axis.yaml, --host, 0.0.0.0, --port, '4842', --state-dir, /state]
+    ports: ['${OPCUA_SKILLS_PUBLISH:-127.0.0.1}:${AXIS_PORT:-4842}:4842']
+    volumes: ['../devices:/cell:ro', 'axis-state:/state']
+    restart: unless-stopped
+    healthcheck:
+      test: [CMD-SHELL, 'python -m opcua_skills.containers.health opc.tcp://127.0.0.1:4842/']
+      interval: 5s
+      timeout: 20s
+      retries: 5
+      start_period: 60s
+  robot:
+    image: opcua-skills:latest
+    command: [opcua-skills, serve, /cell/robot.yaml, --host, 0.0.0.0, --port, '4843', --state-dir, /state]
+    ports: ['${OPCUA_SKILLS_PUBLISH:-127.0.0.1}:${ROBOT_PORT:-4843}:4843']
+    volumes: ['../devices:/cell:ro', 'robot-state:/state']
+    restart: unless-stopped
+    healthcheck:
+      test: [CMD-SHELL, 'python -m opcua_skills.containers.health opc.tcp://127.0.0.1:4843/']
+      interval: 5s
+      timeout: 20s
+      retries: 5
+      start_period: 60s
+  hmi:
+    image: opcua-skills:latest
+    command: [opcua-skills, serve, /cell/hmi.yaml, --host, 0.0.0.0, --port, '4844', --state-dir, /state]
+    ports: ['${OPCUA_SKILLS_PUBLISH:-127.0.0.1}:${HMI_PORT:-4844}:4844']
+    volumes: ['../devices:/cell:ro', 'hmi-state:/state']
+    restart: unless-stopped
+    healthcheck:
+      test: [CMD-SHELL, 'python -m opcua_skills.containers.health opc.tcp://127.0.0.1:4844/']
+      interval: 5s
+      timeout: 20s
+      retries: 5
+      start_period: 60s
+  orchestrator:
+    image: opcua-skills:latest
+    command: [sh, -c, 'exec opcua-skills cell run /cell/cell.yaml --no-live --endpoint opc.tcp://safety:4841/ --endpoint opc.tcp://axis:4842/ --endpoint opc.tcp://robot:4843/ --endpoint opc.tcp://hmi:4844/ $${OPERATOR_VALUE:+--operator-value "$$OPERATOR_VALUE"} $${TASK_TIMEOUT:+--timeout "$$TASK_TIMEOUT"}']
     environment:
-      OPERATOR_VALUE: "${OPERATOR_VALUE:-}"
-      OPCUA_SKILLS_ENDPOINTS: "opc.tcp://safety:4840/ opc.tcp://axis:4840/ opc.tcp://robot:4840/ opc.tcp://hmi:4840/"
+      OPERATOR_VALUE: ${OPERATOR_VALUE:-}
+      TASK_TIMEOUT: ${TASK_TIMEOUT:-}
+    volumes: ['../devices:/cell:ro', 'orchestrator-state:/state', 'orchestrator-output:/data']
     depends_on:
-      safety: {condition: service_healthy}
-      axis: {condition: service_healthy}
-      robot: {condition: service_healthy}
-      hmi: {condition: service_healthy}
+      safety:
+        condition: service_healthy
+      axis:
+        condition: service_healthy
+      robot:
+        condition: service_healthy
+      hmi:
+        condition: service_healthy
+volumes:
+  safety-state: {}
+  axis-state: {}
+  robot-state: {}
+  hmi-state: {}
+  orchestrator-state: {}
+  orchestrator-output: {}

@@ -335,6 +335,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-live", action="store_true")
     add_client_args(run)
     run.set_defaults(fn=cmd_cell_run)
+    from .containers.command import add_compose_parser
+
+    add_compose_parser(cell_sub)
 
     p = sub.add_parser("schema", help="print the JSON Schema of device files")
     p.set_defaults(fn=cmd_schema)
