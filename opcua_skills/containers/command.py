@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..model import SpecError, load_cell
-from .compose import compose_document, layout_for, render
+from .compose import IMAGE, compose_document, layout_for, render
 
 __all__ = ["add_compose_parser", "compose_main", "compose_text"]
 
@@ -15,7 +15,7 @@ PROJECT = Path(__file__).resolve().parents[2]
 """The checkout this package runs from; it builds the image when it holds docker/Dockerfile."""
 
 
-def compose_text(cell_file: Path, secure: bool, out_dir: Path) -> tuple[str, int]:
+def compose_text(cell_file: Path, secure: bool, out_dir: Path, image: str = IMAGE) -> tuple[str, int]:
     """The compose file of a cell for writing into ``out_dir``, and its number of services.
 
     SpecError for a bad cell or device file, ValueError for a cell that cannot be composed.
@@ -23,7 +23,7 @@ def compose_text(cell_file: Path, secure: bool, out_dir: Path) -> tuple[str, int
     cell, specs = load_cell(cell_file)
     layout = layout_for(cell_file, [cell_file.parent / d.file for d in cell.devices], out_dir,
                         PROJECT if (PROJECT / "docker" / "Dockerfile").is_file() else None)
-    document = compose_document(cell, specs, layout, secure=secure)
+    document = compose_document(cell, specs, layout, secure=secure, image=image)
     mode = " --secure" if secure else ""
     header = (f"The cell {cell.cell}, generated from {layout.cell_source}/{layout.cell_file} by "
               f"`opcua-skills cell compose{mode}`: regenerate it after changing the cell's devices or ports.\n"
@@ -34,9 +34,9 @@ def compose_text(cell_file: Path, secure: bool, out_dir: Path) -> tuple[str, int
     return render(document, header), len(document["services"])
 
 
-def compose_main(cell_file: str, secure: bool, output: str | None) -> int:
+def compose_main(cell_file: str, secure: bool, output: str | None, image: str = IMAGE) -> int:
     try:
-        text, services = compose_text(Path(cell_file), secure, Path(output).parent if output else Path.cwd())
+        text, services = compose_text(Path(cell_file), secure, Path(output).parent if output else Path.cwd(), image)
     except SpecError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -64,4 +64,6 @@ def add_compose_parser(cell_sub: argparse._SubParsersAction) -> None:  # type: i
                    "trust list and users; secure endpoints only")
     p.add_argument("-o", "--output", metavar="FILE", help="write here (paths in it relative to its folder; "
                    "default: standard output, paths relative to the current folder)")
-    p.set_defaults(fn=lambda args: compose_main(args.cell, args.secure, args.output))
+    p.add_argument("--image", default=IMAGE, help=f"the image every service runs (default {IMAGE}; built from "
+                   "this checkout's docker/Dockerfile when there is one)")
+    p.set_defaults(fn=lambda args: compose_main(args.cell, args.secure, args.output, args.image))

@@ -24,7 +24,6 @@ from typing import Any
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-IMAGE = "opcua-skills:latest"
 
 
 class _UnixConnection(http.client.HTTPConnection):

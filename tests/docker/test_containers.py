@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import hashlib
 import json
 import os
 import signal
@@ -35,11 +36,15 @@ OPERATOR_VALUE = "0.6"
 EXECUTE = 64
 
 
+IMAGE = f"opcua-skills:test-{hashlib.sha1(str(ROOT).encode()).hexdigest()[:8]}"
+"""This checkout's image: builds of other checkouts on the machine do not replace it (they share layers)."""
+
+
 @pytest.fixture(scope="module")
-def compose_exe() -> Iterator[str]:
+def compose_exe(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """docker-compose, once the image is built (once: every service shares it; cached layers are reused)."""
     exe = engine_or_skip()
-    Cell(exe, ROOT / "docker" / "compose.yaml").run("build", timeout=900)
+    Cell(exe, generated(CELL, tmp_path_factory.mktemp("build"), secure=False)).run("build", timeout=900)
     yield exe
 
 
@@ -50,7 +55,8 @@ def free_ports(cell_file: Path) -> dict[str, str]:
 
 
 def generated(cell_file: Path, folder: Path, *, secure: bool) -> Path:
-    text, _ = compose_text(cell_file, secure, folder)
+    """The compose file of ``cell_file`` in ``folder``, running this checkout's image."""
+    text, _ = compose_text(cell_file, secure, folder, IMAGE)
     file = folder / "compose.yaml"
     file.write_text(text)
     return file
@@ -138,9 +144,9 @@ def assert_down_leaves_nothing(cell: Cell) -> None:
     assert cell.leftovers() == {"containers": [], "volumes": [], "networks": []}
 
 
-def test_the_image_runs_as_its_own_user_writing_its_outputs(compose_exe: str) -> None:
+def test_the_image_runs_as_its_own_user_writing_its_outputs(compose_exe: str, tmp_path: Path) -> None:
     """The image's default user and folder: a whole demo in one container writes its tree and journals."""
-    cell = Cell(compose_exe, ROOT / "docker" / "compose.yaml")
+    cell = Cell(compose_exe, generated(CELL, tmp_path, secure=False))
     try:
         out = cell.run("run", "--rm", "--no-deps", "-T", "orchestrator", "sh", "-c",
                        "id -un && opcua-skills demo --no-live --no-fault && ls demo-output /state/*/journal.jsonl",
@@ -153,9 +159,9 @@ def test_the_image_runs_as_its_own_user_writing_its_outputs(compose_exe: str) ->
         assert_down_leaves_nothing(cell)
 
 
-async def test_generated_cell_runs_its_task_and_down_leaves_nothing(compose_exe: str) -> None:
+async def test_generated_cell_runs_its_task_and_down_leaves_nothing(compose_exe: str, tmp_path: Path) -> None:
     ports = free_ports(CELL)
-    cell = Cell(compose_exe, ROOT / "docker" / "compose.yaml", env={**ports, "OPERATOR_VALUE": OPERATOR_VALUE})
+    cell = Cell(compose_exe, generated(CELL, tmp_path, secure=False), env={**ports, "OPERATOR_VALUE": OPERATOR_VALUE})
     try:
         rc, out, seen = await run_task_and_watch(cell, goal_reads(CELL, ports), SecurityConfig())
         assert rc == 0 and "SUCCESS" in out, out[-4000:]
