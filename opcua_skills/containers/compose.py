@@ -25,7 +25,8 @@ import yaml
 
 from ..model import CellSpec, DeviceSpec
 
-__all__ = ["CellLayout", "compose_document", "render", "layout_for", "IMAGE", "ORCHESTRATOR", "HEALTH_USER"]
+__all__ = ["CellLayout", "compose_document", "render", "layout_for", "service_name", "port_variable", "IMAGE",
+           "ORCHESTRATOR", "HEALTH_USER"]
 
 IMAGE = "opcua-skills:latest"
 ORCHESTRATOR = "orchestrator"
@@ -126,18 +127,17 @@ def compose_document(cell: CellSpec, devices: list[DeviceSpec], layout: CellLayo
         published = f"${{{port_variable(spec.device)}:-{entry.port}}}" if entry.port else ""
         serve = ["opcua-skills", "serve", f"{CELL_DIR}/{file}", "--host", "0.0.0.0", "--port", str(port),
                  "--state-dir", STATE_DIR]
-        health = ["python", "-m", "opcua_skills.containers.health", f"opc.tcp://127.0.0.1:{port}/"]
+        health = shlex.join(["python", "-m", "opcua_skills.containers.health", f"opc.tcp://127.0.0.1:{port}/"])
         if secure:
             serve.append("--secure")
-            health += ["--secure", "--user", HEALTH_USER]
+            health = f"{_password(HEALTH_USER)} {health} --secure --user {HEALTH_USER}"
         spec_out = service(
             name,
             command=_secure_command([spec.device, HEALTH_USER], serve) if secure else serve,
             ports=[f"${{OPCUA_SKILLS_PUBLISH:-127.0.0.1}}:{published}:{port}"],
             volumes=[cell_mount, f"{name}-state:{STATE_DIR}", *shared_mount],
             restart="unless-stopped",
-            healthcheck={"test": ["CMD-SHELL", f"{_password(HEALTH_USER)} {shlex.join(health)}" if secure else shlex.join(health)],
-                         **CHECK_TIMING})
+            healthcheck={"test": ["CMD-SHELL", health], **CHECK_TIMING})
         if secure:
             spec_out["depends_on"] = {PROVISION: {"condition": "service_healthy"}}
         volumes[f"{name}-state"] = {}

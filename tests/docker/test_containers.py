@@ -23,6 +23,7 @@ from asyncua import Client, ua
 from container_rig import ROOT, Cell, engine_or_skip
 
 from opcua_skills.containers.command import compose_text
+from opcua_skills.containers.compose import ORCHESTRATOR, service_name
 from opcua_skills.model import load_cell
 from opcua_skills.security.client import secure_client
 from opcua_skills.security.config import SecurityConfig
@@ -194,6 +195,12 @@ async def test_secure_cell_provisions_logs_in_and_reaches_its_goals(compose_exe:
         assert rc == 0 and "SUCCESS" in out, out[-4000:]
         assert "without security" not in out
         assert seen and all(seen[-1].values()), f"the goals as the host read them last: {seen[-1:]}"
+        users = set()
+        for spec in load_cell(CELL)[1]:  # the journals name who commanded each transition
+            journal = cell.run("run", "--rm", "--no-deps", "-T", service_name(spec.device), "opcua-skills", "journal",
+                               f"/state/{spec.device}/journal.jsonl", "--json").stdout
+            users |= {json.loads(line).get("user") for line in journal.splitlines()} - {None}
+        assert users == {ORCHESTRATOR}, f"commanded by {users}: the orchestrator logs in as its own user"
     finally:
         assert_down_leaves_nothing(cell)
 
