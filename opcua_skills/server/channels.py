@@ -104,9 +104,15 @@ class SkillProcessor(UaProcessor):
 
     async def _create_session(self, typeid: ua.NodeId, requesthdr: ua.RequestHeader, seqhdr: Any,
                               body: Any) -> bool:
-        if self.policy.secure and self._mode is ua.MessageSecurityMode.None_:
-            log.warning("refused CreateSession over an unsecured channel from %s", self.name)
-            raise ServiceError(ua.StatusCodes.BadSecurityModeRejected)
+        peer = self._connection.security_policy.peer_certificate
+        if self.policy.secure:
+            if self._mode is ua.MessageSecurityMode.None_ or not peer:
+                log.warning("refused CreateSession over an unsecured channel from %s", self.name)
+                raise ServiceError(ua.StatusCodes.BadSecurityModeRejected)
+            named = struct_from_binary(ua.CreateSessionParameters, body.copy()).ClientCertificate
+            if named and _first_certificate(named) != _first_certificate(peer):
+                log.warning("refused CreateSession from %s: not the certificate of its channel", self.name)
+                raise ServiceError(ua.StatusCodes.BadCertificateInvalid)
         limits = self.policy.limits
         if len(self.sessions) >= limits.max_sessions_per_connection:
             waiting = [s for s in self.sessions.values() if not s.is_activated()]
@@ -132,6 +138,7 @@ class SkillProcessor(UaProcessor):
         assert isinstance(session, SkillSession)
         session.connection = self
         session.channel_mode = self._mode
+        session.client_certificate = peer or None  # what the channel proves, not what the request names
         self.sessions[session.auth_token] = session
         if previous is not None and previous.is_activated():
             self.session = previous  # asyncua's activation watchdog judges the connection by this one

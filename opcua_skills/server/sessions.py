@@ -134,7 +134,6 @@ class SkillSession(InternalSession):
     async def create_session(self, params: ua.CreateSessionParameters,
                              sockname: tuple[str, int] | None = None) -> ua.CreateSessionResult:
         result = await super().create_session(params, sockname)
-        self.client_certificate = params.ClientCertificate or None
         self._expiry = asyncio.get_running_loop().call_later(self.policy.limits.activation_timeout_s,
                                                              self._expire_unactivated)
         return result

@@ -180,6 +180,21 @@ async def test_a_session_moves_only_with_its_own_certificate_nonce_and_user(rig:
             mover.disconnect_socket()
 
 
+async def test_a_session_naming_another_applications_certificate_is_refused(rig: Cell) -> None:
+    """CreateSession's ClientCertificate must be the channel's own (asyncua validated only the named one)."""
+    victim_cert = (rig.state / "victim" / "pki" / "own" / "cert.der").read_bytes()
+    attacker = await rig.channel(rig.secure, app="intruder", user="olga")
+    try:
+        create = ua.CreateSessionRequest()
+        create.Parameters = ua.CreateSessionParameters(ClientNonce=b"0" * 32, SessionName="forged",
+                                                       ClientCertificate=victim_cert)
+        with pytest.raises(UaStatusCodeError) as info:
+            await ask(attacker, create, ua.CreateSessionResponse)
+        assert code(info) == S.BadCertificateInvalid
+    finally:
+        attacker.disconnect_socket()
+
+
 async def test_close_session_acts_only_on_the_callers_own_session(rig: Cell) -> None:
     async with rig.session() as victim, rig.session() as attacker:
         with pytest.raises(UaStatusCodeError) as info:
