@@ -159,7 +159,7 @@ async def _call(live: Live, device: str, skill: str, method: str, args: list[ua.
         nodes = server.skills[skill].nodes
         obj, mid = nodes.root, nodes.methods[method]
     else:
-        obj, mid = server._nid("Methods"), server._nid(f"Methods.{method}")
+        obj, mid = server.nodes.methods_folder, server.nodes.methods[method]
     request = ua.CallMethodRequest()
     request.ObjectId, request.MethodId, request.InputArguments = obj, mid, args
     [result] = await client.uaclient.call([request])
@@ -169,7 +169,8 @@ async def _call(live: Live, device: str, skill: str, method: str, args: list[ua.
 async def _write(live: Live, device: str, path: str, value: ua.Variant) -> int:
     server, client = live.servers[device], live.clients[device]
     item = ua.WriteValue()
-    item.NodeId, item.AttributeId, item.Value = server._nid(path), ua.AttributeIds.Value, ua.DataValue(value)
+    nid = ua.NodeId(f"{server.name}.{path}", server.idx)  # the stable string NodeIds of DESIGN section 4
+    item.NodeId, item.AttributeId, item.Value = nid, ua.AttributeIds.Value, ua.DataValue(value)
     params = ua.WriteParameters()
     params.NodesToWrite = [item]
     [status] = await client.uaclient.write(params)
