@@ -13,7 +13,8 @@ them; ``codec.py`` maps the types below to OPC UA Variants. What is here:
 - "not set": a value is not set when it is ``None`` (a port, a blackboard entry, a Null Variant
   on the wire) or equals its parameter's declared ``unset`` value (:func:`is_unset`);
 - keys: :func:`skill_key` (``Device.Skill``), :func:`blackboard_key` (a dotted reference as one
-  blackboard key) and :func:`state_mirror` (a remote variable mirrored into a module's state).
+  blackboard key), :func:`state_mirror` (a remote variable mirrored into a module's state) and
+  :func:`condition_mirror` (a remote condition as a composite skill's goal condition).
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ __all__ = [
     "TYPE_NAMES",
     "UNSET_PROPERTY",
     "blackboard_key",
+    "condition_mirror",
     "decode_state",
     "device_uri",
     "is_unset",
@@ -103,6 +105,11 @@ def skill_key(device: str, skill: str) -> str:
 
 def blackboard_key(reference: str) -> str:
     """A dotted reference (``Axis.MoveAbsolute.Target``) as one blackboard key (``Axis_MoveAbsolute_Target``)."""
+    return reference.replace(".", "_")
+
+
+def condition_mirror(reference: str) -> str:
+    """A remote condition (``Axis.AtTarget``) as a goal condition of a composite skill (``Axis_AtTarget``)."""
     return reference.replace(".", "_")
 
 

@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 from ..bt.blackboard import Blackboard
 from ..bt.core import Node
 from ..conditions import compile_expression
-from ..contract import CONDITION_FOLDERS, blackboard_key, mirrored_reference, state_mirror
+from ..contract import CONDITION_FOLDERS, condition_mirror, mirrored_reference, state_mirror
 from ..drivers.base import DeviceState, Driver, SkillContext, SkillFailure, SkillFunction
 from ..model import ConditionSpec, DeviceSpec, ParameterSpec, ResultSpec, SkillSpec, StateVarSpec
 from ..security.config import SecurityConfig
@@ -121,7 +121,7 @@ def _condition_items(conds: Conditions, module: Module) -> list[tuple[str, str, 
         handle = module.conditions.get(ref)
         if handle is None:
             raise KeyError(f"{ref!r} is not a condition of the module's devices")
-        out.append((blackboard_key(ref), ref, handle.predicate or None))
+        out.append((condition_mirror(ref), ref, handle.predicate or None))
     return out
 
 
