@@ -85,7 +85,7 @@ class Flip(Condition):
     def check(self) -> Any:
         return self.ok
 
-    def _tick(self) -> Status:
+    def evaluate(self) -> Status:
         if self.ok:
             self.failure_reason = ""
             return SUCCESS

@@ -131,13 +131,6 @@ class Port:
     def required(self) -> bool:
         return self.direction != "output" and self.default is MISSING
 
-    @property
-    def is_input(self) -> bool:
-        return self.direction in ("input", "inout")
-
-    @property
-    def is_output(self) -> bool:
-        return self.direction in ("output", "inout")
 
 
 def InputPort(name: str, type: type = object, default: Any = MISSING, description: str = "") -> Port:  # noqa: N802, A002
@@ -162,7 +155,7 @@ class Blackboard:
     every change). ``bb[key]`` raises KeyError for an entry that holds no value yet.
     """
 
-    __slots__ = ("name", "parent", "_values", "_types", "_origins", "_remap", "_autoremap", "_listeners")
+    __slots__ = ("name", "parent", "_values", "_types", "_origins", "_remap", "_autoremap", "_listeners", "_seq")
 
     def __init__(
         self,
@@ -181,6 +174,7 @@ class Blackboard:
         self._remap: dict[str, tuple[str, Any]] = {}
         self._autoremap = autoremap
         self._listeners: list[Listener] = []
+        self._seq: dict[str, int] = {}
         for key, target in (remap or {}).items():
             if is_key_reference(target):
                 if parent is None:
@@ -268,6 +262,7 @@ class Blackboard:
         if t is float and isinstance(value, int):
             value = float(value)
         bb._values[k] = value
+        bb._seq[k] = bb._seq.get(k, 0) + 1
         bb._notify(k, value)
 
     def _notify(self, key: str, value: Any) -> None:
@@ -302,6 +297,17 @@ class Blackboard:
         except KeyError:
             return False
         return True
+
+    def sequence_id(self, key: str) -> int | None:
+        """How many times ``key`` was written (0: declared, never written); None: no such entry.
+        WasEntryUpdated and SkipUnlessUpdated compare it with the count they saw last."""
+        route = self._route(key)
+        if route is None:
+            return 0
+        bb, k = route
+        if k in bb._seq:
+            return bb._seq[k]
+        return 0 if k in bb._types or k in bb._values else None
 
     def unset(self, key: str) -> None:
         route = self._route(key)

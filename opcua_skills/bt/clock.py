@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import time
+from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 __all__ = ["Clock", "ManualClock", "WallClock", "WALL_CLOCK"]
@@ -64,3 +65,16 @@ class ManualClock:
 
 
 WALL_CLOCK = WallClock()
+
+
+def wake_later(clock: Clock, wake: Callable[[], None], seconds: float) -> None:
+    """Call ``wake()`` after ``seconds`` when ``clock`` is the wall clock and an asyncio loop
+    runs (a node waiting for time asks for its tick); otherwise do nothing (a manual or
+    simulated clock is advanced by whoever ticks)."""
+    if clock is not WALL_CLOCK:
+        return
+    try:
+        loop = asyncio.get_running_loop()
+    except RuntimeError:
+        return
+    loop.call_later(max(seconds, 0.0), wake)

@@ -1,6 +1,6 @@
-"""Status, Node and the leaf kinds: the tick/halt contract (DESIGN section 6).
+"""Status, Node, Branch and the leaf kinds: the tick/halt contract (DESIGN section 6).
 
-Users implement hooks, never ``tick()``:
+Nobody overrides ``tick()`` (the engine's, final). Leaves implement hooks:
 
 - ``on_start() -> Status``   first tick after IDLE (or after the node finished, see latching)
 - ``on_running() -> Status`` later ticks while RUNNING
@@ -9,6 +9,16 @@ Users implement hooks, never ``tick()``:
   the node then stays RUNNING with ``is_halting`` True until ``confirm_halted()`` is called (or
   the ``halt_pending()`` hook, polled on every tick, returns False), at most ``halt_timeout``
   seconds on the node's clock; after that it is forced to IDLE with ``last_halt_timed_out``.
+
+Nodes with children (composites, decorators, the planner's nodes) subclass :class:`Branch` and
+implement ``update() -> Status`` (tick children with ``child.tick()`` and decide) and, if they keep
+progress, ``clear()``; they end an activation with ``finish(result)`` (halts the running children
+first) or ``done(result)``, and use ``halt_children(keep)`` and ``reset_children()`` (BehaviorTree.CPP
+haltChildren/resetChildren). The engine keeps the latching and halt bookkeeping behind these.
+
+SKIPPED (BehaviorTree.CPP 4) is returned by a node whose ``_skipIf``/``_while`` precondition says so,
+or by nodes such as RunOnce(then_skip); the skipped node stays IDLE and parents treat it as neither
+success nor failure. Pre/post-condition scripts are set with :meth:`Node.set_conditions`.
 
 Rules the engine enforces: no tick returns IDLE (``BTError`` naming the node); a halt is
 recursive, idempotent, reaches only RUNNING nodes, resets them to IDLE and propagates no status;
@@ -23,12 +33,13 @@ from __future__ import annotations
 
 import asyncio
 import enum
-from collections.abc import Awaitable, Callable, Iterator, Mapping
+from collections.abc import Awaitable, Callable, Iterable, Iterator, Mapping
 from typing import Any, ClassVar, final
 
 from .blackboard import MISSING, Blackboard, Port, convert, is_key_reference
 from .clock import WALL_CLOCK, Clock
-from .errors import BlackboardError, BTError
+from .errors import BlackboardError, BTError, ScriptError
+from .script import Script, compile_script, truthy
 
 __all__ = [
     "Action",
@@ -37,6 +48,7 @@ __all__ = [
     "AlwaysSuccess",
     "AsyncAction",
     "BTError",
+    "Branch",
     "Condition",
     "ExpressionCondition",
     "Node",
@@ -46,12 +58,14 @@ __all__ = [
 
 
 class Status(enum.Enum):
-    """IDLE: not ticked since its last reset. A tick returns only RUNNING, SUCCESS or FAILURE."""
+    """IDLE: not ticked since its last reset. A tick returns RUNNING, SUCCESS, FAILURE or SKIPPED
+    (the node did not run; its status stays IDLE)."""
 
     IDLE = "IDLE"
     RUNNING = "RUNNING"
     SUCCESS = "SUCCESS"
     FAILURE = "FAILURE"
+    SKIPPED = "SKIPPED"
 
     def __str__(self) -> str:
         return self.value
@@ -61,6 +75,7 @@ IDLE = Status.IDLE
 RUNNING = Status.RUNNING
 SUCCESS = Status.SUCCESS
 FAILURE = Status.FAILURE
+SKIPPED = Status.SKIPPED
 
 DEFAULT_HALT_TIMEOUT = 5.0
 
@@ -85,6 +100,7 @@ class Node:
         "last_halt_reason",
         "blackboard",
         "remap",
+        "xml_id",
         "_bind",
         "_halting",
         "_own_halt_pending",
@@ -96,7 +112,8 @@ class Node:
         "_waiting",
         "_guards",
         "_wake",
-        "__dict__",
+        "_scripts",
+        "_special",
     )
 
     #: ports of this node type (inputs, outputs); see blackboard.InputPort / OutputPort
@@ -106,9 +123,9 @@ class Node:
     #: stateful leaves keep SUCCESS/FAILURE until the parent resets them
     _LATCH: ClassVar[bool] = False
     #: reactive composites: a child that starts halts the stale running siblings first
-    _REACTIVE: ClassVar[bool] = False
-    #: SubTree accepts any remapping key
-    _ANY_PORTS: ClassVar[bool] = False
+    reactive: ClassVar[bool] = False
+    #: the node accepts any remapping key and binds no ports (SubTree)
+    any_ports: ClassVar[bool] = False
 
     def __init__(
         self,
@@ -129,6 +146,8 @@ class Node:
         self.last_halt_reason = ""
         self.blackboard: Blackboard | None = None
         self.remap: dict[str, Any] = dict(remap or {})
+        #: the XML tag this node was loaded from (None: built in Python); dump_xml writes it back
+        self.xml_id: str | None = None
         self._bind: dict[str, tuple[Blackboard | None, Any]] | None = None
         self._halting = False
         self._own_halt_pending = False
@@ -140,7 +159,9 @@ class Node:
         self._waiting = False
         self._guards: tuple[tuple[Node, Node], ...] | None = None
         self._wake: Callable[[], None] | None = None
-        if not self._ANY_PORTS and self.remap:
+        self._scripts: _Scripts | None = None
+        self._special = False  # halting or scripted: tick() takes the slow path
+        if not self.any_ports and self.remap:
             declared = {p.name for p in type(self).ports}
             unknown = sorted(set(self.remap) - declared)
             if unknown:
@@ -152,20 +173,120 @@ class Node:
     # -- the tick ------------------------------------------------------------------------------
     @final
     def tick(self) -> Status:
-        """Tick once and return RUNNING, SUCCESS or FAILURE. Never override; implement hooks."""
-        if self._halting and not self.poll_halt():
-            return RUNNING
+        """Tick once and return RUNNING, SUCCESS, FAILURE or SKIPPED. Never override; implement hooks."""
+        if self._special:
+            return self._tick_special()
         s = self._tick()
         if s is SUCCESS or s is RUNNING or s is FAILURE:
             self.status = s
             return s
+        return self._settle(s)
+
+    def _settle(self, s: Status) -> Status:
+        if s is SUCCESS or s is RUNNING or s is FAILURE:
+            self.status = s
+            return s
+        if s is SKIPPED:
+            self.status = IDLE
+            self._latched = False
+            return s
         raise BTError(
             f"{self.name} ({type(self).__name__}) returned {s!r} from a tick; "
-            "a tick must return RUNNING, SUCCESS or FAILURE"
+            "a tick must return RUNNING, SUCCESS, FAILURE or SKIPPED"
         )
 
+    def _tick_special(self) -> Status:
+        """tick() of a node that is halting or has pre/post-condition scripts."""
+        if self._halting and not self.poll_halt():
+            return RUNNING
+        sc = self._scripts
+        if sc is None:
+            return self._settle(self._tick())
+        bb = self.blackboard
+        if bb is None:
+            self.root.setup()
+            bb = self.blackboard
+            assert bb is not None
+        try:
+            s = self._precondition(sc, bb)
+            if s is None:
+                s = self._tick()
+            if s is SUCCESS or s is FAILURE:
+                post = sc.on_success if s is SUCCESS else sc.on_failure
+                if post is not None:
+                    post(bb)
+                if sc.post is not None:
+                    sc.post(bb)
+        except ScriptError as exc:
+            self.failure_reason = f"{self.name}: {exc}"
+            s = FAILURE
+        return self._settle(s)
+
+    def _precondition(self, sc: _Scripts, bb: Blackboard) -> Status | None:
+        """The status decided by ``_failureIf _successIf _skipIf _while``; None: tick the node."""
+        if self.status is RUNNING:
+            if sc.while_ is not None and not truthy(sc.while_(bb)):
+                self.halt()
+                return RUNNING if self._halting else SKIPPED
+            return None
+        if self._latched:
+            p = self.parent
+            if p is not None and p._epoch == self._latch_epoch:
+                return None
+        if sc.failure_if is not None and truthy(sc.failure_if(bb)):
+            self.failure_reason = f"{self.name}: _failureIf is true"
+            return FAILURE
+        if sc.success_if is not None and truthy(sc.success_if(bb)):
+            self.failure_reason = ""
+            return SUCCESS
+        if sc.skip_if is not None and truthy(sc.skip_if(bb)):
+            return SKIPPED
+        if sc.while_ is not None and not truthy(sc.while_(bb)):
+            return SKIPPED
+        return None
+
+    def set_conditions(
+        self,
+        *,
+        skip_if: str | None = None,
+        failure_if: str | None = None,
+        success_if: str | None = None,
+        while_: str | None = None,
+        on_success: str | None = None,
+        on_failure: str | None = None,
+        on_halted: str | None = None,
+        post: str | None = None,
+        enums: Mapping[str, int] | None = None,
+    ) -> Node:
+        """BehaviorTree.CPP's pre/post conditions (the XML attributes ``_skipIf _failureIf
+        _successIf _while _onSuccess _onFailure _onHalted _post``), scripts in the script language
+        (:mod:`opcua_skills.bt.script`, parsed now: ScriptError with the column).
+
+        Before a node starts (not while RUNNING): ``failure_if`` true is FAILURE, ``success_if``
+        true SUCCESS, ``skip_if`` true SKIPPED, ``while_`` false SKIPPED, without ticking it;
+        while it runs, ``while_`` turning false halts it and it is SKIPPED. After it finishes,
+        ``on_success``/``on_failure`` then ``post`` run; ``on_halted`` runs when it is halted.
+        A script error at tick time makes the node FAILURE with the error as reason. Nodes
+        without scripts pay nothing for this. Returns self."""
+        texts = {
+            "skip_if": skip_if, "failure_if": failure_if, "success_if": success_if, "while_": while_,
+            "on_success": on_success, "on_failure": on_failure, "on_halted": on_halted, "post": post,
+        }
+        compiled = {k: (compile_script(v, enums) if v is not None else None) for k, v in texts.items()}
+        self._scripts = _Scripts(**compiled) if any(v is not None for v in compiled.values()) else None
+        self._special = self._halting or self._scripts is not None
+        return self
+
+    @property
+    def conditions(self) -> dict[str, str]:
+        """The pre/post-condition scripts set on this node, by keyword (empty when none)."""
+        sc = self._scripts
+        if sc is None:
+            return {}
+        return {k: f.source for k in _Scripts.__slots__ if (f := getattr(sc, k)) is not None}
+
     def _tick(self) -> Status:
-        """Leaf dispatch (engine-internal; composites and decorators override this)."""
+        """Leaf dispatch (engine-internal; only the node kinds of this module define it)."""
         st = self.status
         if st is RUNNING:
             if not self._deferred:
@@ -202,7 +323,7 @@ class Node:
         child: Node = self
         p = self.parent
         while p is not None:
-            if p._REACTIVE:
+            if p.reactive:
                 guards.append((p, child))
             child, p = p, p.parent
         self._guards = tuple(guards)
@@ -251,8 +372,15 @@ class Node:
                     pending = True
         self._reset_memory()
         confirmed = self.on_halted()
+        sc = self._scripts
+        if sc is not None and sc.on_halted is not None and self.blackboard is not None:
+            try:
+                sc.on_halted(self.blackboard)
+            except ScriptError as exc:
+                self.last_halt_reason = f"{self.name}: _onHalted: {exc}"
         if confirmed is False or pending:
             self._halting = True
+            self._special = True
             self._own_halt_pending = confirmed is False
             self._halt_deadline = self.clock.now() + self.halt_timeout
         else:
@@ -306,12 +434,13 @@ class Node:
 
     def _halt_done(self) -> None:
         self._halting = False
+        self._special = self._scripts is not None
         self._own_halt_pending = False
         self._latched = False
         self.status = IDLE
 
     def _reset_memory(self) -> None:
-        """Composites and decorators forget their progress here (halt and completion)."""
+        """Forget the progress of this activation (halt, reset; Branch also on completion)."""
         self._epoch += 1
         self._waiting = False
 
@@ -337,6 +466,16 @@ class Node:
         if w is not None:
             w()
 
+    def set_wake(self, wake: Callable[[], None] | None) -> None:
+        """Make ``wake()`` the target of ``request_tick()`` anywhere in this tree (the tick loop
+        that ticks this root installs itself here; None detaches it)."""
+        self._wake = wake
+
+    @property
+    def wake(self) -> Callable[[], None] | None:
+        """The tick loop's wake-up installed with :meth:`set_wake` (None: none)."""
+        return self._wake
+
     # -- setup, ports ----------------------------------------------------------------------
     def setup(self, blackboard: Blackboard | None = None, clock: Clock | None = None) -> Node:
         """Build the tree for ticking: give every node the blackboard (scoped below SubTrees)
@@ -358,11 +497,12 @@ class Node:
             if not hasattr(exc, "node"):
                 exc.node = self  # type: ignore[attr-defined]
             raise
-        cbb = self._child_blackboard(bb)
+        cbb = self.child_blackboard(bb)
         for c in self.children:
             c._setup(cbb, clock)
 
-    def _child_blackboard(self, bb: Blackboard) -> Blackboard:
+    def child_blackboard(self, bb: Blackboard) -> Blackboard:
+        """Hook: the blackboard this node's children use, given its own (SubTree: a scope)."""
         return bb
 
     def validate(self) -> None:
@@ -370,6 +510,9 @@ class Node:
 
     def _bind_ports(self, bb: Blackboard | None) -> dict[str, tuple[Blackboard | None, Any]]:
         bind: dict[str, tuple[Blackboard | None, Any]] = {}
+        self._bind = bind
+        if self.any_ports:
+            return bind
         for p in type(self).ports:
             v = self.remap.get(p.name, MISSING)
             if v is MISSING:
@@ -475,6 +618,141 @@ class Node:
     def __repr__(self) -> str:
         h = ", halting" if self._halting else ""
         return f"<{type(self).__name__} {self.name!r} {self.status.value}{h}>"
+
+
+class _Scripts:
+    """The compiled pre/post-condition scripts of one node (see Node.set_conditions)."""
+
+    __slots__ = ("failure_if", "success_if", "skip_if", "while_", "on_success", "on_failure", "on_halted", "post")
+
+    def __init__(self, **scripts: Script | None) -> None:
+        self.failure_if = scripts.get("failure_if")
+        self.success_if = scripts.get("success_if")
+        self.skip_if = scripts.get("skip_if")
+        self.while_ = scripts.get("while_")
+        self.on_success = scripts.get("on_success")
+        self.on_failure = scripts.get("on_failure")
+        self.on_halted = scripts.get("on_halted")
+        self.post = scripts.get("post")
+
+
+class Branch(Node):
+    """A node with children: the base of composites, decorators and the planner's nodes.
+
+    Implement ``update()`` (tick the children, decide), and ``clear()`` if the node keeps
+    progress between ticks (an index, counters). End an activation with ``finish(result)`` or
+    ``done(result)``. While a child it halted is still halting, the engine polls it before
+    calling ``update()`` and, for a result decided by ``finish``, reports RUNNING until the halt
+    is confirmed, then that result.
+    """
+
+    __slots__ = ("_pending",)
+
+    def __init__(self, name: str | None = None, **kw: Any) -> None:
+        super().__init__(name, **kw)
+        self._pending: Status | None = None
+
+    def _tick(self) -> Status:
+        if self._waiting:
+            r = self._poll_waiting()
+            if r is not None:
+                return r
+        return self.update()
+
+    def update(self) -> Status:
+        """Hook: one tick of this node's logic. Return RUNNING, SUCCESS, FAILURE or SKIPPED."""
+        raise NotImplementedError(f"{type(self).__name__} must implement update()")
+
+    def clear(self) -> None:
+        """Hook: forget this activation's progress. Called when the node finishes (``finish``,
+        ``done``), is halted or reset."""
+
+    def _reset_memory(self) -> None:
+        self._pending = None
+        self._epoch += 1
+        self._waiting = False
+        self.clear()
+
+    def _poll_waiting(self) -> Status | None:
+        still = False
+        for c in self.children:
+            if c._halting and not c.poll_halt():
+                still = True
+        if still:
+            return RUNNING if self._pending is not None else None
+        self._waiting = False
+        p = self._pending
+        if p is not None:
+            self._reset_memory()
+            return p
+        return None
+
+    # -- what update() calls -----------------------------------------------------------------
+    def finish(self, result: Status) -> Status:
+        """Halt the running children, then end with ``result`` (RUNNING while a halt is pending;
+        the engine returns ``result`` on the tick the halts are confirmed)."""
+        pending = False
+        for c in self.children:
+            if c.status is RUNNING:
+                c.halt()
+                if c._halting:
+                    pending = True
+        if pending:
+            self._pending = result
+            self._waiting = True
+            return RUNNING
+        self._reset_memory()
+        return result
+
+    def done(self, result: Status) -> Status:
+        """End with ``result`` when no child is running: forget the progress (``clear()``) and
+        let every child start afresh next time. Returns ``result``."""
+        self._reset_memory()
+        return result
+
+    def halt_children(self, keep: Node | None = None) -> None:
+        """Halt the running children except ``keep`` (BehaviorTree.CPP haltChildren); a halt
+        that takes time is polled by the engine on the following ticks."""
+        for c in self.children:
+            if c is not keep and c.status is RUNNING:
+                c.halt()
+                if c._halting:
+                    self._waiting = True
+
+    def reset_children(self) -> None:
+        """Let every child start afresh on its next tick (BehaviorTree.CPP resetChildren): a
+        child's latched SUCCESS/FAILURE is released. Does not halt."""
+        self._epoch += 1
+
+    # -- structure ---------------------------------------------------------------------------
+    def add_child(self, child: Node) -> Node:
+        """Append ``child``; in a tree already set up, the child is set up with this node's
+        blackboard and clock (a subtree added at run time)."""
+        self.children.append(self._adopt(child))
+        self._setup_child(child)
+        return child
+
+    def add_children(self, children: Iterable[Node]) -> None:
+        for c in children:
+            self.add_child(c)
+
+    def remove_child(self, child: Node) -> None:
+        """Detach ``child`` (halt it first if it may be running)."""
+        self.children.remove(child)
+        child.parent = None
+
+    def replace_child(self, old: Node, new: Node) -> Node:
+        """Put ``new`` in the place of ``old`` (detached), set up like :meth:`add_child`."""
+        i = self.children.index(old)
+        old.parent = None
+        self.children[i] = self._adopt(new)
+        self._setup_child(new)
+        return new
+
+    def _setup_child(self, child: Node) -> None:
+        bb = self.blackboard
+        if bb is not None:
+            child._setup(bb, self.clock)
 
 
 def _clear_to_start(guards: tuple[tuple[Node, Node], ...]) -> bool:
@@ -703,6 +981,11 @@ class Condition(Node):
         return self.fn()
 
     def _tick(self) -> Status:
+        return self.evaluate()
+
+    def evaluate(self) -> Status:
+        """SUCCESS or FAILURE with ``failure_reason``; override for your own reasons (default:
+        ``fn()``/``check()`` as described above)."""
         fn = self.fn
         try:
             if fn() if fn is not None else self.check():
@@ -739,7 +1022,7 @@ class ExpressionCondition(Condition):
         self.expression = expression
         self.compiled = compile_expression(expression, names)
 
-    def _tick(self) -> Status:
+    def evaluate(self) -> Status:
         bb = self.blackboard
         if bb is None:
             self.root.setup()

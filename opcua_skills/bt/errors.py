@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["BTError", "BlackboardError", "XMLTreeError"]
+__all__ = ["BTError", "BlackboardError", "ScriptError", "XMLTreeError"]
 
 
 class BTError(Exception):
@@ -29,3 +29,14 @@ class XMLTreeError(BTError):
         elif line is not None:
             where = f"line {line}: "
         super().__init__(f"{where}{message}")
+
+
+class ScriptError(BTError):
+    """A script (BehaviorTree.CPP's script language) that does not parse, with the ``column``
+    (1-based) where it went wrong, or that fails when run (a missing entry, a type error)."""
+
+    def __init__(self, message: str, column: int | None = None, source: str = "") -> None:
+        self.reason = message
+        self.column = column
+        self.source = source
+        super().__init__(f"column {column}: {message}" if column is not None else message)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .core import FAILURE, IDLE, RUNNING, SUCCESS, Node, Status
+from .core import FAILURE, IDLE, RUNNING, SUCCESS, Node
 
 __all__ = ["render_dot", "render_text", "snapshot"]
 
@@ -128,9 +128,3 @@ def snapshot(tree: Node) -> dict[str, Any]:
 
     return snap(tree)
 
-
-def status_of(tree: Node) -> dict[str, Status]:
-    """Status per node path (for assertions)."""
-    from .trace import node_paths
-
-    return {p: n.status for p, n in node_paths(tree)}

@@ -15,7 +15,7 @@ from typing import Any
 
 from .blackboard import Blackboard
 from .clock import WALL_CLOCK, Clock
-from .core import FAILURE, IDLE, RUNNING, SUCCESS, Node, Status
+from .core import FAILURE, IDLE, RUNNING, SKIPPED, SUCCESS, Node, Status
 
 __all__ = ["Runner", "Visitor"]
 
@@ -47,7 +47,7 @@ class Runner:
         assert tree.blackboard is not None
         self.blackboard: Blackboard = tree.blackboard
         self._unsubscribe = self.blackboard.subscribe(self._on_change)
-        tree._wake = self.wake
+        tree.set_wake(self.wake)
 
     # -- wake-ups --------------------------------------------------------------------------
     def _on_change(self, key: str, value: Any) -> None:
@@ -60,21 +60,10 @@ class Runner:
         if ev is not None:
             ev.set()
 
-    def wake_threadsafe(self) -> None:
-        """``wake()`` from another thread."""
-        loop = self._loop
-        if loop is not None:
-            loop.call_soon_threadsafe(self.wake)
-        else:
-            self._woken = True
-
     # -- ticking ---------------------------------------------------------------------------
     def add_visitor(self, fn: Visitor) -> None:
         """``fn(tree)`` is called after every tick."""
         self.visitors.append(fn)
-
-    def remove_visitor(self, fn: Visitor) -> None:
-        self.visitors.remove(fn)
 
     def tick_once(self) -> Status:
         """One tick of the tree, then the visitors."""
@@ -99,7 +88,7 @@ class Runner:
         ev.clear()
 
     async def run_until_done(self, timeout: float | None = None) -> Status:
-        """Tick until the tree returns SUCCESS or FAILURE and return that.
+        """Tick until the tree returns SUCCESS, FAILURE or SKIPPED and return that.
 
         ``timeout`` (seconds, wall clock): halt the tree and raise TimeoutError. After
         ``stop()``: halt the tree and return IDLE.
@@ -114,7 +103,7 @@ class Runner:
                     await self.halt()
                     return IDLE
                 s = self.tick_once()
-                if s is SUCCESS or s is FAILURE:
+                if s is SUCCESS or s is FAILURE or s is SKIPPED:
                     return s
                 if deadline is not None and self._loop.time() >= deadline:
                     await self.halt()
@@ -148,8 +137,8 @@ class Runner:
     def close(self) -> None:
         """Detach from the tree and the blackboard."""
         self._unsubscribe()
-        if self.tree._wake == self.wake:
-            self.tree._wake = None
+        if self.tree.wake == self.wake:
+            self.tree.set_wake(None)
 
     @property
     def status(self) -> Status:

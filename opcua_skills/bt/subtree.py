@@ -11,17 +11,17 @@ from __future__ import annotations
 from typing import Any
 
 from .blackboard import Blackboard
-from .core import RUNNING, Node, Status
+from .core import RUNNING, SKIPPED, Branch, Node, Status
 
 __all__ = ["SubTree"]
 
 
-class SubTree(Node):
+class SubTree(Branch):
     """Delegates ticks to its child; scopes the blackboard."""
 
     __slots__ = ("tree_id", "autoremap", "scope")
     kind = "SubTree"
-    _ANY_PORTS = True
+    any_ports = True
 
     def __init__(
         self,
@@ -38,24 +38,20 @@ class SubTree(Node):
         self.tree_id = tid
         self.autoremap = autoremap
         self.scope: Blackboard | None = None
-        self.children.append(self._adopt(child))
+        self.add_child(child)
 
     @property
     def child(self) -> Node:
         return self.children[0]
 
-    def _bind_ports(self, bb: Blackboard | None) -> dict[str, Any]:
-        self._bind = {}
-        return self._bind
-
-    def _child_blackboard(self, bb: Blackboard) -> Blackboard:
+    def child_blackboard(self, bb: Blackboard) -> Blackboard:
         self.scope = bb.scope(self.remap, self.autoremap, name=self.tree_id)
         return self.scope
 
-    def _tick(self) -> Status:
+    def update(self) -> Status:
         c = self.children[0]
         s = c.tick()
-        if s is not RUNNING:
-            self.failure_reason = c.failure_reason
-            self._epoch += 1
-        return s
+        if s is RUNNING or s is SKIPPED:
+            return s
+        self.failure_reason = c.failure_reason
+        return self.done(s)

@@ -15,38 +15,69 @@
       </TreeNodesModel>
     </root>
 
-The builtin nodes are registered under their BehaviorTree.CPP names (``RetryUntilSuccessful``
-for Retry, ``Timeout msec=``, ``Parallel success_count= failure_count=`` ...) plus our
-``ExpressionCondition expression="..."`` (``ScriptCondition code="..."`` is read as one). Register
-your own node types with :meth:`NodeRegistry.register`. An unknown node type, an unknown or
-missing required port, a bad attribute value or a port type mismatch raises
+The builtin nodes are BehaviorTree.CPP 4's standard library under its names and ports
+(``RetryUntilSuccessful num_attempts=``, ``Timeout msec=``, ``Parallel success_count=
+failure_count=``, ``Script code=``, ``Switch3 variable= case_1=`` ...) plus our
+``ExpressionCondition expression="..."``. Every node accepts the pre/post-condition attributes
+``_skipIf _failureIf _successIf _while _onSuccess _onFailure _onHalted _post``. Register your own
+node types with :meth:`NodeRegistry.register` and script enums with
+:meth:`NodeRegistry.register_enums`. An unknown node type, an unknown or missing required port, a
+bad attribute value, a script syntax error (with its column) or a port type mismatch raises
 :class:`XMLTreeError` with the element's line (and the file name when loaded from a file).
 """
 
 from __future__ import annotations
 
+import enum
 import os
 import xml.parsers.expat
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import quoteattr
 
+from .actions import Script, ScriptCondition, SetBlackboard, Sleep, UnsetBlackboard, WasEntryUpdated
 from .blackboard import Blackboard, InputPort, Port
-from .composites import Fallback, Parallel, ReactiveFallback, ReactiveSequence, Sequence, SequenceWithMemory
-from .core import AlwaysFailure, AlwaysRunning, AlwaysSuccess, ExpressionCondition, Node
+from .composites import (
+    AsyncFallback,
+    AsyncSequence,
+    Fallback,
+    IfThenElse,
+    Parallel,
+    ParallelAll,
+    ReactiveFallback,
+    ReactiveSequence,
+    Sequence,
+    SequenceWithMemory,
+    Switch2,
+    Switch3,
+    Switch4,
+    Switch5,
+    Switch6,
+    TryCatch,
+    WhileDoElse,
+)
+from .core import Action, AlwaysFailure, AlwaysRunning, AlwaysSuccess, AsyncAction, ExpressionCondition, Node
 from .decorators import (
+    Delay,
     ForceFailure,
     ForceSuccess,
     Inverter,
     KeepRunningUntilFailure,
+    LoopBool,
+    LoopDouble,
+    LoopInt,
+    LoopString,
+    Precondition,
     Repeat,
     Retry,
     RunOnce,
+    SkipUnlessUpdated,
     Timeout,
+    WaitValueUpdate,
 )
-from .errors import BTError, XMLTreeError
+from .errors import BTError, ScriptError, XMLTreeError
 from .subtree import SubTree
 
 __all__ = [
@@ -64,26 +95,29 @@ _KINDS = ("Action", "Condition", "Control", "Decorator", "SubTree")
 #: node types BehaviorTree.CPP/Groot2 know without a TreeNodesModel entry
 BTCPP_BUILTINS = frozenset(
     {
-        "Sequence",
-        "SequenceWithMemory",
-        "ReactiveSequence",
-        "Fallback",
-        "ReactiveFallback",
-        "Parallel",
-        "Inverter",
-        "ForceSuccess",
-        "ForceFailure",
-        "KeepRunningUntilFailure",
-        "RunOnce",
-        "RetryUntilSuccessful",
-        "Repeat",
-        "Timeout",
-        "AlwaysSuccess",
-        "AlwaysFailure",
-        "ScriptCondition",
-        "SubTree",
+        "Sequence", "SequenceWithMemory", "ReactiveSequence", "AsyncSequence",
+        "Fallback", "ReactiveFallback", "AsyncFallback", "Parallel", "ParallelAll",
+        "IfThenElse", "WhileDoElse", "Switch2", "Switch3", "Switch4", "Switch5", "Switch6", "TryCatch",
+        "Inverter", "ForceSuccess", "ForceFailure", "KeepRunningUntilFailure", "RunOnce",
+        "RetryUntilSuccessful", "Repeat", "Timeout", "Delay", "Precondition",
+        "LoopInt", "LoopDouble", "LoopString", "LoopBool", "SkipUnlessUpdated", "WaitValueUpdate",
+        "AlwaysSuccess", "AlwaysFailure", "Script", "ScriptCondition", "SetBlackboard",
+        "UnsetBlackboard", "Sleep", "WasEntryUpdated", "SubTree",
     }
 )
+
+#: the pre/post-condition attributes every node accepts, as Node.set_conditions keywords
+CONDITION_ATTRIBUTES = {
+    "_failureIf": "failure_if",
+    "_successIf": "success_if",
+    "_skipIf": "skip_if",
+    "_while": "while_",
+    "_onSuccess": "on_success",
+    "_onFailure": "on_failure",
+    "_onHalted": "on_halted",
+    "_post": "post",
+}
+_ATTRIBUTE_OF = {v: k for k, v in CONDITION_ATTRIBUTES.items()}
 
 
 @dataclass
@@ -104,7 +138,6 @@ class NodeModel:
     ports: tuple[Port, ...]
     build: Callable[[str | None, dict[str, str], list[Node]], Node]
     attributes: Callable[[Node], dict[str, Any]] | None = None
-    builtin: bool = False
     node_class: type | None = None
 
 
@@ -118,8 +151,16 @@ class NodeRegistry:
     def __init__(self, builtins: bool = True) -> None:
         self.models: dict[str, NodeModel] = {}
         self._by_class: dict[type, str] = {}
+        #: names usable in scripts for integers (BehaviorTree.CPP registerScriptingEnums)
+        self.enums: dict[str, int] = {}
         if builtins:
             _register_builtins(self)
+
+    def register_enums(self, values: type[enum.Enum] | Mapping[str, int]) -> None:
+        """Make enum names usable in scripts: an IntEnum (or Enum of ints) class, or a mapping."""
+        items = values.items() if isinstance(values, Mapping) else ((m.name, m.value) for m in values)
+        for name, value in items:
+            self.enums[str(name)] = int(value)
 
     def register(
         self,
@@ -161,7 +202,7 @@ class NodeRegistry:
                 raise BTError(f"the factory of {name} returned {node!r}, not a Node")
             return node
 
-        self.models[name] = NodeModel(name, kind, ports, build, _ports_of, False, cls)
+        self.models[name] = NodeModel(name, kind, ports, build, _ports_of, cls)
         if cls is not None:
             self._by_class[cls] = name
 
@@ -173,12 +214,12 @@ class NodeRegistry:
         ports: tuple[Port, ...] = (),
         attributes: Callable[[Node], dict[str, Any]] | None = None,
     ) -> None:
-        self.models[name] = NodeModel(name, cls.kind, ports, build, attributes, True, cls)
+        self.models[name] = NodeModel(name, cls.kind, ports, build, attributes, cls)
         self._by_class.setdefault(cls, name)
 
     def model_for(self, node: Node) -> NodeModel | None:
-        xml_id = node.__dict__.get("xml_id")
-        if xml_id in self.models:
+        xml_id = node.xml_id
+        if xml_id is not None and xml_id in self.models:
             return self.models[xml_id]
         for klass in type(node).__mro__:
             nm = self._by_class.get(klass)
@@ -206,17 +247,57 @@ def _one(children: list[Node], what: str) -> Node:
     return children[0]
 
 
+def _bool(attrs: dict[str, str], key: str, default: bool) -> bool:
+    v = attrs.get(key)
+    if v is None:
+        return default
+    low = v.strip().lower()
+    if low in ("true", "1"):
+        return True
+    if low in ("false", "0"):
+        return False
+    raise BTError(f"{key}={v!r} is not a boolean")
+
+
+def _float(attrs: dict[str, str], key: str) -> float:
+    try:
+        return float(attrs[key])
+    except ValueError:
+        raise BTError(f"{key}={attrs[key]!r} is not a number") from None
+
+
+def _millis(seconds: float) -> int | float:
+    ms = seconds * 1000.0
+    return int(ms) if ms == int(ms) else ms
+
+
+Build = Callable[[str | None, dict[str, str], list[Node]], Node]
+
+
 def _register_builtins(r: NodeRegistry) -> None:
-    def control(cls: type[Any]) -> Callable[[str | None, dict[str, str], list[Node]], Node]:
+    def control(cls: type[Any]) -> Build:
         return lambda nm, a, ch: cls(nm, ch)
 
-    def leaf(cls: type[Any]) -> Callable[[str | None, dict[str, str], list[Node]], Node]:
+    def control_ports(cls: type[Any]) -> Build:
+        return lambda nm, a, ch: cls(nm, ch, remap=a)
+
+    def leaf(cls: type[Any]) -> Build:
         return lambda nm, a, ch: cls(nm)
 
-    def deco(cls: type[Any]) -> Callable[[str | None, dict[str, str], list[Node]], Node]:
+    def leaf_ports(cls: type[Any]) -> Build:
+        return lambda nm, a, ch: cls(name=nm, remap=a)
+
+    def scripted(cls: type[Any]) -> Build:
+        return lambda nm, a, ch: cls(name=nm, remap=a, enums=r.enums)
+
+    def deco(cls: type[Any]) -> Build:
         return lambda nm, a, ch: cls(_one(ch, cls.__name__), name=nm)
 
-    for ctl in (Sequence, SequenceWithMemory, ReactiveSequence, Fallback, ReactiveFallback):
+    def deco_ports(cls: type[Any]) -> Build:
+        return lambda nm, a, ch: cls(_one(ch, cls.__name__), name=nm, remap=a)
+
+    for ctl in (Sequence, SequenceWithMemory, ReactiveSequence, AsyncSequence, Fallback, ReactiveFallback,
+                AsyncFallback, IfThenElse, WhileDoElse):
         r._builtin(ctl.__name__, ctl, control(ctl))
     r._builtin(
         "Parallel",
@@ -225,9 +306,24 @@ def _register_builtins(r: NodeRegistry) -> None:
         (InputPort("success_count", int, -1), InputPort("failure_count", int, 1)),
         lambda n: {"success_count": n.success_threshold, "failure_count": n.failure_threshold},  # type: ignore[attr-defined]
     )
+    r._builtin(
+        "ParallelAll",
+        ParallelAll,
+        lambda nm, a, ch: ParallelAll(nm, ch, _int(a, "max_failures", 1)),
+        ParallelAll.ports,
+        lambda n: {"max_failures": n.max_failures},  # type: ignore[attr-defined]
+    )
+    for sw in (Switch2, Switch3, Switch4, Switch5, Switch6, TryCatch):
+        r._builtin(sw.__name__, sw, control_ports(sw), sw.ports, _ports_of)
     for dec in (Inverter, ForceSuccess, ForceFailure, KeepRunningUntilFailure):
         r._builtin(dec.__name__, dec, deco(dec))
-    r._builtin("RunOnce", RunOnce, deco(RunOnce), (InputPort("then_skip", bool, True),))
+    r._builtin(
+        "RunOnce",
+        RunOnce,
+        lambda nm, a, ch: RunOnce(_one(ch, "RunOnce"), nm, then_skip=_bool(a, "then_skip", True)),
+        RunOnce.ports,
+        lambda n: {} if n.then_skip else {"then_skip": False},  # type: ignore[attr-defined]
+    )
     r._builtin(
         "RetryUntilSuccessful",
         Retry,
@@ -242,21 +338,35 @@ def _register_builtins(r: NodeRegistry) -> None:
         (InputPort("num_cycles", int),),
         lambda n: {"num_cycles": n.n},  # type: ignore[attr-defined]
     )
-
-    def timeout(nm: str | None, a: dict[str, str], ch: list[Node]) -> Node:
-        try:
-            ms = float(a["msec"])
-        except ValueError:
-            raise BTError(f"msec={a['msec']!r} is not a number") from None
-        return Timeout(_one(ch, "Timeout"), ms / 1000.0, name=nm)
-
-    def timeout_attrs(n: Node) -> dict[str, Any]:
-        ms = n.duration * 1000.0  # type: ignore[attr-defined]
-        return {"msec": int(ms) if ms == int(ms) else ms}
-
-    r._builtin("Timeout", Timeout, timeout, (InputPort("msec", float),), timeout_attrs)
+    r._builtin(
+        "Timeout",
+        Timeout,
+        lambda nm, a, ch: Timeout(_one(ch, "Timeout"), _float(a, "msec") / 1000.0, name=nm),
+        (InputPort("msec", float),),
+        lambda n: {"msec": _millis(n.duration)},  # type: ignore[attr-defined]
+    )
+    r._builtin(
+        "Delay",
+        Delay,
+        lambda nm, a, ch: Delay(_one(ch, "Delay"), _float(a, "delay_msec"), name=nm),
+        Delay.ports,
+        lambda n: {"delay_msec": _millis(n.delay_msec / 1000.0)},  # type: ignore[attr-defined]
+    )
+    r._builtin(
+        "Precondition",
+        Precondition,
+        lambda nm, a, ch: Precondition(_one(ch, "Precondition"), name=nm, remap=a, enums=r.enums),
+        Precondition.ports,
+        _ports_of,
+    )
+    for dp in (LoopInt, LoopDouble, LoopString, LoopBool, SkipUnlessUpdated, WaitValueUpdate):
+        r._builtin(dp.__name__, dp, deco_ports(dp), dp.ports, _ports_of)
     for lf in (AlwaysSuccess, AlwaysFailure, AlwaysRunning):
         r._builtin(lf.__name__, lf, leaf(lf))
+    for sc in (Script, ScriptCondition):
+        r._builtin(sc.__name__, sc, scripted(sc), sc.ports, _ports_of)
+    for lp in (SetBlackboard, UnsetBlackboard, Sleep, WasEntryUpdated):
+        r._builtin(lp.__name__, lp, leaf_ports(lp), lp.ports, _ports_of)
     r._builtin(
         "ExpressionCondition",
         ExpressionCondition,
@@ -264,16 +374,11 @@ def _register_builtins(r: NodeRegistry) -> None:
         (InputPort("expression", str, description="condition in the opcua-skills condition language"),),
         lambda n: {"expression": n.expression},  # type: ignore[attr-defined]
     )
-    r._builtin(
-        "ScriptCondition",
-        ExpressionCondition,
-        lambda nm, a, ch: ExpressionCondition(_from_script(a["code"]), name=nm),
-        (InputPort("code", str),),
-    )
 
 
-def _from_script(code: str) -> str:
-    return code.replace("&&", " and ").replace("||", " or ")
+def _asynchronous(n: Node) -> bool:
+    """A child that can stay RUNNING by itself: a stateful action or an AsyncSequence."""
+    return isinstance(n, Action | AsyncAction | AsyncSequence)
 
 
 def default_registry() -> NodeRegistry:
@@ -370,6 +475,7 @@ class _Loader:
         if model is None:
             raise self.error(f"unknown node type {tag!r} (not in the registry)", el)
         name = attrs.pop("name", None)
+        scripts = self.conditions(tag, attrs, el)
         declared = {p.name: p for p in model.ports}
         for key in attrs:
             if key not in declared and not key.startswith("_"):
@@ -387,11 +493,30 @@ class _Loader:
             raise self.error(f"{tag} is a leaf ({model.kind}) and cannot have children", el)
         try:
             node = model.build(name, ports, children)
+            if scripts:
+                node.set_conditions(enums=self.registry.enums, **scripts)
+        except ScriptError as exc:
+            raise self.error(f"{tag}: {exc}", el) from None
         except (BTError, ValueError, KeyError) as exc:
             raise self.error(f"{tag}: {exc}", el) from None
-        node.__dict__["xml_id"] = tag
+        if isinstance(node, ReactiveSequence) and sum(map(_asynchronous, node.children)) > 1:
+            raise self.error(f"{tag}: a ReactiveSequence cannot have more than one asynchronous child", el)
+        node.xml_id = tag
         self.lines[id(node)] = el.line
         return node
+
+    def conditions(self, tag: str, attrs: dict[str, str], el: _Element) -> dict[str, str]:
+        """Take the pre/post-condition attributes out of ``attrs`` (as set_conditions keywords)."""
+        scripts: dict[str, str] = {}
+        for key in [k for k in attrs if k.startswith("_")]:
+            kw = CONDITION_ATTRIBUTES.get(key)
+            if kw is not None:
+                scripts[kw] = attrs.pop(key)
+                continue
+            near = [a for a in CONDITION_ATTRIBUTES if a.lower() == key.lower()]
+            if near:
+                raise self.error(f"{tag}: unknown attribute {key!r}; did you mean {near[0]!r}?", el)
+        return scripts
 
     def build_subtree(self, el: _Element, attrs: dict[str, str], active: tuple[str, ...]) -> Node:
         tid = attrs.pop("ID", None)
@@ -405,9 +530,15 @@ class _Loader:
             raise self.error("<SubTree> cannot have children", el)
         name = attrs.pop("name", None)
         auto = attrs.pop("_autoremap", "false").strip().lower() in ("true", "1")
+        scripts = self.conditions("SubTree", attrs, el)
         remap = {k: v for k, v in attrs.items() if not k.startswith("_")}
         child = self.build_tree(tid, active)
         node = SubTree(child, tid, name, remap=remap, autoremap=auto)
+        if scripts:
+            try:
+                node.set_conditions(enums=self.registry.enums, **scripts)
+            except ScriptError as exc:
+                raise self.error(f"SubTree {tid!r}: {exc}", el) from None
         self.lines[id(node)] = el.line
         return node
 
@@ -468,6 +599,7 @@ def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str
             attrs.update({k: _text(v) for k, v in n.remap.items()})
             if n.autoremap:
                 attrs["_autoremap"] = "true"
+            attrs.update({_ATTRIBUTE_OF[k]: v for k, v in n.conditions.items()})
             out.append(f"{pad}<SubTree{_attrs(attrs)}/>")
             if n.tree_id not in trees:
                 trees[n.tree_id] = []
@@ -493,6 +625,7 @@ def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str
         if n.name not in defaults:
             attrs["name"] = n.name
         attrs.update({k: _text(v) for k, v in extra.items()})
+        attrs.update({_ATTRIBUTE_OF[k]: v for k, v in n.conditions.items()})
         if not n.children:
             out.append(f"{pad}<{tag}{_attrs(attrs)}/>")
             return

@@ -299,7 +299,7 @@ class RemoteCondition(Condition):
         for conn, nid in self.sources.values():
             conn.watch([nid])
 
-    def _tick(self) -> Status:
+    def evaluate(self) -> Status:
         return judge(self, self._eval, self._env, self._missing)
 
     def _missing(self, key: str) -> str:

@@ -52,13 +52,6 @@ class RunResult:
     def ok(self) -> bool:
         return self.status is Status.SUCCESS
 
-    def tick_percentile(self, q: float) -> float:
-        """A percentile of the tick durations in seconds (0 when no tick)."""
-        if not self.tick_durations:
-            return 0.0
-        ordered = sorted(self.tick_durations)
-        return ordered[min(len(ordered) - 1, int(q / 100 * len(ordered)))]
-
     def __str__(self) -> str:
         why = f": {self.failure_reason}" if self.failure_reason else ""
         return f"{self.status}{why} after {self.duration:.3f} s, {self.ticks} ticks"

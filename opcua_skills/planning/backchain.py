@@ -70,8 +70,8 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from opcua_skills.bt import BTError, Node, ReactiveFallback, ReactiveSequence, Status, skill_bt
-from opcua_skills.bt.core import FAILURE, RUNNING, SUCCESS
+from opcua_skills.bt import Branch, BTError, Node, ReactiveFallback, ReactiveSequence, Status, skill_bt
+from opcua_skills.bt.core import FAILURE, RUNNING, SKIPPED, SUCCESS
 
 from .nodes import DescriptiveFactory
 from .skills import BTFactory, LibrarySnapshot, SkillDescription, SkillLibrary
@@ -80,6 +80,7 @@ __all__ = [
     "DEFAULT_DEPTH_CAP",
     "ConflictEvent",
     "GoalSequence",
+    "PlanContext",
     "PlanRoot",
     "Planner",
     "PlannerStats",
@@ -111,8 +112,8 @@ class PlannerStats:
     replan_reasons: list[str] = field(default_factory=list)
 
 
-class _Context:
-    """What every node of one plan shares."""
+class PlanContext:
+    """What every node of one plan shares: the library, the factory, the limits and the stats."""
 
     __slots__ = ("library", "factory", "depth_cap", "confirmations", "protected", "stats")
 
@@ -137,13 +138,6 @@ class _Context:
         self.stats = stats if stats is not None else PlannerStats()
 
 
-def _attach(parent: Node, child: Node) -> Node:
-    """Set up a subtree added at run time with the parent's blackboard and clock."""
-    if parent.blackboard is not None:
-        child.setup(parent.blackboard, parent.clock)
-    return child
-
-
 class Refinement(ReactiveFallback):
     """A condition on ``predicate`` that backchains when it fails.
 
@@ -156,7 +150,7 @@ class Refinement(ReactiveFallback):
 
     __slots__ = ("predicate", "depth", "chain", "expanded", "achievers", "blocked", "active_at", "_ctx", "_cond_ok")
 
-    def __init__(self, predicate: str, ctx: _Context, depth: int = 0, path: tuple[str, ...] = ()) -> None:
+    def __init__(self, predicate: str, ctx: PlanContext, depth: int = 0, path: tuple[str, ...] = ()) -> None:
         super().__init__(predicate, [ctx.factory.condition(predicate)])
         self.predicate = predicate
         self.depth = depth
@@ -197,51 +191,46 @@ class Refinement(ReactiveFallback):
             return
         sub_path = self.chain + (self.predicate,)
         for desc in achievers:
-            self.add_child(_attach(self, build_skill_bt(desc, ctx, self.depth + 1, sub_path)))
+            self.add_child(build_skill_bt(desc, ctx, self.depth + 1, sub_path))
 
-    def _tick_no(self) -> int:
-        return getattr(self.parent, "tick_no", 0)
+    def _sequence(self) -> GoalSequence | None:
+        p = self.parent
+        return p if isinstance(p, GoalSequence) else None
 
-    def _tick(self) -> Status:
-        if self._waiting:
-            r = self._poll_waiting()
-            if r is not None:
-                return r
+    def update(self) -> Status:
         cond = self.children[0]
         s = cond.tick()
         was_ok = self._cond_ok
         self._cond_ok = s is SUCCESS
         if s is SUCCESS:
             self.failure_reason = ""
-            return self._finish(SUCCESS)
+            return self.finish(SUCCESS)
         if s is RUNNING:  # a condition should never run; treat it as this node running
-            self._halt_others(cond)
+            self.halt_children(cond)
             return RUNNING
-        if was_ok:
-            hook = getattr(self.parent, "undone", None)
-            if hook is not None:
-                verdict = hook(self)
-                if verdict is not None:
-                    self.failure_reason = verdict
-                    return self._finish(FAILURE)
+        seq = self._sequence()
+        if was_ok and seq is not None:
+            verdict = seq.undone(self)
+            if verdict is not None:
+                self.failure_reason = verdict
+                return self.finish(FAILURE)
         if not self.expanded:
             self.expand()
         reason = cond.failure_reason
         for c in self.children[1:]:
             s = c.tick()
-            if s is FAILURE:
-                reason = c.failure_reason
+            if s is FAILURE or s is SKIPPED:
+                reason = c.failure_reason if s is FAILURE else reason
                 continue
-            self.active_at = self._tick_no()
+            self.active_at = seq.tick_no if seq is not None else 0
             if s is RUNNING:
-                self._halt_others(c)
+                self.halt_children(c)
                 return RUNNING
             self._cond_ok = True  # achieved: a later flip to false counts as undone
             self.failure_reason = ""
-            return self._finish(SUCCESS)
+            return self.finish(SUCCESS)
         self.failure_reason = self.blocked or reason or f"{self.predicate} is false"
-        self._epoch += 1
-        return FAILURE
+        return self.done(FAILURE)
 
 
 class GoalSequence(ReactiveSequence):
@@ -250,7 +239,7 @@ class GoalSequence(ReactiveSequence):
 
     __slots__ = ("tick_no", "_ctx", "_move", "_suspects", "_moved")
 
-    def __init__(self, name: str, children: Iterable[Node], ctx: _Context) -> None:
+    def __init__(self, name: str, children: Iterable[Node], ctx: PlanContext) -> None:
         super().__init__(name, children)
         self.tick_no = 0
         self._ctx = ctx
@@ -288,11 +277,7 @@ class GoalSequence(ReactiveSequence):
         self._move = culprit
         return f"{ref.predicate} was undone by {culprit.predicate}; that subtree now runs first"
 
-    def _tick(self) -> Status:
-        if self._waiting:
-            r = self._poll_waiting()
-            if r is not None:
-                return r
+    def update(self) -> Status:
         self.tick_no += 1
         children = self.children
         i = 0
@@ -305,24 +290,23 @@ class GoalSequence(ReactiveSequence):
                 children.remove(move)
                 children.insert(i, move)
                 continue  # tick the moved subtree now, in its new place
-            if s is SUCCESS:
+            if s is SUCCESS or s is SKIPPED:
                 i += 1
                 continue
             if s is RUNNING:
-                self._halt_others(c)
+                self.halt_children(c)
                 return RUNNING
             self.failure_reason = c.failure_reason or f"{c.name} failed"
-            return self._finish(FAILURE)
+            return self.finish(FAILURE)
         self.failure_reason = ""
-        self._epoch += 1
-        return SUCCESS
+        return self.done(SUCCESS)
 
 
-def _conditions(preds: Sequence[str], ctx: _Context, depth: int, path: tuple[str, ...]) -> list[Node]:
+def _conditions(preds: Sequence[str], ctx: PlanContext, depth: int, path: tuple[str, ...]) -> list[Node]:
     return [Refinement(p, ctx, depth, path) for p in preds]
 
 
-def build_skill_bt(desc: SkillDescription, ctx: _Context, depth: int, path: tuple[str, ...]) -> Node:
+def build_skill_bt(desc: SkillDescription, ctx: PlanContext, depth: int, path: tuple[str, ...]) -> Node:
     """Skill_BT of ``desc`` with expandable pre- and invariant conditions at ``depth``."""
     pre = _conditions(desc.pre, ctx, depth, path)
     inv_nodes = _conditions(desc.inv, ctx, depth, path)
@@ -335,7 +319,7 @@ def build_skill_bt(desc: SkillDescription, ctx: _Context, depth: int, path: tupl
     return skill_bt(pre, inv, post, ctx.factory.skill_leaf(desc), name=desc.key)
 
 
-class PlanRoot(Node):
+class PlanRoot(Branch):
     """The root of a run-time plan: ticks the goal sequence and re-plans when it is stale."""
 
     kind = "Decorator"
@@ -345,7 +329,7 @@ class PlanRoot(Node):
         self.planner = planner
         self._version = planner.library.version
         self._old: Node | None = None  # the stale tree, still halting
-        self.children.append(self._adopt(planner._goal_sequence()))
+        self.add_child(planner.goal_sequence())
 
     @property
     def goals(self) -> Node:
@@ -381,14 +365,10 @@ class PlanRoot(Node):
         if old.is_halting and not old.poll_halt():
             return False
         self._old = None
-        old.parent = None
-        new = self.planner._goal_sequence()
-        self.children[0] = new
-        self._adopt(new)
-        _attach(self, new)
+        self.replace_child(old, self.planner.goal_sequence())
         return True
 
-    def _tick(self) -> Status:
+    def update(self) -> Status:
         if self._old is not None and not self._swap_if_halted():
             return RUNNING
         lib = self.planner.library
@@ -401,10 +381,10 @@ class PlanRoot(Node):
                     return RUNNING
         c = self.children[0]
         s = c.tick()
-        if s is not RUNNING:
-            self.failure_reason = c.failure_reason if s is FAILURE else ""
-            self._epoch += 1
-        return s
+        if s is RUNNING or s is SKIPPED:
+            return s
+        self.failure_reason = c.failure_reason if s is FAILURE else ""
+        return self.done(s)
 
 
 class Planner:
@@ -433,7 +413,7 @@ class Planner:
             raise ValueError("a plan needs at least one goal")
         self.name = name
         self.stats = PlannerStats()
-        self._ctx = _Context(library, factory, depth_cap, confirmations, protected, self.stats)
+        self._ctx = PlanContext(library, factory, depth_cap, confirmations, protected, self.stats)
         self.root: PlanRoot | None = None
         self._unsubscribe = library.subscribe(self._library_changed)
 
@@ -441,7 +421,8 @@ class Planner:
     def depth_cap(self) -> int:
         return self._ctx.depth_cap
 
-    def _goal_sequence(self) -> GoalSequence:
+    def goal_sequence(self) -> GoalSequence:
+        """A fresh goal sequence of unexpanded Refinements (what PlanRoot ticks)."""
         return GoalSequence("Goals", _conditions(self.goals, self._ctx, 0, ()), self._ctx)
 
     def build(self) -> PlanRoot:

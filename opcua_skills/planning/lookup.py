@@ -24,16 +24,16 @@ consumer reads them through its ``consumes`` (see :mod:`opcua_skills.planning.sk
 
 from __future__ import annotations
 
-from opcua_skills.bt import InputPort, Node, Status
-from opcua_skills.bt.core import FAILURE, RUNNING, SUCCESS
+from opcua_skills.bt import Branch, InputPort, Node, Status
+from opcua_skills.bt.core import FAILURE, RUNNING, SKIPPED, SUCCESS
 
-from .backchain import _attach, _Context, build_skill_bt
+from .backchain import PlanContext, build_skill_bt
 from .skills import BTFactory, SkillDescription, SkillLibrary
 
 __all__ = ["SkillLookup"]
 
 
-class SkillLookup(Node):
+class SkillLookup(Branch):
     """Find, build and run a skill that achieves ``predicate`` (see the module docstring).
 
     ``depth_cap`` (default 1) bounds backchaining inside the looked-up skill: 1 keeps its pre-
@@ -56,7 +56,7 @@ class SkillLookup(Node):
         self.predicate = predicate
         self.library = library
         self.factory = factory
-        self._ctx = _Context(library, factory, depth_cap)
+        self._ctx = PlanContext(library, factory, depth_cap)
         self.chosen: SkillDescription | None = None
         self.tried: list[str] = []
         self.lookups = 0
@@ -67,8 +67,7 @@ class SkillLookup(Node):
     def child(self) -> Node | None:
         return self.children[0] if self.children else None
 
-    def _reset_memory(self) -> None:
-        super()._reset_memory()
+    def clear(self) -> None:
         self.tried = []
 
     def _select(self) -> str:
@@ -78,18 +77,16 @@ class SkillLookup(Node):
         found = self.library.achievers(self.predicate)
         for desc in found:
             if desc.key not in self.tried:
-                for old in self.children:
-                    old.parent = None
-                self.children.clear()
+                for old in list(self.children):
+                    self.remove_child(old)
                 self.chosen = desc
-                self.children.append(self._adopt(build_skill_bt(desc, self._ctx, 1, (self.predicate,))))
-                _attach(self, self.children[0])
+                self.add_child(build_skill_bt(desc, self._ctx, 1, (self.predicate,)))
                 return ""
         if not found:
             return f"no skill achieves {self.predicate}"
         return f"every skill achieving {self.predicate} failed ({', '.join(self.tried)})"
 
-    def _tick(self) -> Status:
+    def update(self) -> Status:
         stale = self._stale
         if stale is not None:
             if stale.is_halting and not stale.poll_halt():
@@ -122,10 +119,9 @@ class SkillLookup(Node):
             s = c.tick()
             if s is RUNNING:
                 return RUNNING
-            if s is SUCCESS:
+            if s is SUCCESS or s is SKIPPED:
                 self.failure_reason = ""
-                self._epoch += 1
-                return SUCCESS
+                return self.done(s)
             assert self.chosen is not None
             self.tried.append(self.chosen.key)
             last = c.failure_reason or f"{self.chosen.key} failed"
@@ -135,5 +131,4 @@ class SkillLookup(Node):
 
     def _fail(self, reason: str) -> Status:
         self.failure_reason = reason
-        self._epoch += 1
-        return FAILURE
+        return self.done(FAILURE)

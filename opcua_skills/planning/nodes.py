@@ -30,7 +30,7 @@ class PredicateCondition(Condition):
         super().__init__(None, name if name is not None else predicate, remap={"predicate": predicate})
         self.predicate = predicate
         self.state: Mapping[str, Any] = state if state is not None else {}
-        self.__dict__["xml_id"] = "Predicate"  # its BehaviorTree.CPP XML tag
+        self.xml_id = "Predicate"
 
     def check(self) -> bool:
         return bool(self.state.get(self.predicate, False))

@@ -415,7 +415,7 @@ class SkillRuntime:
 
 def install_wake(tree: Node, wake: Callable[[], None]) -> None:
     """Let the tree's asynchronous leaves wake the tick loop when they finish."""
-    tree._wake = wake
+    tree.set_wake(wake)
 
 
 def tree_failure_reason(tree: Node) -> str:

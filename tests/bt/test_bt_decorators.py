@@ -47,10 +47,11 @@ def test_retry_gives_up_after_n_attempts_with_the_childs_reason() -> None:
     assert d.failure_reason == "c failed"
 
 
-def test_retry_restarts_an_asynchronous_child_on_the_next_tick() -> None:
+def test_retry_restarts_an_asynchronous_child_within_the_same_tick() -> None:
+    """BehaviorTree.CPP RetryNode: a child that failed after RUNNING is restarted at once."""
     c = ScriptedAction("RFRS", name="c")
     d = Retry(c, 2)
-    assert status_table(d, [c], 4) == ["R R", "R F", "R R", "S S"]
+    assert status_table(d, [c], 3) == ["R R", "R R", "S S"]
     assert c.starts == 2
 
 
@@ -103,7 +104,7 @@ def test_timeout_passes_through_a_child_that_finishes_in_time() -> None:
 
 def test_run_once_runs_the_child_once_then_returns_its_result() -> None:
     c = ScriptedAction("RF", name="c")
-    d = RunOnce(c)
+    d = RunOnce(c, then_skip=False)
     assert [d.tick() for _ in range(4)] == [Status.RUNNING, Status.FAILURE, Status.FAILURE, Status.FAILURE]
     assert c.ticks == 2
 

@@ -410,7 +410,7 @@ def test_parallel_finished_children_are_not_reticked() -> None:
 
 @pytest.mark.parametrize(
     ("s", "f"),
-    [(4, 1), (1, 4), (0, 1), (1, 0), (-2, 1)],
+    [(4, 1), (1, 4), (0, 1), (1, 0), (-4, 1)],
 )
 def test_parallel_rejects_impossible_thresholds_at_construction(s: int, f: int) -> None:
     with pytest.raises(BTError, match="Parallel p"):
