@@ -383,7 +383,6 @@ class ParallelAll(Composite):
     Skipped children count as finished; all skipped is SKIPPED. BehaviorTree.CPP: ``ParallelAll``."""
 
     __slots__ = ("max_failures", "_done", "_failures", "_reasons")
-    ports = (InputPort("max_failures", int, 1, "FAILURE if at least this many children failed"),)
 
     def __init__(
         self,

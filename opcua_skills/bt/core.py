@@ -114,6 +114,7 @@ class Node:
         "_wake",
         "_scripts",
         "_special",
+        "_pending",
     )
 
     #: ports of this node type (inputs, outputs); see blackboard.InputPort / OutputPort
@@ -124,6 +125,8 @@ class Node:
     _LATCH: ClassVar[bool] = False
     #: reactive composites: a child that starts halts the stale running siblings first
     reactive: ClassVar[bool] = False
+    #: the hook that is the tick dispatch of this kind ("update": Branch, "evaluate": Condition)
+    _hook: ClassVar[str] = ""
     #: the node accepts any remapping key and binds no ports (SubTree)
     any_ports: ClassVar[bool] = False
 
@@ -160,6 +163,7 @@ class Node:
         self._guards: tuple[tuple[Node, Node], ...] | None = None
         self._wake: Callable[[], None] | None = None
         self._scripts: _Scripts | None = None
+        self._pending: Status | None = None  # a result decided while a child's halt is pending
         self._special = False  # halting or scripted: tick() takes the slow path
         if not self.any_ports and self.remap:
             declared = {p.name for p in type(self).ports}
@@ -169,6 +173,12 @@ class Node:
                     f"{self.name} ({type(self).__name__}) has no port {', '.join(unknown)}; "
                     f"declared: {', '.join(sorted(declared)) or 'none'}"
                 )
+
+    def __init_subclass__(cls, **kw: Any) -> None:
+        super().__init_subclass__(**kw)
+        hook = cls.__dict__.get(cls._hook) if cls._hook else None
+        if hook is not None:
+            cls._tick = hook  # type: ignore[method-assign]  # the hook is the tick dispatch
 
     # -- the tick ------------------------------------------------------------------------------
     @final
@@ -196,12 +206,12 @@ class Node:
         )
 
     def _tick_special(self) -> Status:
-        """tick() of a node that is halting or has pre/post-condition scripts."""
+        """tick() of a node that is halting, waits for a child's halt, or has scripts."""
         if self._halting and not self.poll_halt():
             return RUNNING
         sc = self._scripts
         if sc is None:
-            return self._settle(self._tick())
+            return self._settle(self._tick_waiting())
         bb = self.blackboard
         if bb is None:
             self.root.setup()
@@ -210,7 +220,7 @@ class Node:
         try:
             s = self._precondition(sc, bb)
             if s is None:
-                s = self._tick()
+                s = self._tick_waiting()
             if s is SUCCESS or s is FAILURE:
                 post = sc.on_success if s is SUCCESS else sc.on_failure
                 if post is not None:
@@ -221,6 +231,38 @@ class Node:
             self.failure_reason = f"{self.name}: {exc}"
             s = FAILURE
         return self._settle(s)
+
+    def _tick_waiting(self) -> Status:
+        if self._waiting:
+            r = self._poll_waiting()
+            if r is not None:
+                return r
+        return self._tick()
+
+    def _poll_waiting(self) -> Status | None:
+        """Poll the halting children. RUNNING: a result was decided and a halt is pending; a
+        Status: that result, now that the halts are done; None: go on ticking."""
+        still = False
+        for c in self.children:
+            if c._halting and not c.poll_halt():
+                still = True
+        if still:
+            return RUNNING if self._pending is not None else None
+        self._end_wait()
+        p = self._pending
+        if p is not None:
+            self._reset_memory()
+            return p
+        return None
+
+    def _wait(self) -> None:
+        """A child this node halted is still halting: poll it before the next decisions."""
+        self._waiting = True
+        self._special = True
+
+    def _end_wait(self) -> None:
+        self._waiting = False
+        self._special = self._halting or self._scripts is not None
 
     def _precondition(self, sc: _Scripts, bb: Blackboard) -> Status | None:
         """The status decided by ``_failureIf _successIf _skipIf _while``; None: tick the node."""
@@ -274,7 +316,7 @@ class Node:
         }
         compiled = {k: (compile_script(v, enums) if v is not None else None) for k, v in texts.items()}
         self._scripts = _Scripts(**compiled) if any(v is not None for v in compiled.values()) else None
-        self._special = self._halting or self._scripts is not None
+        self._special = self._halting or self._waiting or self._scripts is not None
         return self
 
     @property
@@ -434,7 +476,7 @@ class Node:
 
     def _halt_done(self) -> None:
         self._halting = False
-        self._special = self._scripts is not None
+        self._special = self._waiting or self._scripts is not None
         self._own_halt_pending = False
         self._latched = False
         self.status = IDLE
@@ -442,7 +484,8 @@ class Node:
     def _reset_memory(self) -> None:
         """Forget the progress of this activation (halt, reset; Branch also on completion)."""
         self._epoch += 1
-        self._waiting = False
+        if self._waiting:
+            self._end_wait()
 
     def reset(self) -> None:
         """Halt if running (forcing a pending halt to finish) and return to IDLE."""
@@ -646,18 +689,8 @@ class Branch(Node):
     is confirmed, then that result.
     """
 
-    __slots__ = ("_pending",)
-
-    def __init__(self, name: str | None = None, **kw: Any) -> None:
-        super().__init__(name, **kw)
-        self._pending: Status | None = None
-
-    def _tick(self) -> Status:
-        if self._waiting:
-            r = self._poll_waiting()
-            if r is not None:
-                return r
-        return self.update()
+    __slots__ = ()
+    _hook = "update"
 
     def update(self) -> Status:
         """Hook: one tick of this node's logic. Return RUNNING, SUCCESS, FAILURE or SKIPPED."""
@@ -670,22 +703,9 @@ class Branch(Node):
     def _reset_memory(self) -> None:
         self._pending = None
         self._epoch += 1
-        self._waiting = False
+        if self._waiting:
+            self._end_wait()
         self.clear()
-
-    def _poll_waiting(self) -> Status | None:
-        still = False
-        for c in self.children:
-            if c._halting and not c.poll_halt():
-                still = True
-        if still:
-            return RUNNING if self._pending is not None else None
-        self._waiting = False
-        p = self._pending
-        if p is not None:
-            self._reset_memory()
-            return p
-        return None
 
     # -- what update() calls -----------------------------------------------------------------
     def finish(self, result: Status) -> Status:
@@ -699,7 +719,7 @@ class Branch(Node):
                     pending = True
         if pending:
             self._pending = result
-            self._waiting = True
+            self._wait()
             return RUNNING
         self._reset_memory()
         return result
@@ -707,7 +727,11 @@ class Branch(Node):
     def done(self, result: Status) -> Status:
         """End with ``result`` when no child is running: forget the progress (``clear()``) and
         let every child start afresh next time. Returns ``result``."""
-        self._reset_memory()
+        self._pending = None
+        self._epoch += 1
+        if self._waiting:
+            self._end_wait()
+        self.clear()
         return result
 
     def halt_children(self, keep: Node | None = None) -> None:
@@ -717,7 +741,7 @@ class Branch(Node):
             if c is not keep and c.status is RUNNING:
                 c.halt()
                 if c._halting:
-                    self._waiting = True
+                    self._wait()
 
     def reset_children(self) -> None:
         """Let every child start afresh on its next tick (BehaviorTree.CPP resetChildren): a
@@ -767,7 +791,7 @@ def _clear_to_start(guards: tuple[tuple[Node, Node], ...]) -> bool:
                     c.halt()
                 if c.status is RUNNING:
                     clear = False
-                    anc._waiting = True
+                    anc._wait()
     return clear
 
 
@@ -963,6 +987,7 @@ class Condition(Node):
 
     __slots__ = ("fn",)
     kind = "Condition"
+    _hook = "evaluate"
 
     def __init__(self, fn: Callable[[], Any] | None = None, name: str | None = None, **kw: Any) -> None:
         if name is None and fn is not None:
@@ -979,9 +1004,6 @@ class Condition(Node):
         if self.fn is None:
             raise NotImplementedError(f"{type(self).__name__} needs fn or an override of check()")
         return self.fn()
-
-    def _tick(self) -> Status:
-        return self.evaluate()
 
     def evaluate(self) -> Status:
         """SUCCESS or FAILURE with ``failure_reason``; override for your own reasons (default:

@@ -202,7 +202,6 @@ class Delay(Decorator):
     then tick the child (and return what it returns). BehaviorTree.CPP: ``Delay``."""
 
     __slots__ = ("delay_msec", "_until")
-    ports = (InputPort("delay_msec", float, description="milliseconds to wait before ticking the child"),)
 
     def __init__(self, child: Node, delay_msec: float, name: str | None = None, **kw: Any) -> None:
         super().__init__(child, name, **kw)
@@ -235,7 +234,6 @@ class RunOnce(Decorator):
     before it finished lets it run again."""
 
     __slots__ = ("result", "then_skip")
-    ports = (InputPort("then_skip", bool, True, "after the first run: SKIPPED, or else its result"),)
 
     def __init__(self, child: Node, name: str | None = None, then_skip: bool = True, **kw: Any) -> None:
         super().__init__(child, name, **kw)

@@ -310,7 +310,7 @@ def _register_builtins(r: NodeRegistry) -> None:
         "ParallelAll",
         ParallelAll,
         lambda nm, a, ch: ParallelAll(nm, ch, _int(a, "max_failures", 1)),
-        ParallelAll.ports,
+        (InputPort("max_failures", int, 1, "FAILURE if at least this many children failed"),),
         lambda n: {"max_failures": n.max_failures},  # type: ignore[attr-defined]
     )
     for sw in (Switch2, Switch3, Switch4, Switch5, Switch6, TryCatch):
@@ -321,7 +321,7 @@ def _register_builtins(r: NodeRegistry) -> None:
         "RunOnce",
         RunOnce,
         lambda nm, a, ch: RunOnce(_one(ch, "RunOnce"), nm, then_skip=_bool(a, "then_skip", True)),
-        RunOnce.ports,
+        (InputPort("then_skip", bool, True, "after the first run: SKIPPED, or else its result"),),
         lambda n: {} if n.then_skip else {"then_skip": False},  # type: ignore[attr-defined]
     )
     r._builtin(
@@ -349,7 +349,7 @@ def _register_builtins(r: NodeRegistry) -> None:
         "Delay",
         Delay,
         lambda nm, a, ch: Delay(_one(ch, "Delay"), _float(a, "delay_msec"), name=nm),
-        Delay.ports,
+        (InputPort("delay_msec", float, description="milliseconds to wait before ticking the child"),),
         lambda n: {"delay_msec": _millis(n.delay_msec / 1000.0)},  # type: ignore[attr-defined]
     )
     r._builtin(
