@@ -5,6 +5,10 @@
 (b) parallel100: a Parallel of 100 running leaves
 (c) skills10:    10 Skill_BTs (ReactiveFallback(post, SequenceWithMemory(pre,
                  ReactiveSequence(inv, action)))) in a Parallel, the actions running
+(d) scripted10:  a Sequence of 10 groups of BehaviorTree.CPP script nodes: Script "x := 1",
+                 ScriptCondition "x > 0 && mode == 'auto'" and AlwaysSuccess _skipIf="x < 0";
+                 py_trees' nearest: SetBlackboardVariable, CheckBlackboardVariableValues(and)
+                 and Selector(CheckBlackboardVariableValue(x < 0), Success)
 
 Prints a table, then as its LAST line one JSON object (DESIGN section 11).
 ``--quick`` runs a small number of ticks (a smoke test, not a measurement).
@@ -13,6 +17,7 @@ Prints a table, then as its LAST line one JSON object (DESIGN section 11).
 from __future__ import annotations
 
 import argparse
+import operator
 import os
 import platform
 import sys
@@ -29,9 +34,12 @@ from opcua_skills.bt import (  # noqa: E402
     Action,
     AlwaysRunning,
     AlwaysSuccess,
+    Blackboard,
     Condition,
     Node,
     Parallel,
+    Script,
+    ScriptCondition,
     Sequence,
     Status,
     skill_bt,
@@ -73,6 +81,19 @@ def ours_skills10() -> Node:
         )
 
     return Parallel("skills", [skill(i) for i in range(10)], success_threshold=-1, failure_threshold=1)
+
+
+def ours_scripted10() -> Node:
+    def group(i: int) -> list[Node]:
+        return [
+            Script("x := 1", name=f"set{i}"),
+            ScriptCondition("x > 0 && mode == 'auto'", name=f"check{i}"),
+            AlwaysSuccess(f"act{i}").set_conditions(skip_if="x < 0"),
+        ]
+
+    tree = Sequence("scripted", [n for i in range(10) for n in group(i)])
+    tree.setup(Blackboard({"x": 0, "mode": "auto"}))
+    return tree
 
 
 # -- the same trees in py_trees ----------------------------------------------------------------
@@ -119,6 +140,35 @@ def pt_skills10() -> Any:
     )
 
 
+def pt_scripted10() -> Any:
+    bb = py_trees.blackboard.Client(name="bench")
+    bb.register_key("x", access=py_trees.common.Access.WRITE)
+    bb.register_key("mode", access=py_trees.common.Access.WRITE)
+    bb.x = 0
+    bb.mode = "auto"
+    cmp = py_trees.common.ComparisonExpression
+
+    def group(i: int) -> list[Any]:
+        return [
+            py_trees.behaviours.SetBlackboardVariable(f"set{i}", "x", 1, overwrite=True),
+            py_trees.behaviours.CheckBlackboardVariableValues(
+                f"check{i}", [cmp("x", 0, operator.gt), cmp("mode", "auto", operator.eq)], operator.and_
+            ),
+            py_trees.composites.Selector(
+                f"skip{i}",
+                memory=False,
+                children=[
+                    py_trees.behaviours.CheckBlackboardVariableValue(f"x<0 {i}", cmp("x", 0, operator.lt)),
+                    py_trees.behaviours.Success(f"act{i}"),
+                ],
+            ),
+        ]
+
+    return py_trees.composites.Sequence(
+        "scripted", memory=True, children=[n for i in range(10) for n in group(i)]
+    )
+
+
 # -- timing ----------------------------------------------------------------------------------
 def time_per_tick(tick: Callable[[], Any], ticks: int, repeats: int) -> float:
     """Best of ``repeats`` runs of ``ticks`` ticks, in microseconds per tick."""
@@ -137,6 +187,7 @@ CASES: list[tuple[str, Callable[[], Node], Callable[[], Any], int]] = [
     ("sequence100_us", ours_sequence100, pt_sequence100, 101),
     ("parallel100_us", ours_parallel100, pt_parallel100, 101),
     ("skills10_us", ours_skills10, pt_skills10, 61),
+    ("scripted10_us", ours_scripted10, pt_scripted10, 31),
 ]
 
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, Protocol, cast
 
 from .blackboard import Blackboard, convert
 from .errors import BlackboardError, ScriptError
@@ -50,20 +50,13 @@ _BINARY = {"||": 1, "&&": 2, "|": 3, "^": 4, "&": 5, "==": 6, "!=": 6, "<": 6, "
 _COMPARISON = 6
 
 
-class Script:
-    """A compiled script: ``script(blackboard)`` runs it and returns the last statement's value."""
+class Script(Protocol):
+    """A compiled script: ``script(blackboard)`` runs it and returns the last statement's value;
+    ``source`` is its text."""
 
-    __slots__ = ("source", "_run")
+    source: str
 
-    def __init__(self, source: str, run: Eval) -> None:
-        self.source = source
-        self._run = run
-
-    def __call__(self, bb: Blackboard) -> Any:
-        return self._run(bb)
-
-    def __repr__(self) -> str:
-        return f"Script({self.source!r})"
+    def __call__(self, bb: Blackboard) -> Any: ...
 
 
 def truthy(v: Any) -> bool:
@@ -87,17 +80,21 @@ class ScriptPort:
     literal (so errors show when the tree is built), recompiled only when a script text read
     from the blackboard changes."""
 
-    __slots__ = ("port", "enums", "script")
+    __slots__ = ("port", "enums", "script", "literal")
 
     def __init__(self, node: Any, port: str, enums: Mapping[str, int] | None) -> None:
         self.port = port
         self.enums = dict(enums or {})
         raw = node.remap.get(port)
         self.script: Script | None = None
-        if isinstance(raw, str) and not (raw.startswith("{") and raw.endswith("}")):
+        self.literal = isinstance(raw, str) and not (raw.startswith("{") and raw.endswith("}"))
+        if self.literal:
             self.script = compile_script(raw, self.enums)
 
     def get(self, node: Any) -> Script:
+        if self.literal:
+            assert self.script is not None
+            return self.script
         text = str(node.get_input(self.port))
         sc = self.script
         if sc is None or sc.source != text:
@@ -108,7 +105,14 @@ class ScriptPort:
 def compile_script(source: str, enums: Mapping[str, int] | None = None) -> Script:
     """Parse ``source`` once; ScriptError (with the 1-based column) if it is not a valid script."""
     parser = _Parser(source, dict(enums or {}))
-    return Script(source, parser.script())
+    run = parser.script()
+
+    def script(bb: Blackboard) -> Any:
+        return run(bb)
+
+    compiled = run if getattr(run, "source", None) is None and not hasattr(run, "const") else script
+    compiled.source = source  # type: ignore[attr-defined]
+    return cast(Script, compiled)
 
 
 # -- tokens -----------------------------------------------------------------------------------
@@ -203,7 +207,19 @@ def _arith(op: str) -> Callable[[Any, Any], Any]:
     return apply
 
 
+_ORDER: dict[str, Callable[[Any, Any], bool]] = {
+    "<": lambda x, y: x < y, "<=": lambda x, y: x <= y, ">": lambda x, y: x > y, ">=": lambda x, y: x >= y,
+}
+
+
 def _compare(op: str, a: Any, b: Any, enums: Mapping[str, int]) -> bool:
+    ta, tb = type(a), type(b)
+    if (ta is int or ta is float) and (tb is int or tb is float):
+        if op == "==":
+            return a == b if ta is int and tb is int else abs(a - b) <= _EPS
+        if op == "!=":
+            return a != b if ta is int and tb is int else abs(a - b) > _EPS
+        return bool(_ORDER[op](a, b))
     if isinstance(a, str) and isinstance(b, str):
         x: Any = a
         y: Any = b
@@ -230,9 +246,8 @@ def _compare(op: str, a: Any, b: Any, enums: Mapping[str, int]) -> bool:
     return bool(x >= y)
 
 
-def _assign_value(bb: Blackboard, key: str, value: Any) -> Any:
-    """Convert ``value`` to the type of entry ``key`` (scripts never change an entry's type)."""
-    t = bb.entry_type(key)
+def _assign_value(t: type | None, key: str, value: Any) -> Any:
+    """Convert ``value`` to ``t``, the type of entry ``key`` (scripts never change an entry's type)."""
     if t is None or t is object:
         return value
     if isinstance(value, str) and t is not str:
@@ -329,11 +344,11 @@ class _Parser:
         def run(bb: Blackboard) -> Any:
             target = _root(bb) if root else bb
             value = rhs(target)
-            exists = target.entry_type(key) is not None or key in target
-            if not exists:
+            t = target.entry_type(key)
+            if t is None and key not in target:
                 if op != ":=":
                     raise ScriptError(f"the blackboard entry {key} does not exist yet; create it with :=")
-                t: type = str if isinstance(value, str) else bool if isinstance(value, bool) else float
+                t = str if isinstance(value, str) else bool if isinstance(value, bool) else float
                 if not isinstance(value, str | bool | int | float):
                     t = object
                 target.declare(key, t, origin="a script")
@@ -343,7 +358,7 @@ class _Parser:
                 except KeyError:
                     raise ScriptError(f"{key} holds no value") from None
                 value = combine(old, value)
-            value = _assign_value(target, key, value)
+            value = _assign_value(t, key, value)
             try:
                 target.set(key, value)
             except BlackboardError as exc:
@@ -389,6 +404,12 @@ class _Parser:
 
     def _chain(self, ops: tuple[str, ...], operands: tuple[Eval, ...]) -> Eval:
         enums = self.enums
+        if len(ops) == 1:
+            op, lhs, rhs = ops[0], operands[0], operands[1]
+            const = getattr(rhs, "const", _NONE)
+            if const is not _NONE:
+                return lambda bb: _compare(op, lhs(bb), const, enums)
+            return lambda bb: _compare(op, lhs(bb), rhs(bb), enums)
 
         def run(bb: Blackboard) -> bool:
             a = operands[0](bb)
@@ -456,8 +477,15 @@ class _Parser:
         raise self.error(f"unexpected {text!r}", t)
 
 
+_NONE = object()
+
+
 def _const(v: Any) -> Eval:
-    return lambda bb: v
+    def value(bb: Blackboard) -> Any:
+        return v
+
+    value.const = v  # type: ignore[attr-defined]  # lets comparisons inline constants
+    return value
 
 
 def _name(text: str) -> Eval:

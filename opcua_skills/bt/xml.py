@@ -78,6 +78,7 @@ from .decorators import (
     WaitValueUpdate,
 )
 from .errors import BTError, ScriptError, XMLTreeError
+from .script import compile_script
 from .subtree import SubTree
 
 __all__ = [
@@ -511,7 +512,11 @@ class _Loader:
         for key in [k for k in attrs if k.startswith("_")]:
             kw = CONDITION_ATTRIBUTES.get(key)
             if kw is not None:
-                scripts[kw] = attrs.pop(key)
+                scripts[kw] = text = attrs.pop(key)
+                try:
+                    compile_script(text, self.registry.enums)
+                except ScriptError as exc:
+                    raise self.error(f"{tag}: {key}: {exc}", el) from None
                 continue
             near = [a for a in CONDITION_ATTRIBUTES if a.lower() == key.lower()]
             if near:
