@@ -8,7 +8,15 @@ from pathlib import Path
 
 import pytest
 
-from opcua_skills.bt import Blackboard, NodeRegistry, ScriptError, Status, XMLTreeError, compile_script, load_xml
+from opcua_skills.bt import (
+    Blackboard,
+    NodeRegistry,
+    ScriptError,
+    Status,
+    XMLTreeError,
+    compile_script,
+    load_xml,
+)
 
 
 def run(bb: Blackboard, text: str) -> object:
