@@ -292,3 +292,39 @@ def test_render_dot_and_snapshot() -> None:
         "halting": False,
         "failure_reason": "AtTarget is false",
     }
+
+
+def test_a_composite_written_on_the_public_contract_waits_for_a_slow_halt() -> None:
+    """docs/bt.md's example composite: finish() keeps it RUNNING until the halt is confirmed."""
+    from opcua_skills.bt import Composite, Node
+    from opcua_skills.bt.testing import status_table
+
+    class UntilSuccess(Composite):
+        def __init__(self, name: str, children: list[Node]) -> None:
+            super().__init__(name, children)
+            self.current = 0
+
+        def clear(self) -> None:
+            self.current = 0
+
+        def update(self) -> Status:
+            s = Status.FAILURE
+            while self.current < len(self.children):
+                s = self.children[self.current].tick()
+                if s is Status.RUNNING:
+                    return s
+                if s is Status.SUCCESS:
+                    return self.finish(s)
+                self.current += 1
+            return self.done(s)
+
+    first = ScriptedCondition("F", name="first")
+    slow = SlowHaltAction("slow")
+    outer = UntilSuccess("outer", [UntilSuccess("inner", [first, slow]), ScriptedCondition("S", name="last")])
+    assert status_table(outer, [slow], 1) == ["R R"]
+    outer.halt()
+    assert status_table(outer, [slow], 1) == ["H H"]
+    slow.confirm()
+    assert outer.poll_halt()
+    assert outer.status is Status.IDLE and slow.halts == 1
+    assert outer.tick() is Status.RUNNING  # restarted from the first child
