@@ -21,14 +21,16 @@ failure_count=``, ``Script code=``, ``Switch3 variable= case_1=`` ...) plus our
 ``ExpressionCondition expression="..."``. Every node accepts the pre/post-condition attributes
 ``_skipIf _failureIf _successIf _while _onSuccess _onFailure _onHalted _post``. Register your own
 node types with :meth:`NodeRegistry.register` and script enums with
-:meth:`NodeRegistry.register_enums`. An unknown node type, an unknown or missing required port, a
-bad attribute value, a script syntax error (with its column) or a port type mismatch raises
-:class:`XMLTreeError` with the element's line (and the file name when loaded from a file).
+:meth:`NodeRegistry.register_enums`. An unknown node type (with the nearest known names), an unknown
+or missing required port, a bad attribute value, a script syntax error (with its column) or a
+port type mismatch raises :class:`XMLTreeError` with the element's file and line; ``<include>``d
+files are read relative to the including one.
 """
 
 from __future__ import annotations
 
 import enum
+import difflib
 import os
 import xml.parsers.expat
 from collections.abc import Callable, Iterable, Mapping
@@ -126,6 +128,7 @@ class _Element:
     tag: str
     attrs: dict[str, str]
     line: int
+    file: str | None = None
     children: list[_Element] = field(default_factory=list)
 
 
@@ -394,7 +397,7 @@ def _parse(text: str, file: str | None) -> _Element:
     root: list[_Element] = []
 
     def start(tag: str, attrs: dict[str, str]) -> None:
-        el = _Element(tag, dict(attrs), parser.CurrentLineNumber)
+        el = _Element(tag, dict(attrs), parser.CurrentLineNumber, file)
         if stack:
             stack[-1].children.append(el)
         else:
@@ -421,41 +424,85 @@ class _Loader:
     def __init__(self, doc: _Element, registry: NodeRegistry, file: str | None) -> None:
         self.registry = registry
         self.file = file
-        self.lines: dict[int, int] = {}
+        self.lines: dict[int, tuple[str | None, int]] = {}
+        self.trees: dict[str, _Element] = {}
+        #: node types the documents' <TreeNodesModel> declare: ID -> the declaring element
+        self.declared: dict[str, _Element] = {}
+        self._read(doc, set())
+        if not self.trees:
+            raise self.error("no <BehaviorTree> in the document", doc)
+        main = doc.attrs.get("main_tree_to_execute")
+        if main is None:
+            mine = [t for t, el in self.trees.items() if el.file == doc.file]
+            if len(mine) > 1:
+                raise self.error("several trees and no main_tree_to_execute", doc)
+            main = mine[0] if mine else next(iter(self.trees))
+        if main not in self.trees:
+            raise self.error(f"main_tree_to_execute={main!r}: no such BehaviorTree", doc)
+        self.main = main
+        self.doc = doc
+
+    def _read(self, doc: _Element, seen: set[str]) -> None:
+        """Collect the trees and node models of ``doc`` and of the files it includes."""
         if doc.tag != "root":
             raise self.error(f"the document element must be <root>, not <{doc.tag}>", doc)
         fmt = doc.attrs.get("BTCPP_format", "4")
         if fmt != "4":
             raise self.error(f"BTCPP_format={fmt!r} is not supported (only 4)", doc)
-        self.trees: dict[str, _Element] = {}
+        if doc.file is not None:
+            seen.add(os.path.realpath(doc.file))
         for el in doc.children:
             if el.tag == "BehaviorTree":
                 tid = el.attrs.get("ID")
                 if not tid:
                     raise self.error("<BehaviorTree> needs an ID", el)
                 if tid in self.trees:
-                    raise self.error(f"BehaviorTree {tid!r} is defined twice", el)
+                    first = self.trees[tid]
+                    raise self.error(f"BehaviorTree {tid!r} is defined twice (first at {_where(first)})", el)
                 self.trees[tid] = el
-            elif el.tag in ("TreeNodesModel",):
-                continue
+            elif el.tag == "TreeNodesModel":
+                for m in el.children:
+                    if m.tag in _KINDS and m.attrs.get("ID"):
+                        self.declared.setdefault(m.attrs["ID"], m)
+                    else:
+                        raise self.error(f"<TreeNodesModel> holds <{m.tag}>; expected Action, Condition, "
+                                         "Control, Decorator or SubTree with an ID", m)
             elif el.tag == "include":
-                raise self.error("<include> is not supported; load one file per tree", el)
+                self._include(el, seen)
             else:
                 raise self.error(f"unexpected <{el.tag}> under <root>", el)
-        if not self.trees:
-            raise self.error("no <BehaviorTree> in the document", doc)
-        main = doc.attrs.get("main_tree_to_execute")
-        if main is None:
-            if len(self.trees) > 1:
-                raise self.error("several trees and no main_tree_to_execute", doc)
-            main = next(iter(self.trees))
-        if main not in self.trees:
-            raise self.error(f"main_tree_to_execute={main!r}: no such BehaviorTree", doc)
-        self.main = main
-        self.doc = doc
+
+    def _include(self, el: _Element, seen: set[str]) -> None:
+        if "ros_pkg" in el.attrs:
+            raise self.error("<include ros_pkg=...> is not supported; give a path relative to this file", el)
+        path = el.attrs.get("path")
+        if not path:
+            raise self.error("<include> needs a path", el)
+        base = os.path.dirname(el.file) if el.file is not None else os.getcwd()
+        target = os.path.join(base, path)
+        if os.path.realpath(target) in seen:
+            return  # already loaded (an include cycle or a diamond)
+        try:
+            text = Path(target).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise self.error(f"<include path={path!r}>: cannot read {target}: {exc.strerror}", el) from None
+        self._read(_parse(text, target), seen)
 
     def error(self, message: str, el: _Element | None) -> XMLTreeError:
-        return XMLTreeError(message, self.file, el.line if el is not None else None)
+        if el is None:
+            return XMLTreeError(message, self.file, None)
+        return XMLTreeError(message, el.file, el.line)
+
+    def unknown(self, tag: str, el: _Element) -> XMLTreeError:
+        """An unknown node type: where it is declared, if anywhere, and the nearest known names."""
+        decl = self.declared.get(tag)
+        if decl is not None:
+            return self.error(
+                f"node type {tag!r} is declared in the TreeNodesModel ({_where(decl)}) but not registered "
+                "here (a skill of a device that is not connected?)", el)
+        near = difflib.get_close_matches(tag, [*self.registry.models, "SubTree"], n=3, cutoff=0.6)
+        hint = f"; nearest known: {', '.join(near)}" if near else ""
+        return self.error(f"unknown node type {tag!r} (not in the registry){hint}", el)
 
     def build_tree(self, tid: str, active: tuple[str, ...]) -> Node:
         el = self.trees[tid]
@@ -474,7 +521,7 @@ class _Loader:
             tag = attrs.pop("ID")  # BehaviorTree.CPP v3 style <Action ID="X"/>
         model = self.registry.models.get(tag)
         if model is None:
-            raise self.error(f"unknown node type {tag!r} (not in the registry)", el)
+            raise self.unknown(tag, el)
         name = attrs.pop("name", None)
         scripts = self.conditions(tag, attrs, el)
         declared = {p.name: p for p in model.ports}
@@ -503,7 +550,7 @@ class _Loader:
         if isinstance(node, ReactiveSequence) and sum(map(_asynchronous, node.children)) > 1:
             raise self.error(f"{tag}: a ReactiveSequence cannot have more than one asynchronous child", el)
         node.xml_id = tag
-        self.lines[id(node)] = el.line
+        self.lines[id(node)] = (el.file, el.line)
         return node
 
     def conditions(self, tag: str, attrs: dict[str, str], el: _Element) -> dict[str, str]:
@@ -544,8 +591,12 @@ class _Loader:
                 node.set_conditions(enums=self.registry.enums, **scripts)
             except ScriptError as exc:
                 raise self.error(f"SubTree {tid!r}: {exc}", el) from None
-        self.lines[id(node)] = el.line
+        self.lines[id(node)] = (el.file, el.line)
         return node
+
+
+def _where(el: _Element) -> str:
+    return f"{el.file}:{el.line}" if el.file is not None else f"line {el.line}"
 
 
 def load_xml(
@@ -554,7 +605,11 @@ def load_xml(
     blackboard: Blackboard | None = None,
 ) -> Node:
     """Load the main tree of a BehaviorTree.CPP v4 document (XML text or a file path) and build
-    it (``setup(blackboard)``), so that port type mismatches are reported now, with the line."""
+    it (``setup(blackboard)``), so that port type mismatches are reported now, with the line.
+
+    As Groot2 writes projects: ``<include path="..."/>`` (relative to the including file; each file
+    once), ``main_tree_to_execute`` (default: the only tree of the top file), ``<TreeNodesModel>``
+    (read: a node type it declares that is not registered is named as such)."""
     file: str | None = None
     if isinstance(source, os.PathLike) or not str(source).lstrip().startswith("<"):
         file = os.fspath(source)
@@ -570,8 +625,8 @@ def load_xml(
         tree.setup(blackboard if blackboard is not None else Blackboard())
     except BTError as exc:
         bad = getattr(exc, "node", None)
-        line = loader.lines.get(id(bad)) if bad is not None else None
-        raise XMLTreeError(str(exc), file, line) from None
+        where = loader.lines.get(id(bad), (file, None)) if bad is not None else (file, None)
+        raise XMLTreeError(str(exc), *where) from None
     return tree
 
 

@@ -240,3 +240,51 @@ def test_registered_factory_function() -> None:
     )
     tree = load_xml(_doc('<Pick Where="0.3"/>'), reg)
     assert isinstance(tree, MoveAbsolute) and tree.get_input("Target") == 0.3
+
+
+# -- Groot2 projects: include, TreeNodesModel, nearest names -----------------------------------
+def _write(path: Path, body: str, main: str | None = None, head: str = "") -> Path:
+    attr = f' main_tree_to_execute="{main}"' if main else ""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f'<root BTCPP_format="4"{attr}>\n{head}{body}</root>\n')
+    return path
+
+
+def test_include_reads_trees_relative_to_the_including_file_once(tmp_path: Path) -> None:
+    """BT.CPP tests/trees: parent includes child/…, which includes its sibling and the parent."""
+    _write(tmp_path / "child" / "child_no_include.xml",
+           '<BehaviorTree ID="ChildNoInclude"><AlwaysSuccess/></BehaviorTree>\n')
+    _write(tmp_path / "child" / "child_include_sibling.xml",
+           '<BehaviorTree ID="ChildIncludeSibling"><SubTree ID="ChildNoInclude"/></BehaviorTree>\n',
+           head='<include path="child_no_include.xml"/>\n<include path="../parent.xml"/>\n')
+    parent = _write(tmp_path / "parent.xml",
+                    '<BehaviorTree ID="Parent"><Sequence><SubTree ID="ChildIncludeSibling"/><AlwaysSuccess/>'
+                    "</Sequence></BehaviorTree>\n", main="Parent",
+                    head='<include path="child/child_include_sibling.xml"/>\n')
+    tree = load_xml(parent)
+    assert tree.tick() is Status.SUCCESS
+    assert [n.name for n in tree.iterate() if isinstance(n, SubTree)] == ["ChildIncludeSibling", "ChildNoInclude"]
+
+
+def test_an_error_in_an_included_file_names_that_file(tmp_path: Path) -> None:
+    child = _write(tmp_path / "sub.xml", '<BehaviorTree ID="Sub">\n<Sequense/>\n</BehaviorTree>\n')
+    main = _write(tmp_path / "main.xml", '<BehaviorTree ID="Main"><SubTree ID="Sub"/></BehaviorTree>\n',
+                  main="Main", head='<include path="sub.xml"/>\n')
+    with pytest.raises(XMLTreeError) as err:
+        load_xml(main)
+    assert str(err.value) == (f"{child}:3: unknown node type 'Sequense' (not in the registry); "
+                              "nearest known: Sequence, AsyncSequence")
+
+
+def test_a_missing_include_names_the_including_line(tmp_path: Path) -> None:
+    main = _write(tmp_path / "main.xml", '<BehaviorTree ID="Main"><AlwaysSuccess/></BehaviorTree>\n',
+                  head='<include path="nowhere.xml"/>\n')
+    with pytest.raises(XMLTreeError, match=r"main\.xml:2: <include path='nowhere.xml'>: cannot read"):
+        load_xml(main)
+
+
+def test_a_type_declared_in_the_tree_nodes_model_but_not_registered_says_so() -> None:
+    xml = ('<root BTCPP_format="4"><BehaviorTree ID="T"><Gripper.Open/></BehaviorTree>\n'
+           '<TreeNodesModel>\n<Action ID="Gripper.Open"/></TreeNodesModel></root>')
+    with pytest.raises(XMLTreeError, match=r"'Gripper.Open' is declared in the TreeNodesModel \(line 3\) but not registered"):
+        load_xml(xml)
