@@ -29,8 +29,8 @@ files are read relative to the including one.
 
 from __future__ import annotations
 
-import enum
 import difflib
+import enum
 import os
 import xml.parsers.expat
 from collections.abc import Callable, Iterable, Mapping
