@@ -21,7 +21,7 @@ halt is confirmed (or timed out), so the next branch never starts while the old 
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from collections.abc import Sequence as Seq
 from typing import Any, ClassVar
 
@@ -521,15 +521,15 @@ def _number(text: str, enums: dict[str, int] | None = None) -> float | None:
         return None
 
 
-def switch_matches(value: Any, case: str) -> bool:
+def switch_matches(value: Any, case: str, enums: dict[str, int] | None = None) -> bool:
     """BehaviorTree.CPP's Switch equality: the same text, or the same number (ints exactly,
-    reals within float epsilon)."""
+    reals within float epsilon; an enum name stands for its number)."""
     text = value if isinstance(value, str) else ("true" if value is True else "false" if value is False else
                                                  repr(value) if isinstance(value, float) else str(value))
     if text == case:
         return True
-    a = float(value) if isinstance(value, int | float) and not isinstance(value, bool) else _number(text)
-    b = _number(case)
+    a = float(value) if isinstance(value, int | float) and not isinstance(value, bool) else _number(text, enums)
+    b = _number(case, enums)
     return a is not None and b is not None and abs(a - b) <= 1.1920928955078125e-07
 
 
@@ -537,7 +537,7 @@ class _Switch(Composite):
     """Base of Switch2 ... Switch6: ``variable`` against ``case_1`` ... ``case_N``; N+1 children
     (the last is the default). Switching case halts the running child first."""
 
-    __slots__ = ("_running",)
+    __slots__ = ("_running", "enums")
     cases: ClassVar[int] = 0
     reactive = True
 
@@ -547,8 +547,10 @@ class _Switch(Composite):
         children: Iterable[Node] = (),
         variable: Any = None,
         case_values: Seq[Any] = (),
+        enums: Mapping[str, int] | None = None,
         **kw: Any,
     ) -> None:
+        self.enums = dict(enums or {})
         remap = dict(kw.pop("remap", None) or {})
         if variable is not None:
             remap["variable"] = variable
@@ -578,7 +580,7 @@ class _Switch(Composite):
         if value is not None:
             for i in range(self.cases):
                 case = self.get_input(f"case_{i + 1}")
-                if case is not None and switch_matches(value, case):
+                if case is not None and switch_matches(value, case, self.enums):
                     chosen = children[i]
                     break
         if self._running is not None and self._running is not chosen:

@@ -317,8 +317,9 @@ def _register_builtins(r: NodeRegistry) -> None:
         (InputPort("max_failures", int, 1, "FAILURE if at least this many children failed"),),
         lambda n: {"max_failures": n.max_failures},  # type: ignore[attr-defined]
     )
-    for sw in (Switch2, Switch3, Switch4, Switch5, Switch6, TryCatch):
-        r._builtin(sw.__name__, sw, control_ports(sw), sw.ports, _ports_of)
+    for sw in (Switch2, Switch3, Switch4, Switch5, Switch6):
+        r._builtin(sw.__name__, sw, lambda nm, a, ch, sw=sw: sw(nm, ch, remap=a, enums=r.enums), sw.ports, _ports_of)
+    r._builtin("TryCatch", TryCatch, control_ports(TryCatch), TryCatch.ports, _ports_of)
     for dec in (Inverter, ForceSuccess, ForceFailure, KeepRunningUntilFailure):
         r._builtin(dec.__name__, dec, deco(dec))
     r._builtin(
