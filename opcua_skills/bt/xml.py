@@ -317,8 +317,11 @@ def _register_builtins(r: NodeRegistry) -> None:
         (InputPort("max_failures", int, 1, "FAILURE if at least this many children failed"),),
         lambda n: {"max_failures": n.max_failures},  # type: ignore[attr-defined]
     )
+    def switch(cls: type[Any]) -> Build:
+        return lambda nm, a, ch: cls(nm, ch, remap=a, enums=r.enums)
+
     for sw in (Switch2, Switch3, Switch4, Switch5, Switch6):
-        r._builtin(sw.__name__, sw, lambda nm, a, ch, sw=sw: sw(nm, ch, remap=a, enums=r.enums), sw.ports, _ports_of)
+        r._builtin(sw.__name__, sw, switch(sw), sw.ports, _ports_of)
     r._builtin("TryCatch", TryCatch, control_ports(TryCatch), TryCatch.ports, _ports_of)
     for dec in (Inverter, ForceSuccess, ForceFailure, KeepRunningUntilFailure):
         r._builtin(dec.__name__, dec, deco(dec))
