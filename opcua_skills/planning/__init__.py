@@ -21,7 +21,8 @@ from .backchain import (
     plan,
 )
 from .lookup import SkillLookup
-from .nodes import DescriptiveFactory, PlannedSkill, PredicateCondition, planning_registry
+from .nodes import DescriptiveFactory, PlannedSkill, PredicateCondition
+from .registry import planning_registry
 from .skills import BTFactory, LibrarySnapshot, SkillDescription, SkillLibrary, order_key
 
 __all__ = [

@@ -1,6 +1,6 @@
-"""Leaves for planned trees without devices: :class:`PredicateCondition`, :class:`PlannedSkill`,
-the :class:`DescriptiveFactory` used by offline ``plan()``, and :func:`planning_registry` so that
-an exported plan loads back from BehaviorTree.CPP XML.
+"""Leaves for planned trees without devices: :class:`PredicateCondition`, :class:`PlannedSkill`
+and the :class:`DescriptiveFactory` used by offline ``plan()`` (``planning.registry`` loads an
+exported plan back from BehaviorTree.CPP XML).
 
 In XML a predicate is ``<Predicate name="axis.at_target" predicate="axis.at_target"/>`` and a
 skill is an action type of its own, named by its key, with its data-flow ports::
@@ -10,15 +10,14 @@ skill is an action type of its own, named by its key, with its data-flow ports::
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 from opcua_skills.bt import Action, Condition, InputPort, Node, OutputPort, Status
-from opcua_skills.bt.xml import NodeRegistry
 
-from .skills import BTFactory, SkillDescription, SkillLibrary
+from .skills import SkillDescription
 
-__all__ = ["DescriptiveFactory", "PlannedSkill", "PredicateCondition", "planning_registry", "skill_node_type"]
+__all__ = ["DescriptiveFactory", "PlannedSkill", "PredicateCondition", "skill_node_type"]
 
 
 class PredicateCondition(Condition):
@@ -75,37 +74,3 @@ class DescriptiveFactory:
 
     def condition(self, predicate: str) -> Node:
         return PredicateCondition(predicate, self.state)
-
-
-def planning_registry(
-    skills: SkillLibrary | Iterable[SkillDescription] = (),
-    registry: NodeRegistry | None = None,
-    factory: BTFactory | None = None,
-) -> NodeRegistry:
-    """A NodeRegistry (the builtins plus ``Predicate`` and one action type per skill) for
-    ``dump_xml``/``load_xml`` of planned trees. Loaded skills are PlannedSkill placeholders.
-
-    With a :class:`SkillLibrary` it also registers ``SkillLookup`` (a Decorator with the port
-    ``predicate``): a loaded lookup searches that library at tick time and builds through
-    ``factory`` (default: a DescriptiveFactory); a child saved in the XML is a snapshot of an
-    earlier lookup and is ignored on loading.
-    """
-    reg = registry if registry is not None else NodeRegistry()
-
-    def make_predicate(name: str | None, remap: dict[str, str]) -> Node:
-        return PredicateCondition(remap["predicate"], None, name=name)
-
-    reg.register("Predicate", make_predicate, ports=PredicateCondition.ports, kind="Condition")
-    for desc in skills:
-        reg.register(desc.key, skill_node_type(desc))
-    if isinstance(skills, SkillLibrary):
-        from .lookup import SkillLookup
-
-        library = skills
-        fac: BTFactory = factory if factory is not None else DescriptiveFactory()
-
-        def make_lookup(name: str | None, remap: dict[str, str], children: list[Node]) -> Node:
-            return SkillLookup(remap["predicate"], library, fac, name=name)
-
-        reg.register("SkillLookup", make_lookup, ports=SkillLookup.ports, kind="Decorator")
-    return reg
