@@ -288,3 +288,32 @@ def test_a_type_declared_in_the_tree_nodes_model_but_not_registered_says_so() ->
            '<TreeNodesModel>\n<Action ID="Gripper.Open"/></TreeNodesModel></root>')
     with pytest.raises(XMLTreeError, match=r"'Gripper.Open' is declared in the TreeNodesModel \(line 3\) but not registered"):
         load_xml(xml)
+
+
+def test_btcpp4_library_nodes_and_conditions_round_trip_through_xml() -> None:
+    body = (
+        '<Sequence _skipIf="off" _onSuccess="runs += 1">'
+        '<Script code="runs := 0; v := 2"/>'
+        '<IfThenElse><ScriptCondition code="v &gt; 1"/><AlwaysSuccess/><AlwaysFailure/></IfThenElse>'
+        '<Switch2 variable="{v}" case_1="1" case_2="2"><AlwaysFailure/><AlwaysSuccess/><AlwaysFailure/></Switch2>'
+        '<TryCatch catch_on_halt="true"><AlwaysSuccess/><AlwaysFailure/></TryCatch>'
+        '<ParallelAll max_failures="2"><AlwaysSuccess/><AlwaysSuccess/></ParallelAll>'
+        '<Parallel success_count="-2" failure_count="1"><AlwaysSuccess/><AlwaysSuccess/></Parallel>'
+        '<RunOnce then_skip="false"><Delay delay_msec="0"><AlwaysSuccess/></Delay></RunOnce>'
+        '<Precondition if="v == 2" else="SKIPPED"><Sleep msec="0"/></Precondition>'
+        '<LoopInt queue="1;2" value="{item}"><AlwaysSuccess _while="item &gt; 0"/></LoopInt>'
+        '<SetBlackboard value="7" output_key="w"/><UnsetBlackboard key="w"/>'
+        "</Sequence>"
+    )
+    doc = f'<root BTCPP_format="4" main_tree_to_execute="MainTree"><BehaviorTree ID="MainTree">{body}</BehaviorTree></root>'
+    bb = Blackboard({"off": False})
+    first = load_xml(doc, None, bb)
+    text = dump_xml(first)
+    again = load_xml(text, None, Blackboard({"off": False}))
+    assert dump_xml(again) == text
+    assert "<TreeNodesModel>\n  </TreeNodesModel>" in text  # every node above is a BT.CPP builtin
+    assert '_skipIf="off"' in text and 'then_skip="false"' in text and 'success_count="-2"' in text
+    status = first.tick()
+    while status is Status.RUNNING:
+        status = first.tick()
+    assert status is Status.SUCCESS and bb["runs"] == 1

@@ -211,6 +211,26 @@ async def test_xml_tree_names_remote_skills(module: Module, station: DeviceServe
     assert bb["reached"] == 3.0
 
 
+async def test_remote_skills_and_conditions_take_the_pre_and_post_condition_attributes(
+        module: Module, station: DeviceServer) -> None:
+    from opcua_skills.bt.xml import load_xml
+
+    await idle(station, "Move")
+    xml = """<root BTCPP_format="4"><BehaviorTree ID="MainTree">
+      <Sequence>
+        <Station.NoError _onSuccess="checked := true"/>
+        <Station.Move Target="{target}" Duration="0.01" Reached="{reached}" _skipIf="target &lt; 0"/>
+        <Station.Count Count="{count}" _successIf="enough"/>
+      </Sequence></BehaviorTree></root>"""
+    bb = Blackboard({"target": -1.0, "enough": True})
+    tree = load_xml(xml, module.registry(), bb)
+    result = await module.run(tree, blackboard=bb, timeout=10)
+    assert result.ok, result
+    assert bb["checked"] is True
+    assert "reached" not in bb and "count" not in bb  # neither skill was started
+    assert station.skills["Move"].state is State.IDLE
+
+
 async def test_leaf_without_connection_fails_at_once(station: DeviceServer) -> None:
     m = Module.connect([station.endpoint])
     await m.start()
