@@ -82,7 +82,8 @@ class Runner:
             await asyncio.sleep(0)  # let finished tasks run their callbacks first
             return
         try:
-            await asyncio.wait_for(ev.wait(), self.period)
+            async with asyncio.timeout(self.period):  # unlike 3.11's wait_for, never swallows a cancel
+                await ev.wait()
         except TimeoutError:
             pass
         ev.clear()
