@@ -89,6 +89,7 @@ __all__ = [
     "NodeRegistry",
     "XMLTreeError",
     "default_registry",
+    "dump_models",
     "dump_xml",
     "load_xml",
 ]
@@ -711,7 +712,13 @@ def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str
         lines.append(f"  <BehaviorTree ID={quoteattr(tid)}>")
         lines += trees[tid]
         lines.append("  </BehaviorTree>")
-    lines.append("  <TreeNodesModel>")
+    lines += _model_lines(models)
+    lines.append("</root>")
+    return "\n".join(lines) + "\n"
+
+
+def _model_lines(models: dict[str, tuple[str, tuple[Port, ...]]]) -> list[str]:
+    lines = ["  <TreeNodesModel>"]
     for tag in sorted(models):
         kind, ports = models[tag]
         if not ports:
@@ -732,7 +739,15 @@ def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str
                 lines.append(f"      <{elem}{_attrs(pa)}/>")
         lines.append(f"    </{kind}>")
     lines.append("  </TreeNodesModel>")
-    lines.append("</root>")
+    return lines
+
+
+def dump_models(registry: NodeRegistry) -> str:
+    """A BehaviorTree.CPP v4 document holding only the ``<TreeNodesModel>`` of the registry's
+    node types that BehaviorTree.CPP does not know (a module's remote skills and conditions with
+    their ports, types and descriptions): Groot2 imports it as its palette."""
+    models = {m.id: (m.kind, m.ports) for m in registry.models.values() if m.id not in BTCPP_BUILTINS}
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>', '<root BTCPP_format="4">', *_model_lines(models), "</root>"]
     return "\n".join(lines) + "\n"
 
 

@@ -317,3 +317,26 @@ def test_btcpp4_library_nodes_and_conditions_round_trip_through_xml() -> None:
     while status is Status.RUNNING:
         status = first.tick()
     assert status is Status.SUCCESS and bb["runs"] == 1
+
+
+def test_dump_models_is_a_groot2_palette_of_the_registered_types() -> None:
+    from opcua_skills.bt.xml import dump_models
+
+    reg = NodeRegistry()
+
+    class Open(Action):
+        ports = (InputPort("Width", float, 0.05, "m"), OutputPort("Held", bool))
+
+        def on_start(self) -> Status:
+            return Status.SUCCESS
+
+    reg.register("Gripper.Open", Open)
+    text = dump_models(reg)
+    root = ET.fromstring(text)
+    models = {m.get("ID"): m for m in root.find("TreeNodesModel")}  # type: ignore[union-attr]
+    assert set(models) == {"Gripper.Open", "AlwaysRunning", "ExpressionCondition"}  # what Groot2 lacks
+    model = models["Gripper.Open"]
+    assert model.tag == "Action"
+    ports = {p.get("name"): (p.tag, p.get("type"), p.get("default"), p.text) for p in model}
+    assert ports == {"Width": ("input_port", "double", "0.05", "m"), "Held": ("output_port", "bool", None, None)}
+    load_xml(text.replace("<TreeNodesModel>", '<BehaviorTree ID="T"><AlwaysSuccess/></BehaviorTree><TreeNodesModel>'))
