@@ -39,8 +39,7 @@ class Script(SyncAction):
         self._code = ScriptPort(self, "code", enums)
 
     def run(self) -> bool:
-        bb = self.blackboard
-        assert bb is not None
+        bb = self.require_blackboard()
         try:
             self._code.get(self)(bb)
         except ScriptError as exc:
@@ -61,11 +60,7 @@ class ScriptCondition(Condition):
         self._code = ScriptPort(self, "code", enums)
 
     def evaluate(self) -> Status:
-        bb = self.blackboard
-        if bb is None:
-            self.root.setup()
-            bb = self.blackboard
-            assert bb is not None
+        bb = self.require_blackboard()
         try:
             script = self._code.get(self)
             if truthy(script(bb)):
@@ -95,8 +90,7 @@ class SetBlackboard(SyncAction):
         entry_key(self, "output_key")
 
     def run(self) -> bool:
-        bb = self.blackboard
-        assert bb is not None
+        bb = self.require_blackboard()
         key = entry_key(self, "output_key")
         raw = self.remap.get("value")
         if is_key_reference(raw):
@@ -128,8 +122,7 @@ class UnsetBlackboard(SyncAction):
         super().__init__(None, name if name is not None else "UnsetBlackboard", remap=_remap(kw, key=key), **kw)
 
     def run(self) -> bool:
-        bb = self.blackboard
-        assert bb is not None
+        bb = self.require_blackboard()
         bb.unset(entry_key(self, "key"))
         return True
 
@@ -169,8 +162,7 @@ class WasEntryUpdated(SyncAction):
         self._seen = 0
 
     def run(self) -> bool:
-        bb = self.blackboard
-        assert bb is not None
+        bb = self.require_blackboard()
         key = entry_key(self)
         seq = bb.sequence_id(key)
         if seq is None or seq == self._seen:

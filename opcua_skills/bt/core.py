@@ -212,11 +212,7 @@ class Node:
         sc = self._scripts
         if sc is None:
             return self._settle(self._tick_waiting())
-        bb = self.blackboard
-        if bb is None:
-            self.root.setup()
-            bb = self.blackboard
-            assert bb is not None
+        bb = self.require_blackboard()
         try:
             s = self._precondition(sc, bb)
             if s is None:
@@ -543,6 +539,15 @@ class Node:
         cbb = self.child_blackboard(bb)
         for c in self.children:
             c._setup(cbb, clock)
+
+    def require_blackboard(self) -> Blackboard:
+        """This node's blackboard; a tree ticked without ``setup()`` is set up now."""
+        bb = self.blackboard
+        if bb is None:
+            self.root.setup()
+            bb = self.blackboard
+            assert bb is not None
+        return bb
 
     def child_blackboard(self, bb: Blackboard) -> Blackboard:
         """Hook: the blackboard this node's children use, given its own (SubTree: a scope)."""
@@ -1045,11 +1050,7 @@ class ExpressionCondition(Condition):
         self.compiled = compile_expression(expression, names)
 
     def evaluate(self) -> Status:
-        bb = self.blackboard
-        if bb is None:
-            self.root.setup()
-            bb = self.blackboard
-        return judge(self, self.compiled, bb, lambda key: f"{self.name}: {key} is not set")
+        return judge(self, self.compiled, self.require_blackboard(), lambda key: f"{self.name}: {key} is not set")
 
 
 def judge(node: Node, expression: Callable[[Any], Any], env: Any, missing: Callable[[str], str]) -> Status:

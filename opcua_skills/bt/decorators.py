@@ -309,8 +309,7 @@ class Precondition(Decorator):
 
     def update(self) -> Status:
         if not self._running:
-            bb = self.blackboard
-            assert bb is not None
+            bb = self.require_blackboard()
             try:
                 ok = truthy(self._if.get(self)(bb))
             except ScriptError as exc:
@@ -451,8 +450,7 @@ class _EntryUpdated(Decorator):
     def update(self) -> Status:
         c = self.children[0]
         if not self._running:
-            bb = self.blackboard
-            assert bb is not None
+            bb = self.require_blackboard()
             seq = bb.sequence_id(self._key)
             if seq is None or seq == self._seen:
                 return self.if_not_updated
