@@ -647,16 +647,27 @@ def _text(v: Any) -> str:
 _BT_TYPES = {float: "double", int: "int", bool: "bool", str: "std::string"}
 
 
-def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str = "MainTree") -> str:
+def dump_xml(
+    tree: Node,
+    registry: NodeRegistry | None = None,
+    main_tree_id: str = "MainTree",
+    uids: Mapping[int, int] | None = None,
+) -> str:
     """BehaviorTree.CPP v4 XML for ``tree``: the main tree, one <BehaviorTree> per SubTree ID,
-    and a <TreeNodesModel> with the non-builtin node types and their ports (for Groot2)."""
+    and a <TreeNodesModel> with the non-builtin node types and their ports (for Groot2).
+
+    ``uids`` (``id(node)`` -> number) writes BehaviorTree.CPP's metadata instead, as its
+    ``WriteTreeToXML(tree, add_metadata=true)``: every element has its ``_uid`` and each SubTree
+    instance its own <BehaviorTree> with a ``_fullpath`` (what a .btlog file holds)."""
     reg = registry or NodeRegistry()
     trees: dict[str, list[str]] = {}
+    tree_ids: dict[str, str] = {}
     order: list[str] = []
     models: dict[str, tuple[str, tuple[Port, ...]]] = {}
 
-    def element(n: Node, depth: int, out: list[str]) -> None:
+    def element(n: Node, depth: int, out: list[str], inst: str) -> None:
         pad = "  " * depth
+        meta = {"_uid": str(uids[id(n)])} if uids is not None else {}
         if isinstance(n, SubTree):
             attrs = {"ID": n.tree_id}
             if n.name != n.tree_id:
@@ -665,13 +676,19 @@ def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str
             if n.autoremap:
                 attrs["_autoremap"] = "true"
             attrs.update({_ATTRIBUTE_OF[k]: v for k, v in n.conditions.items()})
+            key = n.tree_id
+            if uids is not None:
+                key = f"{inst}/{n.name}::{meta['_uid']}" if inst else f"{n.name}::{meta['_uid']}"
+                attrs["_fullpath"] = key
+            attrs.update(meta)
             out.append(f"{pad}<SubTree{_attrs(attrs)}/>")
-            if n.tree_id not in trees:
-                trees[n.tree_id] = []
+            if key not in trees:
+                trees[key] = []
                 body: list[str] = []
-                element(n.child, 2, body)
-                trees[n.tree_id] = body
-                order.append(n.tree_id)
+                element(n.child, 2, body, key)
+                trees[key] = body
+                tree_ids[key] = n.tree_id
+                order.append(key)
             return
         model = reg.model_for(n)
         if model is not None:
@@ -691,26 +708,29 @@ def dump_xml(tree: Node, registry: NodeRegistry | None = None, main_tree_id: str
             attrs["name"] = n.name
         attrs.update({k: _text(v) for k, v in extra.items()})
         attrs.update({_ATTRIBUTE_OF[k]: v for k, v in n.conditions.items()})
+        attrs.update(meta)
         if not n.children:
             out.append(f"{pad}<{tag}{_attrs(attrs)}/>")
             return
         out.append(f"{pad}<{tag}{_attrs(attrs)}>")
         for c in n.children:
-            element(c, depth + 1, out)
+            element(c, depth + 1, out, inst)
         out.append(f"{pad}</{tag}>")
 
     main: list[str] = []
-    element(tree, 2, main)
+    element(tree, 2, main, "")
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<root BTCPP_format="4" main_tree_to_execute={quoteattr(main_tree_id)}>',
     ]
-    lines.append(f"  <BehaviorTree ID={quoteattr(main_tree_id)}>")
+    path = ' _fullpath=""' if uids is not None else ""
+    lines.append(f"  <BehaviorTree ID={quoteattr(main_tree_id)}{path}>")
     lines += main
     lines.append("  </BehaviorTree>")
-    for tid in order:
-        lines.append(f"  <BehaviorTree ID={quoteattr(tid)}>")
-        lines += trees[tid]
+    for key in order:
+        path = f" _fullpath={quoteattr(key)}" if uids is not None else ""
+        lines.append(f"  <BehaviorTree ID={quoteattr(tree_ids[key])}{path}>")
+        lines += trees[key]
         lines.append("  </BehaviorTree>")
     lines += _model_lines(models)
     lines.append("</root>")
