@@ -164,7 +164,7 @@ class Node:
         self._wake: Callable[[], None] | None = None
         self._scripts: _Scripts | None = None
         self._pending: Status | None = None  # a result decided while a child's halt is pending
-        self._special = False  # halting or scripted: tick() takes the slow path
+        self._special = False  # halting, waiting for a halt, or scripted: tick() takes the slow path
         if not self.any_ports and self.remap:
             declared = {p.name for p in type(self).ports}
             unknown = sorted(set(self.remap) - declared)
