@@ -578,8 +578,13 @@ class Node:
                     key = p.name
                 if bb is None:
                     raise BTError(f"{self.name}: port {p.name} reads {{{key}}}; call setup(blackboard) first")
-                bb.declare(key, p.type, origin=f"port {p.name} of {self.name}")
-                bind[p.name] = (bb, key)
+                target = bb
+                if key.startswith("@"):  # {@key}: the root blackboard's entry (BehaviorTree.CPP 4)
+                    key = key[1:]
+                    while target.parent is not None:
+                        target = target.parent
+                target.declare(key, p.type, origin=f"port {p.name} of {self.name}")
+                bind[p.name] = (target, key)
             elif p.direction == "output":
                 raise BlackboardError(f"{self.name}: output port {p.name!r} must map to a {{key}}, not {v!r}")
             else:

@@ -790,3 +790,46 @@ def test_scripts_are_python_api_too() -> None:
     assert guard.conditions == {"skip_if": "off"}
     lone = Condition(lambda: True, name="lone").set_conditions(skip_if="off")
     assert ReactiveSequence("r", [lone]).setup(Blackboard({"off": True})).tick() is K
+
+
+# -- gtest_blackboard.cpp ----------------------------------------------------------------------
+def test_BlackboardTest_IssueSetBlackboard() -> None:
+    bb = Blackboard()
+    bb.declare("value", int)
+    t = tree('<Sequence><SetBlackboard value="42" output_key="value" /><SubTree ID="MySubtree" value="{value}"/>'
+             "</Sequence>", None, bb,
+             extra='<BehaviorTree ID="MySubtree"><ScriptCondition code="value == 42"/></BehaviorTree>')
+    assert tick_while_running(t) is S
+    assert bb["value"] == 42
+
+
+def test_BlackboardTest_SetBlackboard_Issue725() -> None:
+    point = (2.0, 7.0)
+    t = tree('<SetBlackboard value="{first_point}" output_key="other_point" />', None,
+             Blackboard({"first_point": point}))
+    assert t.tick() is S
+    assert t.blackboard is not None and t.blackboard["other_point"] == point
+
+
+def test_BlackboardTest_RootBlackboard() -> None:
+    reg = NodeRegistry()
+    said: list[object] = []
+
+    class SaySomething(SyncAction):
+        ports = (InputPort("message", str),)
+
+        def run(self) -> bool:
+            said.append(self.get_input("message"))
+            return True
+
+    reg.register("SaySomething", lambda name, remap: SaySomething(None, name=name, remap=remap),
+                 ports=SaySomething.ports)
+    root_bb = Blackboard()
+    t = tree('<Sequence><Script code=" msg:=\'hello\' " /><SubTree ID="SubA" /><Script code=" var1:=1 " />'
+             '<Script code=" @var2:=2 " /></Sequence>', reg, root_bb,
+             extra='<BehaviorTree ID="SubA"><Sequence><SubTree ID="SubB" /><Script code=" @var3:=3 " />'
+                   '</Sequence></BehaviorTree><BehaviorTree ID="SubB"><Sequence>'
+                   '<SaySomething message="{@msg}" /><Script code=" @var4:=4 " /></Sequence></BehaviorTree>')
+    assert tick_while_running(t) is S
+    assert [root_bb[k] for k in ("var1", "var2", "var3", "var4")] == [1, 2, 3, 4]
+    assert said == ["hello"]
