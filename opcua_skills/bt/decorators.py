@@ -191,7 +191,7 @@ class Timeout(Decorator):
             return self.finish(FAILURE)
         c = self.children[0]
         s = c.tick()
-        if s is RUNNING or s is SKIPPED:
+        if s is RUNNING:
             return s
         self.failure_reason = c.failure_reason if s is FAILURE else ""
         return self.done(s)
@@ -222,7 +222,7 @@ class Delay(Decorator):
             return RUNNING
         c = self.children[0]
         s = c.tick()
-        if s is RUNNING or s is SKIPPED:
+        if s is RUNNING:
             return s
         self.failure_reason = c.failure_reason if s is FAILURE else ""
         return self.done(s)

@@ -833,3 +833,15 @@ def test_BlackboardTest_RootBlackboard() -> None:
     assert tick_while_running(t) is S
     assert [root_bb[k] for k in ("var1", "var2", "var3", "var4")] == [1, 2, 3, 4]
     assert said == ["hello"]
+
+
+def test_a_skipped_child_restarts_the_timer_of_delay_and_timeout() -> None:
+    clock = ManualClock()
+    t = tree('<Delay delay_msec="100"><AlwaysSuccess _skipIf="skip"/></Delay>', None,
+             Blackboard({"skip": True})).setup(clock=clock)
+    assert t.tick() is R
+    clock.advance(0.2)
+    assert t.tick() is K
+    assert t.blackboard is not None
+    t.blackboard.set("skip", False)
+    assert t.tick() is R  # a new activation waits its delay again
