@@ -114,21 +114,33 @@ class ForceFailure(Decorator):
 class _Loop(Decorator):
     """Shared logic of Retry and Repeat: restart the child on ``_again`` up to ``n`` times."""
 
-    __slots__ = ("n", "count")
+    __slots__ = ("n", "count", "n_key")
     _again: Status = FAILURE
 
-    def __init__(self, child: Node, n: int = -1, name: str | None = None, **kw: Any) -> None:
+    def __init__(self, child: Node, n: int | str = -1, name: str | None = None, **kw: Any) -> None:
         super().__init__(child, name, **kw)
+        #: ``"{key}"``: the count is read from the blackboard when an activation starts
+        self.n_key = n if isinstance(n, str) and is_key_reference(n) else None
+        self.n = -1 if self.n_key is not None else self._checked(int(n))
+        self.count = 0
+
+    def _checked(self, n: int) -> int:
         if n != -1 and n < 1:
             raise ValueError(f"{self.name}: n must be -1 (forever) or at least 1, not {n}")
-        self.n = int(n)
-        self.count = 0
+        return n
 
     def clear(self) -> None:
         self.count = 0
 
     def update(self) -> Status:
         c = self.children[0]
+        if self.n_key is not None and self.count == 0 and c.status is not RUNNING:
+            key = self.n_key[1:-1]
+            try:
+                self.n = self._checked(int(self.require_blackboard()[key]))
+            except (KeyError, ValueError, TypeError) as exc:
+                self.failure_reason = f"{self.name}: the count in {{{key}}}: {exc}"
+                return self.done(FAILURE)
         while True:
             fresh = c.status is not RUNNING
             s = c.tick()

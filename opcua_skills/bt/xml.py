@@ -40,7 +40,7 @@ from typing import Any
 from xml.sax.saxutils import quoteattr
 
 from .actions import Script, ScriptCondition, SetBlackboard, Sleep, UnsetBlackboard, WasEntryUpdated
-from .blackboard import Blackboard, InputPort, Port
+from .blackboard import Blackboard, InputPort, Port, is_key_reference
 from .composites import (
     AsyncFallback,
     AsyncSequence,
@@ -271,6 +271,12 @@ def _float(attrs: dict[str, str], key: str) -> float:
         raise BTError(f"{key}={attrs[key]!r} is not a number") from None
 
 
+def _count(attrs: dict[str, str], key: str) -> int | str:
+    """A Retry/Repeat count: an integer, or ``{key}`` read from the blackboard at run time."""
+    v = attrs.get(key, "-1").strip()
+    return v if is_key_reference(v) else _int(attrs, key, -1)
+
+
 def _millis(seconds: float) -> int | float:
     ms = seconds * 1000.0
     return int(ms) if ms == int(ms) else ms
@@ -336,16 +342,16 @@ def _register_builtins(r: NodeRegistry) -> None:
     r._builtin(
         "RetryUntilSuccessful",
         Retry,
-        lambda nm, a, ch: Retry(_one(ch, "RetryUntilSuccessful"), _int(a, "num_attempts", -1), name=nm),
+        lambda nm, a, ch: Retry(_one(ch, "RetryUntilSuccessful"), _count(a, "num_attempts"), name=nm),
         (InputPort("num_attempts", int),),
-        lambda n: {"num_attempts": n.n},  # type: ignore[attr-defined]
+        lambda n: {"num_attempts": n.n_key or n.n},  # type: ignore[attr-defined]
     )
     r._builtin(
         "Repeat",
         Repeat,
-        lambda nm, a, ch: Repeat(_one(ch, "Repeat"), _int(a, "num_cycles", -1), name=nm),
+        lambda nm, a, ch: Repeat(_one(ch, "Repeat"), _count(a, "num_cycles"), name=nm),
         (InputPort("num_cycles", int),),
-        lambda n: {"num_cycles": n.n},  # type: ignore[attr-defined]
+        lambda n: {"num_cycles": n.n_key or n.n},  # type: ignore[attr-defined]
     )
     r._builtin(
         "Timeout",

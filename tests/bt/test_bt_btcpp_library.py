@@ -34,6 +34,7 @@ from opcua_skills.bt import (
     TryCatch,
     WhileDoElse,
     XMLTreeError,
+    dump_xml,
     load_xml,
 )
 from opcua_skills.bt.testing import ScriptedAction, ScriptedCondition, TickCounter, status_table
@@ -845,3 +846,15 @@ def test_a_skipped_child_restarts_the_timer_of_delay_and_timeout() -> None:
     assert t.blackboard is not None
     t.blackboard.set("skip", False)
     assert t.tick() is R  # a new activation waits its delay again
+
+
+def test_RetryUntilSuccessful_reads_num_attempts_from_the_blackboard() -> None:
+    reg, n = registry_with_counters()
+    t = tree('<RetryUntilSuccessful num_attempts="{tries}"><AlwaysFailure/></RetryUntilSuccessful>',
+             reg, Blackboard({"tries": 4}))
+    assert t.tick() is F
+    assert t.n == 4  # type: ignore[attr-defined]
+    assert 'num_attempts="{tries}"' in dump_xml(t)
+    assert t.blackboard is not None
+    t.blackboard.set("tries", 0)
+    assert t.tick() is F and "the count in {tries}" in t.failure_reason
