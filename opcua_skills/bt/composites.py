@@ -432,7 +432,7 @@ class ParallelAll(Composite):
             return self.done(SKIPPED)
         if skipped + sum(done) < n:
             return RUNNING
-        if self._failures >= max(_resolve(self.max_failures, n), 1 if n else 0) and self._failures:
+        if self._failures and self._failures >= _resolve(self.max_failures, n):
             self.failure_reason = f"{self.name}: {self._failures} of {n} failed: " + "; ".join(self._reasons)
             return self.finish(FAILURE)
         self.failure_reason = ""
