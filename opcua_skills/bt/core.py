@@ -402,12 +402,7 @@ class Node:
             return
         self.last_halt_timed_out = False
         self.last_halt_reason = ""
-        pending = False
-        for c in self.children:
-            if c.status is RUNNING:
-                c.halt()
-                if c._halting:
-                    pending = True
+        pending = self._halt_running()
         self._reset_memory()
         confirmed = self.on_halted()
         sc = self._scripts
@@ -423,6 +418,16 @@ class Node:
             self._halt_deadline = self.clock.now() + self.halt_timeout
         else:
             self._halt_done()
+
+    def _halt_running(self, keep: Node | None = None) -> bool:
+        """Halt the running children except ``keep``; True if a halt is still pending."""
+        pending = False
+        for c in self.children:
+            if c is not keep and c.status is RUNNING:
+                c.halt()
+                if c._halting:
+                    pending = True
+        return pending
 
     @property
     def is_halting(self) -> bool:
@@ -721,13 +726,7 @@ class Branch(Node):
     def finish(self, result: Status) -> Status:
         """Halt the running children, then end with ``result`` (RUNNING while a halt is pending;
         the engine returns ``result`` on the tick the halts are confirmed)."""
-        pending = False
-        for c in self.children:
-            if c.status is RUNNING:
-                c.halt()
-                if c._halting:
-                    pending = True
-        if pending:
+        if self._halt_running():
             self._pending = result
             self._wait()
             return RUNNING
@@ -747,11 +746,8 @@ class Branch(Node):
     def halt_children(self, keep: Node | None = None) -> None:
         """Halt the running children except ``keep`` (BehaviorTree.CPP haltChildren); a halt
         that takes time is polled by the engine on the following ticks."""
-        for c in self.children:
-            if c is not keep and c.status is RUNNING:
-                c.halt()
-                if c._halting:
-                    self._wait()
+        if self._halt_running(keep):
+            self._wait()
 
     def reset_children(self) -> None:
         """Let every child start afresh on its next tick (BehaviorTree.CPP resetChildren): a
