@@ -115,11 +115,9 @@ class ScriptedLeaf(Node):
         return None if self.halt_confirms else False
 
 
-class ScriptedAction(ScriptedLeaf):
+class ScriptedAction(ScriptedLeaf, Action):
     """A ScriptedLeaf that is a stateful action: its result is latched, and its start halts
     stale running siblings first (halt before start)."""
-
-    _LATCH = True
 
 
 class ScriptedCondition(Condition):
