@@ -1,8 +1,5 @@
-"""planning_registry(): the NodeRegistry that loads planned trees back from BehaviorTree.CPP XML.
-
-In XML a predicate is ``<Predicate name="axis.at_target" predicate="axis.at_target"/>`` and a
-skill is an action type of its own, named by its key, with its data-flow ports.
-"""
+"""planning_registry(): the NodeRegistry that loads planned trees back from BehaviorTree.CPP XML
+(their XML form: :mod:`opcua_skills.planning.nodes`)."""
 
 from __future__ import annotations
 
