@@ -240,3 +240,103 @@ def test_registered_factory_function() -> None:
     )
     tree = load_xml(_doc('<Pick Where="0.3"/>'), reg)
     assert isinstance(tree, MoveAbsolute) and tree.get_input("Target") == 0.3
+
+
+# -- Groot2 projects: include, TreeNodesModel, nearest names -----------------------------------
+def _write(path: Path, body: str, main: str | None = None, head: str = "") -> Path:
+    attr = f' main_tree_to_execute="{main}"' if main else ""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f'<root BTCPP_format="4"{attr}>\n{head}{body}</root>\n')
+    return path
+
+
+def test_include_reads_trees_relative_to_the_including_file_once(tmp_path: Path) -> None:
+    """BT.CPP tests/trees: parent includes child/…, which includes its sibling and the parent."""
+    _write(tmp_path / "child" / "child_no_include.xml",
+           '<BehaviorTree ID="ChildNoInclude"><AlwaysSuccess/></BehaviorTree>\n')
+    _write(tmp_path / "child" / "child_include_sibling.xml",
+           '<BehaviorTree ID="ChildIncludeSibling"><SubTree ID="ChildNoInclude"/></BehaviorTree>\n',
+           head='<include path="child_no_include.xml"/>\n<include path="../parent.xml"/>\n')
+    parent = _write(tmp_path / "parent.xml",
+                    '<BehaviorTree ID="Parent"><Sequence><SubTree ID="ChildIncludeSibling"/><AlwaysSuccess/>'
+                    "</Sequence></BehaviorTree>\n", main="Parent",
+                    head='<include path="child/child_include_sibling.xml"/>\n')
+    tree = load_xml(parent)
+    assert tree.tick() is Status.SUCCESS
+    assert [n.name for n in tree.iterate() if isinstance(n, SubTree)] == ["ChildIncludeSibling", "ChildNoInclude"]
+
+
+def test_an_error_in_an_included_file_names_that_file(tmp_path: Path) -> None:
+    child = _write(tmp_path / "sub.xml", '<BehaviorTree ID="Sub">\n<Sequense/>\n</BehaviorTree>\n')
+    main = _write(tmp_path / "main.xml", '<BehaviorTree ID="Main"><SubTree ID="Sub"/></BehaviorTree>\n',
+                  main="Main", head='<include path="sub.xml"/>\n')
+    with pytest.raises(XMLTreeError) as err:
+        load_xml(main)
+    assert str(err.value) == (f"{child}:3: unknown node type 'Sequense' (not in the registry); "
+                              "nearest known: Sequence, AsyncSequence")
+
+
+def test_a_missing_include_names_the_including_line(tmp_path: Path) -> None:
+    main = _write(tmp_path / "main.xml", '<BehaviorTree ID="Main"><AlwaysSuccess/></BehaviorTree>\n',
+                  head='<include path="nowhere.xml"/>\n')
+    with pytest.raises(XMLTreeError, match=r"main\.xml:2: <include path='nowhere.xml'>: cannot read"):
+        load_xml(main)
+
+
+def test_a_type_declared_in_the_tree_nodes_model_but_not_registered_says_so() -> None:
+    xml = ('<root BTCPP_format="4"><BehaviorTree ID="T"><Gripper.Open/></BehaviorTree>\n'
+           '<TreeNodesModel>\n<Action ID="Gripper.Open"/></TreeNodesModel></root>')
+    with pytest.raises(XMLTreeError, match=r"'Gripper.Open' is declared in the TreeNodesModel \(line 3\) but not registered"):
+        load_xml(xml)
+
+
+def test_btcpp4_library_nodes_and_conditions_round_trip_through_xml() -> None:
+    body = (
+        '<Sequence _skipIf="off" _onSuccess="runs += 1">'
+        '<Script code="runs := 0; v := 2"/>'
+        '<IfThenElse><ScriptCondition code="v &gt; 1"/><AlwaysSuccess/><AlwaysFailure/></IfThenElse>'
+        '<Switch2 variable="{v}" case_1="1" case_2="2"><AlwaysFailure/><AlwaysSuccess/><AlwaysFailure/></Switch2>'
+        '<TryCatch catch_on_halt="true"><AlwaysSuccess/><AlwaysFailure/></TryCatch>'
+        '<ParallelAll max_failures="2"><AlwaysSuccess/><AlwaysSuccess/></ParallelAll>'
+        '<Parallel success_count="-2" failure_count="1"><AlwaysSuccess/><AlwaysSuccess/></Parallel>'
+        '<RunOnce then_skip="false"><Delay delay_msec="0"><AlwaysSuccess/></Delay></RunOnce>'
+        '<Precondition if="v == 2" else="SKIPPED"><Sleep msec="0"/></Precondition>'
+        '<LoopInt queue="1;2" value="{item}"><AlwaysSuccess _while="item &gt; 0"/></LoopInt>'
+        '<SetBlackboard value="7" output_key="w"/><UnsetBlackboard key="w"/>'
+        "</Sequence>"
+    )
+    doc = f'<root BTCPP_format="4" main_tree_to_execute="MainTree"><BehaviorTree ID="MainTree">{body}</BehaviorTree></root>'
+    bb = Blackboard({"off": False})
+    first = load_xml(doc, None, bb)
+    text = dump_xml(first)
+    again = load_xml(text, None, Blackboard({"off": False}))
+    assert dump_xml(again) == text
+    assert "<TreeNodesModel>\n  </TreeNodesModel>" in text  # every node above is a BT.CPP builtin
+    assert '_skipIf="off"' in text and 'then_skip="false"' in text and 'success_count="-2"' in text
+    status = first.tick()
+    while status is Status.RUNNING:
+        status = first.tick()
+    assert status is Status.SUCCESS and bb["runs"] == 1
+
+
+def test_dump_models_is_a_groot2_palette_of_the_registered_types() -> None:
+    from opcua_skills.bt.xml import dump_models
+
+    reg = NodeRegistry()
+
+    class Open(Action):
+        ports = (InputPort("Width", float, 0.05, "m"), OutputPort("Held", bool))
+
+        def on_start(self) -> Status:
+            return Status.SUCCESS
+
+    reg.register("Gripper.Open", Open)
+    text = dump_models(reg)
+    root = ET.fromstring(text)
+    models = {m.get("ID"): m for m in root.find("TreeNodesModel")}  # type: ignore[union-attr]
+    assert set(models) == {"Gripper.Open", "AlwaysRunning", "ExpressionCondition"}  # what Groot2 lacks
+    model = models["Gripper.Open"]
+    assert model.tag == "Action"
+    ports = {p.get("name"): (p.tag, p.get("type"), p.get("default"), p.text) for p in model}
+    assert ports == {"Width": ("input_port", "double", "0.05", "m"), "Held": ("output_port", "bool", None, None)}
+    load_xml(text.replace("<TreeNodesModel>", '<BehaviorTree ID="T"><AlwaysSuccess/></BehaviorTree><TreeNodesModel>'))
