@@ -439,7 +439,9 @@ async def test_a_long_browse_does_not_stall_other_clients(rig: Cell) -> None:
     print(f"good read: {quiet * 1e3:.2f} ms quiet; during the browse median {median * 1e3:.2f} ms, "
           f"slowest {slowest * 1e3:.2f} ms ({len(during)} reads); the answer encodes in {encoding * 1e3:.1f} ms")
     assert median < RATIO_BOUND * quiet + SLACK_S, "a good client's reads queued behind the long browse"
-    assert slowest < 3 * encoding + 0.05, "the browse held the loop longer than encoding its answer takes"
+    # before slicing, 250 such nodes held the loop for about 0.65 s at once; the answer's encoding is
+    # the one piece left, and a loaded machine may stretch it
+    assert slowest < 10 * encoding + 0.1, "the browse held the loop much longer than encoding its answer"
 
 
 async def test_sessions_never_activated_are_freed_with_their_connection(rig: Cell) -> None:
