@@ -10,12 +10,19 @@ The server publishes with it, the client's browse decodes with it:
 - :class:`SkillNodes`, :class:`DeviceNodes`: where a skill's and a device's nodes are (the
   server builds them, the client finds them by browse names);
 - ``check_variant``: the one place where a value from a client (a method argument or a write) is
-  accepted or refused, with the status code DESIGN section 4 names for each refusal.
+  accepted or refused, with the status code DESIGN section 4 names for each refusal;
+  ``check_arguments``: a method's input arguments, refused as Part 4 5.11.2 says (the call's
+  status and every argument's own result, :class:`ArgumentsRefused`).
+
+What we accept: a value of the declared DataType; beside it, one leniency - an integer Variant
+(any integer type) for a Float or Double when the number converts exactly (|n| <= 2**24 for
+Float, 2**53 for Double), because scripting clients send a typed ``12`` as an integer.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,6 +32,7 @@ from .contract import CONDITION_FOLDERS, INTEGER_TYPES, SKILL_METHODS, TYPE_NAME
 from .model import OutOfRange, RangedSpec, TypeMismatch, ValueSpec, check_value
 
 __all__ = [
+    "ArgumentsRefused",
     "BAD_CONDITION_NOT_SATISFIED",
     "MAX_STRING",
     "DeviceNodes",
@@ -32,6 +40,7 @@ __all__ = [
     "SkillNodes",
     "VARIANT_TYPES",
     "argument",
+    "check_arguments",
     "check_variant",
     "data_type_id",
     "eu_information",
@@ -44,6 +53,7 @@ __all__ = [
 
 VARIANT_TYPES: dict[str, ua.VariantType] = {name: ua.VariantType[name] for name in TYPE_NAMES}
 _INTEGER_VARIANTS = frozenset(VARIANT_TYPES[n] for n in INTEGER_TYPES)
+_EXACT_INTEGER = {"Float": 2**24, "Double": 2**53}  # the largest integer each converts exactly
 _TYPE_OF_DATA_TYPE = {vt.value: name for name, vt in VARIANT_TYPES.items()}
 MAX_STRING = 4096
 
@@ -64,6 +74,19 @@ class Refusal(Exception):
     @property
     def status_code(self) -> ua.StatusCode:
         return ua.StatusCode(self.status)
+
+
+class ArgumentsRefused(Refusal):
+    """A call refused for its arguments (Part 4 5.11.2): ``status`` is the call's own
+    (BadInvalidArgument, BadTooManyArguments, BadArgumentsMissing); ``results`` holds one code
+    per argument the client sent (the offending ones Bad, the others Good)."""
+
+    def __init__(self, status: int, reason: str, results: list[ua.StatusCode] | None = None) -> None:
+        super().__init__(status, reason)
+        self.results = results or []
+
+    def call_result(self) -> ua.CallMethodResult:
+        return ua.CallMethodResult(StatusCode=self.status_code, InputArgumentResults=self.results)
 
 
 def data_type_id(spec: ValueSpec) -> ua.NodeId:
@@ -140,7 +163,8 @@ def variant(spec: ValueSpec, value: Any) -> ua.Variant:
 def check_variant(spec: ValueSpec, value: ua.Variant, what: str) -> Any:
     """Return the Python value of ``value`` if the spec accepts it; raise Refusal otherwise.
 
-    Integers are accepted for Float/Double (widened); everything else must be of the exact type.
+    Integers are accepted for Float/Double when exact (the module docstring); everything else
+    must be of the exact type.
     """
     expected = VARIANT_TYPES[spec.type]
     vt = value.VariantType
@@ -154,9 +178,13 @@ def check_variant(spec: ValueSpec, value: ua.Variant, what: str) -> Any:
             raise Refusal(ua.StatusCodes.BadInvalidArgument, f"{what} must have {spec.length} values, not {len(raw)}")
     elif isinstance(raw, list):
         raise Refusal(ua.StatusCodes.BadTypeMismatch, f"{what} must be a single {spec.type}, not an array")
-    if vt != expected and not (spec.type in ("Float", "Double") and vt in _INTEGER_VARIANTS):
-        raise Refusal(ua.StatusCodes.BadTypeMismatch, f"{what} must be {spec.type}, not {vt.name}")
     items = raw if spec.length is not None else [raw]
+    if vt != expected:
+        limit = _EXACT_INTEGER.get(spec.type)
+        if limit is None or vt not in _INTEGER_VARIANTS:
+            raise Refusal(ua.StatusCodes.BadTypeMismatch, f"{what} must be {spec.type}, not {vt.name}")
+        if any(abs(item) > limit for item in items):
+            raise Refusal(ua.StatusCodes.BadTypeMismatch, f"{what}: an integer beyond {limit} is not an exact {spec.type}")
     for item in items:
         if isinstance(item, str) and len(item) > MAX_STRING:
             raise Refusal(ua.StatusCodes.BadOutOfRange, f"{what} is longer than {MAX_STRING} characters")
@@ -171,6 +199,41 @@ def check_variant(spec: ValueSpec, value: ua.Variant, what: str) -> Any:
         raise Refusal(ua.StatusCodes.BadOutOfRange, str(exc)) from None
     except TypeMismatch as exc:
         raise Refusal(ua.StatusCodes.BadTypeMismatch, str(exc)) from None
+
+
+def check_arguments(specs: Mapping[str, ValueSpec], args: Sequence[ua.Variant], what: str,
+                    optional: bool = False) -> dict[str, Any]:
+    """The checked values of a call's input arguments, by name, in declaration order.
+
+    ``optional``: fewer arguments than declared (and Null ones) may be sent; those are left out
+    of the answer. Otherwise a missing one is BadArgumentsMissing. More than declared is
+    BadTooManyArguments; an argument the spec refuses is BadInvalidArgument with that
+    argument's own code (BadTypeMismatch, BadOutOfRange) in ``results``.
+    """
+    n = len(specs)
+    if len(args) > n:
+        raise ArgumentsRefused(ua.StatusCodes.BadTooManyArguments,
+                               f"{what} takes {_count(n, optional)}, got {len(args)}")
+    if len(args) < n and not optional:
+        raise ArgumentsRefused(ua.StatusCodes.BadArgumentsMissing, f"{what} takes {_count(n)}, got {len(args)}")
+    values: dict[str, Any] = {}
+    results = [ua.StatusCode(ua.StatusCodes.Good) for _ in args]
+    reasons = []
+    for i, ((name, spec), arg) in enumerate(zip(specs.items(), args, strict=False)):
+        if optional and (arg.VariantType == ua.VariantType.Null or arg.Value is None):
+            continue
+        try:
+            values[name] = check_variant(spec, arg, f"{what}.{name}")
+        except Refusal as refusal:
+            results[i] = refusal.status_code
+            reasons.append(f"{refusal.reason} ({refusal.status_code.name})")
+    if reasons:
+        raise ArgumentsRefused(ua.StatusCodes.BadInvalidArgument, "; ".join(reasons), results)
+    return values
+
+
+def _count(n: int, optional: bool = False) -> str:
+    return f"{'at most ' if optional else ''}{n} argument{'' if n == 1 else 's'}"
 
 
 @dataclass

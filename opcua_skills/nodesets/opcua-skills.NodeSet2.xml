@@ -29,7 +29,7 @@
     </References>
     <InverseName>Realizes</InverseName>
   </UAReferenceType>
-  <UAVariableType NodeId="ns=1;s=ConditionVariableType" BrowseName="1:ConditionVariableType" ValueRank="0" DataType="Boolean">
+  <UAVariableType NodeId="ns=1;s=ConditionVariableType" BrowseName="1:ConditionVariableType" DataType="Boolean">
     <DisplayName>ConditionVariableType</DisplayName>
     <Description>ConditionVariableType</Description>
     <References>
@@ -1197,7 +1197,6 @@
       <Reference ReferenceType="HasComponent">ns=1;s=SkillType.ExecutionState.CurrentState</Reference>
       <Reference ReferenceType="HasComponent">ns=1;s=SkillType.ExecutionState.AvailableStates</Reference>
       <Reference ReferenceType="HasComponent">ns=1;s=SkillType.ExecutionState.AvailableTransitions</Reference>
-      <Reference ReferenceType="HasComponent">ns=1;s=SkillType.ExecutionState.LastTransition</Reference>
       <Reference ReferenceType="HasModellingRule">i=78</Reference>
     </References>
   </UAObject>
@@ -1255,23 +1254,6 @@
     <References>
       <Reference ReferenceType="HasComponent" IsForward="false">ns=1;s=SkillType.ExecutionState</Reference>
       <Reference ReferenceType="HasTypeDefinition">i=63</Reference>
-      <Reference ReferenceType="HasModellingRule">i=78</Reference>
-    </References>
-  </UAVariable>
-  <UAVariable NodeId="ns=1;s=SkillType.ExecutionState.LastTransition" BrowseName="0:LastTransition" ParentNodeId="ns=1;s=SkillType.ExecutionState" DataType="LocalizedText">
-    <DisplayName>LastTransition</DisplayName>
-    <References>
-      <Reference ReferenceType="HasComponent" IsForward="false">ns=1;s=SkillType.ExecutionState</Reference>
-      <Reference ReferenceType="HasTypeDefinition">i=2767</Reference>
-      <Reference ReferenceType="HasProperty">ns=1;s=SkillType.ExecutionState.LastTransition.Id</Reference>
-      <Reference ReferenceType="HasModellingRule">i=78</Reference>
-    </References>
-  </UAVariable>
-  <UAVariable NodeId="ns=1;s=SkillType.ExecutionState.LastTransition.Id" BrowseName="0:Id" ParentNodeId="ns=1;s=SkillType.ExecutionState.LastTransition" DataType="NodeId">
-    <DisplayName>Id</DisplayName>
-    <References>
-      <Reference ReferenceType="HasProperty" IsForward="false">ns=1;s=SkillType.ExecutionState.LastTransition</Reference>
-      <Reference ReferenceType="HasTypeDefinition">i=68</Reference>
       <Reference ReferenceType="HasModellingRule">i=78</Reference>
     </References>
   </UAVariable>

@@ -12,6 +12,8 @@ the stable string ``<Device>.<path>``. Method handlers, write guards and authori
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterable
+from datetime import UTC, datetime
 from typing import Any
 
 from asyncua import Node, Server, ua
@@ -20,8 +22,16 @@ from asyncua.common.instantiate_util import instantiate
 from ..codec import DeviceNodes, SkillNodes, argument, data_type_id, eu_information, eu_range, variant
 from ..contract import CONDITION_FOLDERS, REQUIRED_PROPERTY, UNSET_PROPERTY
 from ..model import DeviceSpec, ParameterSpec, RangedSpec, SkillSpec, ValueSpec
+from ..statemachine import State
+from .typemodel import harmonized_transitions, state_node_id, transition_node_id
 
 __all__ = ["build_address_space"]
+
+MIN_DATETIME = datetime(1601, 1, 1, tzinfo=UTC)  # Part 6 5.2.2.5: the earliest DateTime, "no time"
+
+
+def _node_ids(ids: Iterable[ua.NodeId]) -> ua.Variant:
+    return ua.Variant(list(ids), ua.VariantType.NodeId, is_array=True)
 
 
 class _QuietInstantiation(logging.Filter):
@@ -67,6 +77,7 @@ class _Builder:
         root = await server.nodes.objects.add_object(self.nid(""), self.qn(self.name),
                                                      objecttype=self.type_node("DeviceType"), instantiate_optional=False)
         nodes = DeviceNodes(root.nodeid, self.nid("LastRefusal"), self.nid("Methods"))
+        await self.write(self.nid("LastRefusal"), ua.Variant("", ua.VariantType.String))
         ident = spec.identification
         for prop, value in (("Manufacturer", ident.manufacturer), ("Model", ident.model or spec.driver),
                             ("SerialNumber", ident.serial_number or self.name),
@@ -95,6 +106,8 @@ class _Builder:
         for mname, mspec in spec.methods.items():
             args = [argument(n, s) for n, s in mspec.inputs.items()]
             node = await methods.add_method(self.nid(f"Methods.{mname}"), self.qn(mname), None, args, [])
+            if args:
+                await self.arguments_array(await node.get_child("0:InputArguments"))
             nodes.methods[mname] = node.nodeid
         return nodes
 
@@ -145,6 +158,7 @@ class _Builder:
         await self.describe(server.get_node(root), sspec.description)
         await self.write(self.nid(f"Skills.{sname}.Priority"), ua.Variant(sspec.priority, ua.VariantType.Int32))
         await self.write(self.nid(f"Skills.{sname}.Cost"), ua.Variant(float(sspec.cost), ua.VariantType.Double))
+        await self.program_properties(sname)
         nodes = SkillNodes.under(root)
         pset = server.get_node(self.nid(f"Skills.{sname}.ParameterSet"))
         for pname, pspec in sspec.parameters.items():
@@ -163,6 +177,32 @@ class _Builder:
             prop = await server.get_node(nodes.methods["Start"]).add_property(
                 self.nid(f"Skills.{sname}.Start.InputArguments"), ua.QualifiedName("InputArguments", 0),
                 ua.Variant(args, ua.VariantType.ExtensionObject))
-            await prop.write_value_rank(1)
-            await prop.write_array_dimensions([0])
+            await self.arguments_array(prop)
         return nodes
+
+    @staticmethod
+    async def arguments_array(prop: Node) -> None:
+        """InputArguments is a one-dimensional array of Argument (asyncua leaves ValueRank 0)."""
+        await prop.write_value_rank(ua.ValueRank.OneDimension)
+        await prop.write_array_dimensions([0])
+
+    async def program_properties(self, sname: str) -> None:
+        """ProgramStateMachineType's mandatory properties, the harmonized states and transitions
+        (asyncua's XML export mangles NodeId arrays, so they are written here, not in the type),
+        and LastTransition before the first one (empty text, the null NodeId, number 0, OPC UA's
+        minimum DateTime)."""
+        root, t = f"Skills.{sname}", self.types_idx
+        for path, value in (("Deletable", ua.Variant(False, ua.VariantType.Boolean)),
+                            ("AutoDelete", ua.Variant(False, ua.VariantType.Boolean)),
+                            ("RecycleCount", ua.Variant(0, ua.VariantType.Int32)),
+                            ("Result", ua.Variant("None", ua.VariantType.String)),
+                            ("FailureReason", ua.Variant("", ua.VariantType.String)),
+                            ("LastRefusal", ua.Variant("", ua.VariantType.String)),
+                            ("ExecutionState.AvailableStates", _node_ids(state_node_id(t, s) for s in State)),
+                            ("ExecutionState.AvailableTransitions",
+                             _node_ids(transition_node_id(t, s, g) for s, g in harmonized_transitions())),
+                            ("LastTransition", ua.Variant(ua.LocalizedText(""), ua.VariantType.LocalizedText)),
+                            ("LastTransition.Id", ua.Variant(ua.NodeId(), ua.VariantType.NodeId)),
+                            ("LastTransition.Number", ua.Variant(0, ua.VariantType.UInt32)),
+                            ("LastTransition.TransitionTime", ua.Variant(MIN_DATETIME, ua.VariantType.DateTime))):
+            await self.write(self.nid(f"{root}.{path}"), value)

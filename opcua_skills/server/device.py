@@ -27,8 +27,10 @@ from asyncua import ua
 from asyncua.crypto.permission_rules import User
 
 from ..codec import (
+    ArgumentsRefused,
     DeviceNodes,
     Refusal,
+    check_arguments,
     check_variant,
     variant,
 )
@@ -97,7 +99,7 @@ class DeviceServer:
         self._dirty = asyncio.Event()
         self._publisher: asyncio.Task[None] | None = None
         self._unlisten: Any = None
-        self._events: list[Any] = []
+        self._events: dict[str, Any] = {}  # skill name -> its transition event generator
         self._transition_fields: dict[tuple[str, State, State], dict[str, tuple[Any, ua.VariantType]]] = {}
         self.transition_listeners: list[Any] = []
         if journal is True:
@@ -182,10 +184,12 @@ class DeviceServer:
             server.link_method(server.get_node(nid), self._device_method(mname))
             host.authorizer.protect_call(nid, Permission.COMMAND)
         skill_type = server.get_node(ua.NodeId("SkillTransitionEventType", self.types_idx))
-        for emitter in ("server", *self.skills):
-            node = server.nodes.server if emitter == "server" else server.get_node(self.skills[emitter].nodes.root)
-            gen = await server.get_event_generator(skill_type, emitting_node=node)
-            self._events.append((emitter, gen))
+        for sname, skill in self.skills.items():
+            node = server.get_node(skill.nodes.root)
+            self._events[sname] = await server.get_event_generator(skill_type, emitting_node=node)
+            await server.nodes.server.add_reference(node.nodeid, ua.ObjectIds.HasNotifier)
+        await server.set_build_info(_PRODUCT_URI, "opcua-skills", "opcua-skills device server", _version(), _version(),
+                                    _build_date())
         for skill in self.skills.values():
             await skill.publish_initial()
 
@@ -209,13 +213,13 @@ class DeviceServer:
     # -- handlers ----------------------------------------------------------------------------
 
     def _skill_method(self, skill: SkillRuntime, method: str) -> Any:
-        async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode:
+        async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode | ua.CallMethodResult:
             if parent != skill.nodes.root:  # asyncua runs a method for any ObjectId it is given
                 return ua.StatusCode(ua.StatusCodes.BadMethodInvalid)
-            status = await skill.call(method, list(args))
-            if not status.is_good():
+            result = await skill.call(method, list(args))
+            if not result.StatusCode.is_good():
                 await self._flush()  # LastRefusal is readable when the caller gets the refusal
-            return status
+            return result
 
         return handler
 
@@ -224,23 +228,18 @@ class DeviceServer:
         fn = self.driver.method_function(mname)
         owners = (self.nodes.methods_folder, self.nodes.root)  # its folder (its parent) or the device itself
 
-        async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode | list[ua.Variant]:
+        async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode | ua.CallMethodResult | list[ua.Variant]:
             if parent not in owners:  # asyncua runs a method for any ObjectId it is given
                 return ua.StatusCode(ua.StatusCodes.BadMethodInvalid)
-            if len(args) != len(mspec.inputs):
-                n = len(mspec.inputs)
-                return await self._refuse_method(f"{mname} takes {n} argument{'' if n == 1 else 's'}, got {len(args)}",
-                                                 ua.StatusCodes.BadInvalidArgument)
-            kwargs = {}
             try:
-                for (name, spec), arg in zip(mspec.inputs.items(), args, strict=True):
-                    kwargs[name] = check_variant(spec, arg, f"{mname}.{name}")
+                kwargs = check_arguments(mspec.inputs, args, mname)
                 await fn(**kwargs)
-            except Refusal as refusal:
-                return await self._refuse_method(refusal.reason, refusal.status)
+            except ArgumentsRefused as refusal:
+                await self._refuse_method(refusal)
+                return refusal.call_result()
             except MethodRefused as refused:
-                return await self._refuse_method(f"{mname}: {refused.reason}",
-                                                 getattr(ua.StatusCodes, refused.status, ua.StatusCodes.BadInvalidState))
+                status = getattr(ua.StatusCodes, refused.status, ua.StatusCodes.BadInvalidState)
+                return await self._refuse_method(Refusal(status, f"{mname}: {refused.reason}"))
             return []
 
         return handler
@@ -250,7 +249,7 @@ class DeviceServer:
             try:
                 checked = check_variant(spec, value, name)
             except Refusal as refusal:
-                self.refused(None, refusal.reason)
+                self.refused(None, refusal)
                 return refusal.status_code
             self.state.set(name, checked, checked=True)
             await self._flush()
@@ -263,7 +262,7 @@ class DeviceServer:
             try:
                 checked = skill.check_parameter_write(pname, value)
             except Refusal as refusal:
-                self.refused(skill, refusal.reason)
+                self.refused(skill, refusal)
                 return refusal.status_code
             self.written_parameters.setdefault(skill.name, set()).add(pname)
             self.state.set(f"{skill.name}.{pname}", checked)
@@ -277,13 +276,12 @@ class DeviceServer:
             if isinstance(value.Value, list) or value.VariantType not in (
                     ua.VariantType.UInt32, ua.VariantType.Int32, ua.VariantType.UInt16, ua.VariantType.Int64,
                     ua.VariantType.UInt64):  # an array reached int() and answered BadInternalError
-                self.refused(skill, f"CommandOp takes a UInt32 command code, not {value.VariantType.name}")
-                return ua.StatusCode(ua.StatusCodes.BadTypeMismatch)
+                return self.refused(skill, Refusal(ua.StatusCodes.BadTypeMismatch,
+                                                   f"CommandOp takes a UInt32 command code, not {value.VariantType.name}"))
             try:
                 command = Command(int(value.Value))
             except ValueError:
-                self.refused(skill, f"{value.Value} is not a command code")
-                return ua.StatusCode(ua.StatusCodes.BadOutOfRange)
+                return self.refused(skill, Refusal(ua.StatusCodes.BadOutOfRange, f"{value.Value} is not a command code"))
             status = await skill.command(command)
             if status.is_good():
                 await self.server.write_attribute_value(
@@ -360,21 +358,23 @@ class DeviceServer:
         self.state.update({f"{skill.name}.{k}": v for k, v in params.items()})
         await self._flush()
 
-    def refused(self, skill: SkillRuntime | None, reason: str) -> None:
-        """Record why a call or write was refused: the device's LastRefusal (and ``last_refusal``),
-        and the skill's own LastRefusal when a skill refused it."""
-        self.last_refusal = reason
+    def refused(self, skill: SkillRuntime | None, refusal: Refusal) -> ua.StatusCode:
+        """Record why a call or write was refused, as ``<StatusCode>: <reason>``: the device's
+        LastRefusal (and ``last_refusal``), and the skill's own LastRefusal when a skill refused it.
+        Returns the refusal's status for the caller."""
+        text = self.last_refusal = f"{refusal.status_code.name}: {refusal.reason}"
         assert self.nodes.last_refusal is not None
-        self._refusals[self.nodes.last_refusal] = reason
+        self._refusals[self.nodes.last_refusal] = text
         if skill is not None:
-            self._refusals[skill.nodes.last_refusal] = reason
+            self._refusals[skill.nodes.last_refusal] = text
         self._dirty.set()
+        return refusal.status_code
 
-    async def _refuse_method(self, reason: str, status: int) -> ua.StatusCode:
+    async def _refuse_method(self, refusal: Refusal) -> ua.StatusCode:
         """A device method's refusal: LastRefusal is readable when the caller gets the status."""
-        self.refused(None, reason)
+        status = self.refused(None, refusal)
         await self._flush()
-        return ua.StatusCode(status)
+        return status
 
     async def write_results(self, skill: SkillRuntime, results: Mapping[str, Any]) -> None:
         writes = []
@@ -423,21 +423,24 @@ class DeviceServer:
         return fields
 
     async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
-        """Fire SkillTransitionEventType from the skill and the Server object."""
+        """Fire one SkillTransitionEventType, reported by the skill and by the Server object above it:
+        one occurrence, so both notifiers deliver the same EventId and Time."""
         fields = self._event_fields(skill, transition)
-        message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
-        for emitter, gen in self._events:
-            if emitter not in ("server", skill.name):
-                continue
-            ev = gen.event
-            ev.SourceNode = skill.nodes.root
-            ev.SourceName = f"{self.name}.{skill.name}"
-            ev.Message = message
-            ev.Severity = 100
-            for key, (value, vtype) in fields.items():
-                ev.add_property(key, value, vtype)
-            ev.add_property("IntermediateResult", skill.result, ua.VariantType.String)
-            await gen.trigger()
+        gen = self._events[skill.name]
+        ev = gen.event
+        ev.SourceNode = skill.nodes.root
+        ev.SourceName = f"{self.name}.{skill.name}"
+        ev.Message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
+        ev.Severity = 100
+        for key, (value, vtype) in fields.items():
+            ev.add_property(key, value, vtype)
+        ev.add_property("IntermediateResult", skill.result, ua.VariantType.String)
+        await gen.trigger()
+        ev.emitting_node = self.server.nodes.server.nodeid
+        try:
+            await gen.isession.subscription_service.trigger_event(ev)
+        finally:
+            ev.emitting_node = skill.nodes.root
         for listener in self.transition_listeners:
             listener(skill, transition)
 
@@ -445,6 +448,16 @@ class DeviceServer:
 def _start_permission(args: Sequence[ua.Variant]) -> Permission:
     """Start alone is a command; Start with arguments also writes the skill's parameters."""
     return Permission.WRITE_PARAMETER if args else Permission.COMMAND
+
+
+_PRODUCT_URI = "urn:opcua-skills"
+
+
+def _build_date() -> datetime:
+    """When the installed package was built (its files' time), for BuildInfo."""
+    from .. import __file__ as package_file
+
+    return datetime.fromtimestamp(os.path.getmtime(package_file), UTC)
 
 
 def _version() -> str:

@@ -21,7 +21,15 @@ from asyncua import ua
 
 from ..bt.core import AsyncAction, Condition, Node, Status
 from ..bt.skill import skill_bt
-from ..codec import BAD_CONDITION_NOT_SATISFIED, Refusal, SkillNodes, check_variant, variant
+from ..codec import (
+    BAD_CONDITION_NOT_SATISFIED,
+    ArgumentsRefused,
+    Refusal,
+    SkillNodes,
+    check_arguments,
+    check_variant,
+    variant,
+)
 from ..conditions import CompiledExpression
 from ..drivers.base import SkillContext, SkillFailure
 from ..model import SkillSpec
@@ -108,22 +116,28 @@ class SkillRuntime:
 
     # -- commands ----------------------------------------------------------------------------
 
-    async def call(self, method: str, args: list[ua.Variant]) -> ua.StatusCode:
-        """A method call from a client (Part 10 name); returns the status for the caller."""
+    async def call(self, method: str, args: list[ua.Variant]) -> ua.CallMethodResult:
+        """A method call from a client (Part 10 name); returns the result for the caller."""
         command = METHOD_COMMANDS[method]
         if command is not Command.START and args:
-            return self._refuse(ua.StatusCodes.BadInvalidArgument, f"{method} takes no arguments")
-        return await self.command(command, args)
+            try:
+                check_arguments({}, args, f"{self.name}.{method}")
+            except ArgumentsRefused as refusal:
+                return self._refuse(refusal)
+        return await self._run(command, args)
 
     async def command(self, command: Command, args: list[ua.Variant] | None = None) -> ua.StatusCode:
         """Execute a command (method or CommandOp); refusals change nothing."""
+        return (await self._run(command, args or [])).StatusCode
+
+    async def _run(self, command: Command, args: list[ua.Variant]) -> ua.CallMethodResult:
         async with self._lock:
             if not self.sm.allows(command):
-                return self._refuse(ua.StatusCodes.BadInvalidState,
-                                    f"{command.label} is not allowed in state {self.state.label}")
+                return self._refuse(Refusal(ua.StatusCodes.BadInvalidState,
+                                            f"{command.label} is not allowed in state {self.state.label}"))
             try:
                 if command is Command.START:
-                    await self._start(args or [])
+                    await self._start(args)
                 elif command in (Command.STOP, Command.ABORT):
                     await self._stop(command)
                 elif command is Command.HOLD:
@@ -142,32 +156,29 @@ class SkillRuntime:
                     self.result, self.failure_reason = "None", ""
                     await self._move(self.sm.complete())
             except Refusal as refusal:
-                return self._refuse(refusal.status, refusal.reason)
-        return ua.StatusCode(ua.StatusCodes.Good)
+                return self._refuse(refusal)
+        return ua.CallMethodResult(InputArgumentResults=[ua.StatusCode(ua.StatusCodes.Good) for _ in args])
 
-    def _refuse(self, status: int, reason: str) -> ua.StatusCode:
-        """Answer a refused call: the status for the caller, the reason in LastRefusal."""
-        code = ua.StatusCode(status)
-        log.info("%s.%s: refused (%s): %s", self.device.name, self.name, code.name, reason)
-        self.device.refused(self, f"{code.name}: {reason}")
-        return code
+    def _refuse(self, refusal: Refusal) -> ua.CallMethodResult:
+        """Answer a refused call: the result for the caller, the reason in LastRefusal."""
+        log.info("%s.%s: refused (%s): %s", self.device.name, self.name, refusal.status_code.name, refusal.reason)
+        self.device.refused(self, refusal)
+        if isinstance(refusal, ArgumentsRefused):
+            return refusal.call_result()
+        return ua.CallMethodResult(StatusCode=refusal.status_code)
 
     def resolve_arguments(self, args: list[ua.Variant]) -> dict[str, Any]:
-        """Start's arguments in ParameterSet order; omitted or Null ones keep the current value."""
-        names = list(self.spec.parameters)
-        if len(args) > len(names):
-            raise Refusal(ua.StatusCodes.BadInvalidArgument,
-                          f"{self.name}.Start takes at most {len(names)} arguments, got {len(args)}")
+        """Start's arguments in ParameterSet order; omitted or Null ones keep the current value.
+
+        A required parameter neither sent nor written before is BadArgumentsMissing."""
         values = self.parameter_values()
-        for name, arg in zip(names, args, strict=False):
-            if arg.VariantType == ua.VariantType.Null or arg.Value is None:
-                continue
-            values[name] = check_variant(self.spec.parameters[name], arg, f"{self.name}.{name}")
+        values.update(check_arguments(self.spec.parameters, args, f"{self.name}.Start", optional=True))
         for name, p in self.spec.parameters.items():
             if p.unset is not None and values[name] == p.unset:
                 continue
             if p.required and values[name] == p.default and name not in self._written:
-                raise Refusal(ua.StatusCodes.BadInvalidArgument, f"parameter {name} is required")
+                raise ArgumentsRefused(ua.StatusCodes.BadArgumentsMissing, f"parameter {name} is required",
+                                       [ua.StatusCode(ua.StatusCodes.Good) for _ in args])
         return values
 
     @property

@@ -116,6 +116,7 @@ async def build_type_model(server: Server, idx: int) -> None:
     bdv = server.get_node(ua.NodeId(I.BaseDataVariableType))
     cvt = await bdv.add_variable_type(ua.NodeId("ConditionVariableType", idx),
                                       ua.QualifiedName("ConditionVariableType", idx), ua.NodeId(I.Boolean))
+    await cvt.write_value_rank(ua.ValueRank.Scalar)  # asyncua's default, 0, means "one or more dimensions"
     await _variable(cvt, "ConditionVariableType.Expression", idx, "Expression", "", ua.VariantType.String, prop=True)
     await _variable(cvt, "ConditionVariableType.Predicate", idx, "Predicate", "", ua.VariantType.String, prop=True)
 
@@ -156,6 +157,8 @@ async def build_type_model(server: Server, idx: int) -> None:
     es = await skill.add_object(ua.NodeId("SkillType.ExecutionState", idx), ua.QualifiedName("ExecutionState", idx),
                                 objecttype=exec_sm.nodeid)
     await _mandatory(es)
+    # the harmonized transitions are reported as events; a LastTransition nobody writes would read Null
+    await (await es.get_child("0:LastTransition")).delete(recursive=True)
     await _mandatory_tree(es)
     for name in ("StateCur", "CommandEn"):
         await _variable(skill, f"SkillType.{name}", idx, name, 0, ua.VariantType.UInt32)
