@@ -94,6 +94,12 @@ async function call(session, objectId, methodId, inputArguments = []) {
   return statusName(result.statusCode);
 }
 
+// the call's status and each argument's own result (Part 4 5.11.2)
+async function callResults(session, objectId, methodId, inputArguments) {
+  const result = await session.call({ objectId, methodId, inputArguments });
+  return [statusName(result.statusCode), ...(result.inputArgumentResults || []).map(statusName)];
+}
+
 async function readStateCur(session, nodeId) {
   const dv = await session.read({ nodeId, attributeId: AttributeIds.Value });
   return dv.value.value;
@@ -228,10 +234,12 @@ async function main() {
     // -- calls the skill must refuse; the state stays Idle -------------------------------------
     out.bad_calls = {
       reset_while_idle: await call(session, n.skill, n.reset),
-      start_string_argument: await call(session, n.skill, n.start,
+      start_string_argument: await callResults(session, n.skill, n.start,
         [new Variant({ dataType: DataType.String, value: "far away" })]),
-      start_out_of_range: await call(session, n.skill, n.start,
+      start_out_of_range: await callResults(session, n.skill, n.start,
         [new Variant({ dataType: DataType.Double, value: 1000.0 })]),
+      start_too_many: await call(session, n.skill, n.start,
+        [1.0, 1.0, 1.0].map((value) => new Variant({ dataType: DataType.Double, value }))),
     };
     out.state_cur_after_bad_calls = await readStateCur(session, n.stateCur);
     out.events_seen = events.items.length;

@@ -115,8 +115,9 @@ async def test_halt_stops_a_running_skill(observed: dict[str, Any]) -> None:
 async def test_bad_calls_are_refused_and_change_nothing(observed: dict[str, Any], station: DeviceServer) -> None:
     assert observed["bad_calls"] == {
         "reset_while_idle": "BadInvalidState",
-        "start_string_argument": "BadTypeMismatch",
-        "start_out_of_range": "BadOutOfRange",
+        "start_string_argument": ["BadInvalidArgument", "BadTypeMismatch"],
+        "start_out_of_range": ["BadInvalidArgument", "BadOutOfRange"],
+        "start_too_many": "BadTooManyArguments",
     }
     assert observed["state_cur_after_bad_calls"] == int(State.IDLE)
     assert station.skills["Move"].state is State.IDLE

@@ -87,8 +87,8 @@ CASES = [
          S.BadOutOfRange),
     Case("start-string-second-argument", "Station", "call", f"{MOVE}.Start", start(V(50.0, D), V("1", STR)),
          S.BadTypeMismatch),
-    Case("abort-with-argument", "Station", "call", f"{MOVE}.Abort", start(V(1, I32)), S.BadInvalidArgument),
-    Case("halt-with-argument", "Station", "call", f"{MOVE}.Halt", start(V(1.0, D)), S.BadInvalidArgument),
+    Case("abort-with-argument", "Station", "call", f"{MOVE}.Abort", start(V(1, I32)), S.BadTooManyArguments),
+    Case("halt-with-argument", "Station", "call", f"{MOVE}.Halt", start(V(1.0, D)), S.BadTooManyArguments),
     Case("write-the-unset-value", "Station", "write", TARGET, V(-1.0, D), S.BadOutOfRange),
     Case("write-below-min", "Station", "write", TARGET, V(-0.001, D), S.BadOutOfRange),
     Case("write-plus-inf", "Station", "write", TARGET, V(math.inf, D), S.BadOutOfRange),
@@ -105,9 +105,9 @@ CASES = [
          S.BadInvalidState),
     Case("commandop-unhold-in-idle", "Station", "write", f"{MOVE}.CommandOp", V(32, ua.VariantType.UInt32),
          S.BadInvalidState),
-    Case("method-without-arguments", "Station", "call", "Methods.SetError", (), S.BadInvalidArgument),
+    Case("method-without-arguments", "Station", "call", "Methods.SetError", (), S.BadArgumentsMissing),
     Case("method-extra-argument", "Station", "call", "Methods.SetError", (V(True, B), V(True, B)),
-         S.BadInvalidArgument),
+         S.BadTooManyArguments),
     Case("method-string-for-boolean", "Station", "call", "Methods.SetError", (V("yes", STR),), S.BadTypeMismatch),
     Case("method-integer-for-boolean", "Station", "call", "Methods.SetError", (V(1, I64),), S.BadTypeMismatch),
     Case("method-array-for-boolean", "Station", "call", "Methods.SetError", (V([True], B),), S.BadTypeMismatch),
@@ -258,11 +258,23 @@ async def perform(rig: Rig, case: Case) -> int:
             await node.write_value(case.value)
         else:
             obj_path = case.node.rsplit(".", 1)[0] if case.obj is None else case.obj
-            obj = client.get_node(rig.nodeid(case.device, obj_path))
-            await obj.call_method(node.nodeid, *case.value)
+            request = ua.CallMethodRequest(ObjectId=rig.nodeid(case.device, obj_path), MethodId=node.nodeid,
+                                           InputArguments=list(case.value))
+            return call_code((await client.uaclient.call([request]))[0])
     except ua.UaStatusCodeError as err:
         return int(err.code)
     return S.Good
+
+
+def call_code(result: ua.CallMethodResult) -> int:
+    """A call's code; for BadInvalidArgument (Part 4 5.11.2) the offending argument's own code
+    (BadTypeMismatch, BadOutOfRange), the one a case names."""
+    own = [r.value for r in result.InputArgumentResults if not r.is_good()]
+    if result.StatusCode.value == S.BadInvalidArgument:
+        assert len(own) == 1, result
+        return own[0]
+    assert not own, result
+    return result.StatusCode.value
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])

@@ -219,13 +219,13 @@ async def test_postcondition_already_true_goes_straight_to_completed(move: Skill
 @pytest.mark.parametrize(
     ("args", "code"),
     [
-        ((1.0, 0.0, 3.0), ua.StatusCodes.BadInvalidArgument),
-        (("far",), ua.StatusCodes.BadTypeMismatch),
-        ((True,), ua.StatusCodes.BadTypeMismatch),
-        ((500.0,), ua.StatusCodes.BadOutOfRange),
-        ((float("nan"),), ua.StatusCodes.BadOutOfRange),
-        ((float("inf"),), ua.StatusCodes.BadOutOfRange),
-        (([1.0, 2.0],), ua.StatusCodes.BadTypeMismatch),
+        ((1.0, 0.0, 3.0), ua.StatusCodes.BadTooManyArguments),
+        (("far",), ua.StatusCodes.BadInvalidArgument),  # the argument's own result: BadTypeMismatch
+        ((True,), ua.StatusCodes.BadInvalidArgument),
+        ((500.0,), ua.StatusCodes.BadInvalidArgument),  # its own result: BadOutOfRange
+        ((float("nan"),), ua.StatusCodes.BadInvalidArgument),
+        ((float("inf"),), ua.StatusCodes.BadInvalidArgument),
+        (([1.0, 2.0],), ua.StatusCodes.BadInvalidArgument),
     ],
     ids=["too-many", "string", "bool", "range", "nan", "inf", "array"],
 )
@@ -248,7 +248,7 @@ async def test_commands_not_allowed_in_idle_are_bad_invalid_state(move: Skill, m
 
 
 async def test_arguments_to_argumentless_methods_are_refused(move: Skill) -> None:
-    await expect_refusal(move, ua.StatusCodes.BadInvalidArgument, "Reset", 1)
+    await expect_refusal(move, ua.StatusCodes.BadTooManyArguments, "Reset", 1)
 
 
 async def test_halt_stops_a_running_skill_and_parameters_are_locked(move: Skill) -> None:
@@ -357,10 +357,10 @@ async def test_device_method_refusal_is_readable_in_the_devices_last_refusal(tar
     device = await target.station_client.nodes.objects.get_child([f"{station.d}:Station"])
     set_error = await device.get_child([f"{station.t}:Methods", f"{station.d}:SetError"])
     last = await device.get_child(f"{station.t}:LastRefusal")
-    with pytest.raises(ua.uaerrors.BadTypeMismatch):
+    with pytest.raises(ua.uaerrors.BadInvalidArgument):
         await (await set_error.get_parent()).call_method(set_error, ua.Variant("yes", ua.VariantType.String))
     assert "SetError.Error" in await last.read_value()
-    with pytest.raises(ua.uaerrors.BadInvalidArgument):
+    with pytest.raises(ua.uaerrors.BadArgumentsMissing):
         await (await set_error.get_parent()).call_method(set_error)
-    assert await last.read_value() == "SetError takes 1 argument, got 0"
+    assert await last.read_value() == "BadArgumentsMissing: SetError takes 1 argument, got 0"
     assert await (await device.get_child([f"{station.t}:State", f"{station.d}:Error"])).read_value() is False
