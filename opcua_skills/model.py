@@ -213,6 +213,17 @@ class ConditionSpec(_Strict):
     description: str = ""
 
 
+class AlarmSpec(_Strict):
+    """An OPC UA alarm of the device (Part 9): active while ``when`` holds over its state."""
+
+    when: str = Field(description="a boolean expression over the device's state, like a condition's expr")
+    type: Literal["OffNormalAlarm", "TripAlarm", "Alarm"] = Field(
+        default="OffNormalAlarm", description="OffNormalAlarmType, TripAlarmType or AlarmConditionType")
+    severity: int = Field(default=500, ge=1, le=1000, description="Part 9 severity, 1 (low) to 1000 (urgent)")
+    message: str = Field(min_length=1, description="the alarm's Message while it is active")
+    description: str = ""
+
+
 class CapabilitySpec(_Strict):
     realized_by: list[Identifier]
     description: str = ""
@@ -263,6 +274,7 @@ class DeviceSpec(_Strict):
     capabilities: dict[Identifier, CapabilitySpec] = {}
     skills: dict[Identifier, SkillSpec] = {}
     methods: dict[Identifier, MethodSpec] = {}
+    alarms: dict[Identifier, AlarmSpec] = {}
 
     def name_map(self) -> dict[str, str]:
         """Names a condition may read, mapped to canonical keys.
@@ -284,6 +296,10 @@ class DeviceSpec(_Strict):
     def compiled_conditions(self) -> dict[str, CompiledExpression]:
         names = self.name_map()
         return {n: compile_expression(c.expr, names) for n, c in self.conditions.items()}
+
+    def compiled_alarms(self) -> dict[str, CompiledExpression]:
+        names = self.name_map()
+        return {n: compile_expression(a.when, names) for n, a in self.alarms.items()}
 
     def predicate(self, condition: str) -> str:
         """The condition's predicate; by default ``<device>.<snake_case name>``."""
@@ -419,6 +435,11 @@ def device_from_data(data: Any, lines: Mapping[Path_, int], file: str) -> Device
             compile_expression(cond.expr, names)
         except ConditionError as exc:
             raise SpecError(f"condition {cname}: {exc}", file, _line_for(lines, ("conditions", cname, "expr"))) from None
+    for aname, alarm in spec.alarms.items():
+        try:
+            compile_expression(alarm.when, names)
+        except ConditionError as exc:
+            raise SpecError(f"alarm {aname}: {exc}", file, _line_for(lines, ("alarms", aname, "when"))) from None
     for sname, skill in spec.skills.items():
         for kind in ("pre", "inv", "post"):
             for i, cname in enumerate(getattr(skill, kind)):

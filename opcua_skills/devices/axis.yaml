@@ -43,6 +43,10 @@ conditions:
   NoError:    {predicate: axis.no_error, expr: "not Error"}
   AtTarget:   {predicate: axis.at_target, expr: "abs(Position - Target) <= 0.001"}
   AtHome:     {predicate: axis.at_home, expr: "Homed and abs(Position) <= 0.001"}
+alarms:
+  DriveFault:     {when: "ErrorCode == 2", type: OffNormalAlarm, severity: 800, message: Drive fault}
+  FollowingError: {when: "ErrorCode == 1", type: OffNormalAlarm, severity: 700, message: Following error}
+  AxisBlocked:    {when: "Blocked", type: OffNormalAlarm, severity: 600, message: An obstacle blocks the carriage}
 capabilities:
   Positioning: {realized_by: [MoveAbsolute], description: Move the carriage to a position}
   Homing:      {realized_by: [Home]}

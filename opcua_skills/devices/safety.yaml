@@ -20,6 +20,8 @@ state:
 conditions:
   SafetyOk:         {predicate: safety.ok, expr: "not EmergencyStop and Acknowledged"}
   EStopReleased:    {predicate: safety.estop_released, expr: "not EmergencyStop"}
+alarms:
+  EmergencyStop: {when: "EmergencyStop", type: TripAlarm, severity: 1000, message: Emergency stop pressed}
 capabilities:
   SafetyRecovery: {realized_by: [Acknowledge]}
 skills:

@@ -11,6 +11,8 @@ conditions:
   NoError:   {predicate: station.no_error, expr: "not Error"}
   TargetSet: {predicate: station.target_set, expr: "Target >= 0"}
   AtTarget:  {predicate: station.at_target, expr: "abs(Position - Target) <= 0.001"}
+alarms:
+  Fault: {when: "Error", type: OffNormalAlarm, severity: 700, message: The station reports an error}
 capabilities:
   Positioning: {realized_by: [Move]}
   Counting:    {realized_by: [Count]}

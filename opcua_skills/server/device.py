@@ -43,6 +43,7 @@ from ..security.server import current_caller
 from ..state import state_dir
 from ..statemachine import Command, State, Transition
 from .addressspace import build_address_space
+from .alarms import DeviceAlarms
 from .host import ServerHost
 from .journal import Journal
 from .skill import SkillRuntime
@@ -105,6 +106,7 @@ class DeviceServer:
         if journal is True:
             journal = state_dir(spec.device) / "journal.jsonl"
         self.journal = Journal(journal, spec.device) if journal else None
+        self.alarms = DeviceAlarms(self)
         self.host.devices.append(self)
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -192,6 +194,7 @@ class DeviceServer:
                                     _build_date())
         for skill in self.skills.values():
             await skill.publish_initial()
+        await self.alarms.build()
 
     def _bind_skill(self, skill: SkillRuntime) -> None:
         server, host, nodes = self.server, self.host, skill.nodes
@@ -318,6 +321,8 @@ class DeviceServer:
                 writes.append((nid, variant(spec, self.state.values[name])))
         writes += self._condition_writes(names)
         await self.write_many(writes, now)
+        if names:
+            await self.alarms.update(self.state.values, names)
         refusals, self._refusals = self._refusals, {}
         await self.write_many([(n, ua.Variant(r, ua.VariantType.String)) for n, r in refusals.items()], now)
 

@@ -368,3 +368,28 @@ async def test_the_orchestrator_connects_with_its_certificate_and_user(cell: Sec
         endpoints = await Client(published.endpoint).connect_and_get_server_endpoints()
         assert {e.SecurityMode for e in endpoints} == {ua.MessageSecurityMode.Sign,
                                                        ua.MessageSecurityMode.SignAndEncrypt}
+
+
+async def test_an_alarm_is_acknowledged_by_an_operator_not_an_observer(as_user: Any, cell: SecureCell) -> None:
+    """Acknowledge needs the Operator role; the journal names who acknowledged."""
+    operator, observer = await as_user("otto"), await as_user("olga")
+    await _call_device(operator, "D:SetError", True)
+    fault = await _node(operator, "D:Station", "D:Fault")
+    active = await fault.get_child(["0:ActiveState", "0:Id"])
+    for _ in range(200):
+        if await active.read_value():
+            break
+        await asyncio.sleep(0.01)
+    event_id = await (await fault.get_child("0:EventId")).read_value()
+    acked = await fault.get_child(["0:AckedState", "0:Id"])
+    args = (ua.Variant(event_id, ua.VariantType.ByteString), ua.Variant(ua.LocalizedText("ok"), ua.VariantType.LocalizedText))
+    as_observer = observer.get_node(fault.nodeid)
+    with pytest.raises(ua.uaerrors.BadUserAccessDenied):
+        await as_observer.call_method(ua.NodeId(ua.ObjectIds.AcknowledgeableConditionType_Acknowledge), *args)
+    assert await acked.read_value() is False
+    await fault.call_method(ua.NodeId(ua.ObjectIds.AcknowledgeableConditionType_Acknowledge), *args)
+    assert await acked.read_value() is True
+    await _call_device(operator, "D:SetError", False)
+    journal = [json.loads(line) for line in (cell.root / "journal.jsonl").read_text().splitlines()]
+    assert {"event": "alarm", "alarm": "Fault", "action": "acknowledged", "user": "otto", "comment": "ok"} in [
+        {k: v for k, v in e.items() if k not in ("seq", "time", "device")} for e in journal]
