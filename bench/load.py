@@ -46,8 +46,9 @@ from report import emit, figure, print_figures  # bench/report.py
 from secure import measure_secure_call  # bench/secure.py
 
 from opcua_skills.client import Module  # noqa: E402
+from opcua_skills.client.cell import write_task_parameters  # noqa: E402
 from opcua_skills.client.remote import RemoteSkill  # noqa: E402
-from opcua_skills.demo import CELL_FILE, paper_tree, write_task_parameters  # noqa: E402
+from opcua_skills.demo import CELL_FILE, paper_tree  # noqa: E402
 from opcua_skills.model import load_cell  # noqa: E402
 from opcua_skills.server.journal import Journal, read_journal  # noqa: E402
 

@@ -1,19 +1,29 @@
-"""``opcua-skills``: the command line. Each sub-command is one function ``cmd_<name>``."""
+"""opcua-skills: serve simulated production devices as OPC UA skill servers, and compose their
+skills into behavior trees that run them.
+
+Each device file (YAML) becomes an OPC UA server publishing its skills; a cell file groups
+devices and names a task (goals to plan for, or a tree). Start with `opcua-skills demo`, serve
+a cell with `cell up` and run its task with `cell run`, or `browse`, `plan` and `run` against
+any servers. Docs: docs/architecture.md (how it fits together), docs/wire-contract.md (what a
+client may rely on on the wire), README.md (a tour of the commands).
+"""
+
+# Each sub-command is one function ``cmd_<name>``.
 
 from __future__ import annotations
 
 import argparse
 import asyncio
-import contextlib
 import json
 import logging
-import signal
+import os
 import sys
-from collections.abc import Awaitable, Callable
 from pathlib import Path
 from typing import Any
 
-from .model import DeviceSpec, SpecError, load_device
+from .checks import checked_cell, checked_device, is_cell_file
+from .model import CellSpec, DeviceSpec, SpecError
+from .process import PortInUse, ensure_ports_free, run_until_signalled
 from .security import commands as security_commands
 from .security.commands import add_client_args, add_server_args, client_security, server_security
 
@@ -25,14 +35,12 @@ def _quiet_asyncua() -> None:
         logging.getLogger(name).setLevel(logging.ERROR)
 
 
-async def run_until_signalled(main: Callable[[asyncio.Event], Awaitable[int]]) -> int:
-    """Run ``main(stop_event)``; SIGINT/SIGTERM set the event so that main can stop cleanly."""
-    stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        with contextlib.suppress(NotImplementedError, RuntimeError):
-            loop.add_signal_handler(sig, stop.set)
-    return await main(stop)
+DEFAULT_SERVE_PORT = 4850  # discovery keeps OPC UA's 4840
+DEFAULT_DISCOVERY_PORT = 4840
+
+
+class UsageError(Exception):
+    """A command given input it cannot use: one line on stderr, exit 2."""
 
 
 def load_specs(paths: list[str]) -> list[DeviceSpec]:
@@ -40,11 +48,41 @@ def load_specs(paths: list[str]) -> list[DeviceSpec]:
     specs = []
     for p in paths:
         try:
-            specs.append(load_device(p))
+            specs.append(checked_device(p))
         except SpecError as exc:
             print(f"error: {exc}", file=sys.stderr)
             raise SystemExit(2) from None
     return specs
+
+
+def gather_endpoints(args: argparse.Namespace, cell: CellSpec | None = None) -> list[str]:
+    """The endpoints a client command is to use: ``--endpoint``, ``--endpoints-file``, else for a
+    cell its endpoints file from ``cell up`` (``<Cell>.endpoints`` here), ``$OPCUA_SKILLS_ENDPOINTS``
+    or the cell file's hosts and ports; each checked (UsageError) before anything waits."""
+    from .client.endpoints import check_endpoint, read_endpoints_file
+
+    endpoints = list(getattr(args, "endpoint", None) or [])
+    file = getattr(args, "endpoints_file", None)
+    if file is None and not endpoints and cell is not None and Path(f"{cell.cell}.endpoints").exists():
+        file = f"{cell.cell}.endpoints"
+    try:
+        if file is not None:
+            endpoints += read_endpoints_file(file)
+        if not endpoints and cell is not None:
+            endpoints = os.environ.get("OPCUA_SKILLS_ENDPOINTS", "").replace(",", " ").split()
+            if not endpoints:
+                endpoints = [f"opc.tcp://{d.host}:{d.port}/" for d in cell.devices if d.port]
+        return [check_endpoint(e) for e in endpoints]
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def need_endpoints(args: argparse.Namespace) -> list[str]:
+    endpoints = gather_endpoints(args)
+    if not endpoints and not getattr(args, "discovery", None):
+        raise UsageError("no endpoints: give --endpoint opc.tcp://host:port/ (repeatable), --endpoints-file "
+                         "FILE (written by `cell up`) or --discovery URL")
+    return endpoints
 
 
 def describe_device(device: Any) -> str:
@@ -61,6 +99,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from .server import DeviceServer, ServerHost
 
     specs = load_specs(args.devices)
+    ports = [args.port] if args.shared else [0 if args.port == 0 else args.port + i for i in range(len(specs))]
+    ensure_ports_free([(args.host, p) for p in ports])
 
     async def main(stop: asyncio.Event) -> int:
         shared = ServerHost("Devices", args.host, args.port, server_security(args)) if args.shared else None
@@ -98,29 +138,37 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
 
 def cmd_cell_up(args: argparse.Namespace) -> int:
-    """Serve every device of a cell, each on its own server, without running a task."""
-    from .model import load_cell
-
-    try:
-        cell, specs = load_cell(args.cell)
-    except SpecError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    """Serve every device of a cell, each on its own server, without running a task; write the
+    endpoints file that ``cell run``, ``plan``, ``run``, ``browse`` and ``dashboard`` read."""
+    from .client.endpoints import endpoints_file_owner, write_endpoints_file
     from .server import DeviceServer
 
+    cell, specs = checked_cell(args.cell)
+    endpoints_file = Path(args.endpoints_file or f"{cell.cell}.endpoints")
+    owner = endpoints_file_owner(endpoints_file)
+    if owner is not None:
+        raise UsageError(f"{endpoints_file} belongs to a running `cell up` (pid {owner}): stop it, or give "
+                         "--endpoints-file")
+    hosts = [args.host or entry.host for entry in cell.devices]
+    ports = [0 if args.free_ports else entry.port for entry in cell.devices]
+    ensure_ports_free(zip(hosts, ports, strict=True))
+
     async def main(stop: asyncio.Event) -> int:
-        devices = [DeviceServer(spec, host=args.host or entry.host, port=0 if args.free_ports else entry.port,
-                                security=server_security(args, cell.secure or spec.secure))
-                   for spec, entry in zip(specs, cell.devices, strict=True)]
+        devices = [DeviceServer(spec, host=host, port=port, security=server_security(args, cell.secure or spec.secure))
+                   for spec, host, port in zip(specs, hosts, ports, strict=True)]
         try:
             for d in devices:
                 await d.start()
                 print(describe_device(d), flush=True)
-            print(f"cell {cell.cell} up; Ctrl-C stops", flush=True)
+            write_endpoints_file(endpoints_file, cell.cell, [d.endpoint for d in devices])
+            print(f"cell {cell.cell} up; endpoints in {endpoints_file} (for cell run, plan, run, browse and "
+                  f"dashboard: --endpoints-file {endpoints_file}); Ctrl-C stops", flush=True)
             await stop.wait()
         finally:
             for d in reversed(devices):
                 await d.stop()
+            if endpoints_file_owner(endpoints_file) == os.getpid():
+                endpoints_file.unlink()
         print("stopped", flush=True)
         return 0
 
@@ -131,29 +179,22 @@ def cmd_demo(args: argparse.Namespace) -> int:
     """The paper's cell, end to end (see opcua_skills/demo.py)."""
     from .demo import CELL_FILE, DemoOptions, main
 
+    web = bool(args.web or args.interactive)  # a person answers: no limit unless one is asked for
     options = DemoOptions(cell=Path(args.cell) if args.cell else CELL_FILE, realtime=args.realtime,
                           interactive=args.interactive, fault=not args.no_fault, gui=args.gui,
                           trace=Path(args.trace) if args.trace else None, output=Path(args.output),
-                          live=not args.no_live and not args.web, secure=args.secure)
-    if args.secure:
-        security_commands.apply_state_dir(args)
+                          live=not args.no_live and not args.web, secure=args.secure,
+                          timeout=args.timeout if args.timeout is not None else None if web else 120.0,
+                          operator_timeout=args.operator_timeout, state_dir=args.state_dir)
     if args.web:
         import math
 
         from .web.command import check_host
         from .web.serve import WebOptions
 
+        ensure_ports_free([(args.host, args.port)])
         options.web = WebOptions(host=args.host, port=args.port, allow_remote=check_host(args.host), linger_s=math.inf)
-        if args.secure:  # the page's logins: the cell's users, as the servers check them
-            from .security.config import SecurityConfig
-            from .security.users import UserStore
-
-            options.web.users = UserStore(SecurityConfig().users_path)
-    try:
-        return main(options)
-    except SpecError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    return main(options)
 
 
 def cmd_dashboard(args: argparse.Namespace) -> int:
@@ -164,34 +205,45 @@ def cmd_dashboard(args: argparse.Namespace) -> int:
 
     security = client_security(args)
     users = UserStore(Path(args.users) if args.users else security.users_path) if security.secure else None
-    return dashboard_main(args.endpoint, args.discovery, WebOptions(host=args.host, port=args.port,
+    endpoints = need_endpoints(args)
+    ensure_ports_free([(args.host, args.port)])
+    return dashboard_main(endpoints, args.discovery, WebOptions(host=args.host, port=args.port,
                           allow_remote=check_host(args.host), users=users), {"security": security})
 
 
 def cmd_cell_run(args: argparse.Namespace) -> int:
-    """Run a cell's task on devices that are already served (e.g. by `cell up` or docker compose)."""
-    import os
+    """Run a cell's task on devices that are already served (``cell up``, docker compose, ...)."""
+    from .client.cell import CellRunOptions, TaskError, run_cell
+    from .client.goals import GoalError
 
-    from .demo import DemoOptions, run_cell_task
-    from .model import load_cell
+    cell, _specs = checked_cell(args.cell)
+    endpoints = gather_endpoints(args, cell)
+    if not endpoints:
+        raise UsageError(f"no endpoints for cell {cell.cell}: give --endpoint or --endpoints-file, or ports in "
+                         "the cell file")
+
+    async def main(stop: asyncio.Event) -> int:
+        options = CellRunOptions(operator_value=args.operator_value, live=not args.no_live,
+                                 interactive=args.operator_value is None and sys.stdin.isatty(),
+                                 operator_timeout=args.operator_timeout, timeout=args.timeout,
+                                 output=Path(args.output), security=client_security(args, cell.secure), stop=stop)
+        outcome = await run_cell(endpoints, cell, args.cell, options)
+        print(outcome.text())
+        for f in outcome.files:
+            print(f"wrote {f}")
+        return 130 if outcome.interrupted else 0 if outcome.ok else 1
 
     try:
-        cell, _specs = load_cell(args.cell)
-    except SpecError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        return asyncio.run(run_until_signalled(main))
+    except GoalError as exc:
+        print(f"error: {args.cell}: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except TaskError as exc:
+        print(f"error: {args.cell}: {exc}", file=sys.stderr)
         return 2
-    endpoints = args.endpoint or os.environ.get("OPCUA_SKILLS_ENDPOINTS", "").replace(",", " ").split()
-    if not endpoints:
-        endpoints = [f"opc.tcp://{d.host}:{d.port}/" for d in cell.devices]
-    options = DemoOptions(live=not args.no_live, output=Path(args.output), timeout=args.timeout,
-                          interactive=args.operator_value is None and sys.stdin.isatty(),
-                          security=client_security(args, cell.secure))
-    if args.operator_value is not None:
-        options.operator_target = args.operator_value
-    outcome = asyncio.run(run_cell_task(endpoints, cell, options, simulate_operator=args.operator_value is not None,
-                                        inject_faults=False))
-    print(outcome.result)
-    return 0 if outcome.result.ok else 1
+    except (ConnectionError, OSError, TimeoutError) as exc:
+        print(f"error: {exc} (are the cell's devices served? `opcua-skills cell up {args.cell}`)", file=sys.stderr)
+        return 1
 
 
 def cmd_journal(args: argparse.Namespace) -> int:
@@ -209,6 +261,10 @@ def cmd_journal(args: argparse.Namespace) -> int:
             print(f"warning: {args.file}:{line.number}: unreadable line, {what}: {line.raw[:80]!r}", file=sys.stderr)
     entries = [ln.entry for ln in lines if ln.entry is not None
                and (args.skill is None or ln.entry.get("skill") == args.skill)]
+    if args.skill is not None and not entries:
+        skills = sorted({str(ln.entry.get("skill")) for ln in lines if ln.entry is not None and ln.entry.get("skill")})
+        print(f"error: no skill {args.skill} in this journal; skills: {', '.join(skills) or 'none'}", file=sys.stderr)
+        return 1
     if args.tail is not None:
         entries = entries[-args.tail:] if args.tail > 0 else []
     for entry in entries:
@@ -222,9 +278,28 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    for spec in load_specs(args.devices):
-        print(f"{spec.device}: {len(spec.skills)} skills, {len(spec.conditions)} conditions - ok")
-    return 0
+    """Check device and cell files (a directory: every YAML file in it) as ``serve`` and
+    ``cell up`` would; report each file, errors as ``file:line: reason``; exit 2 if any failed."""
+    files: list[Path] = []
+    for given in map(Path, args.files):
+        files += sorted([*given.glob("*.yaml"), *given.glob("*.yml")]) if given.is_dir() else [given]
+    if not files:
+        raise UsageError(f"no YAML files in {', '.join(args.files)}")
+    failed = 0
+    for path in files:
+        try:
+            if is_cell_file(path):
+                cell, specs = checked_cell(path)
+                task = (f"goals {', '.join(cell.task.goals)}" if cell.task.goals
+                        else f"tree {cell.task.tree}" if cell.task.tree else "no task")
+                print(f"{path}: cell {cell.cell}: {', '.join(s.device for s in specs)}; {task} - ok")
+            else:
+                spec = checked_device(path)
+                print(f"{path}: {spec.device}: {len(spec.skills)} skills, {len(spec.conditions)} conditions - ok")
+        except SpecError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            failed += 1
+    return 2 if failed else 0
 
 
 def cmd_nodeset(args: argparse.Namespace) -> int:
@@ -235,8 +310,13 @@ def cmd_nodeset(args: argparse.Namespace) -> int:
 
 def cmd_browse(args: argparse.Namespace) -> int:
     from .client.commands import browse_main
+    from .client.endpoints import check_endpoint
 
-    return browse_main(args.endpoints, args.discovery, args.json, client_security(args))
+    try:
+        args.endpoint = [check_endpoint(e) for e in args.endpoints]
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    return browse_main(need_endpoints(args), args.discovery, args.json, client_security(args))
 
 
 def cmd_discovery(args: argparse.Namespace) -> int:
@@ -249,11 +329,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .client.commands import run_main
 
     if bool(args.tree) == bool(args.goal):
-        print("error: give a tree file or --goal (not both)", file=sys.stderr)
-        return 2
+        raise UsageError("give a tree file or --goal (not both)")
+    endpoints = need_endpoints(args)
     try:
-        return run_main(args.tree, args.endpoint, args.discovery, live=not args.quiet, timeout=args.timeout,
-                        goals=args.goal, dataflow=args.dataflow, security=client_security(args))
+        return run_main(args.tree, endpoints, args.discovery, live=not args.quiet, timeout=args.timeout,
+                        goals=args.goal, dataflow=args.dataflow, security=client_security(args),
+                        operator_value=args.operator_value, output=args.output)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -262,23 +343,41 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_plan(args: argparse.Namespace) -> int:
     from .client.commands import plan_main
 
+    endpoints = need_endpoints(args)
     try:
-        return plan_main(args.goal, args.endpoint, args.discovery, args.output, args.dataflow,
+        return plan_main(args.goal, endpoints, args.discovery, args.output, args.dataflow,
                          client_security(args))
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
 
+def _endpoint_args(p: argparse.ArgumentParser, discovery: bool = True) -> None:
+    p.add_argument("--endpoint", action="append", default=[], metavar="URL",
+                   help="a device server, opc.tcp://host:port/ (repeatable)")
+    p.add_argument("--endpoints-file", metavar="FILE", help="the endpoints in FILE (one a line; `cell up` writes it)")
+    if discovery:
+        p.add_argument("--discovery", metavar="URL", help="also every server registered with this discovery server")
+
+
+def _operator_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--operator-value", type=float, metavar="V", help="answer every operator panel's request "
+                   "with V (default: ask at the prompt, or wait for the dashboard or any OPC UA client)")
+    p.add_argument("--operator-timeout", type=float, metavar="S", help="cancel an operator request that nobody "
+                   "answered within S seconds (default: wait)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="opcua-skills", description=__doc__)
-    parser.add_argument("-v", "--verbose", action="store_true", help="log more")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = argparse.ArgumentParser(prog="opcua-skills", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("-v", "--verbose", action="store_true", help="log more (and show tracebacks)")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("serve", help="serve device files over OPC UA")
     p.add_argument("devices", nargs="+", help="device files (YAML)")
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=4840, help="first port (0: let the OS choose; default 4840)")
+    p.add_argument("--port", type=int, default=DEFAULT_SERVE_PORT,
+                   help=f"first port (0: let the OS choose; default {DEFAULT_SERVE_PORT})")
     p.add_argument("--shared", action="store_true", help="all devices on one server")
     p.add_argument("--register", metavar="URL", help="register with this discovery server")
     add_server_args(p)
@@ -300,15 +399,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output", default="demo-output", help="folder for the final tree (DOT, XML)")
     p.add_argument("--no-live", action="store_true", help="no live tree view, only the summary")
     p.add_argument("--cell", help="another cell file (default: the paper's module)")
+    p.add_argument("--timeout", type=float, metavar="S", help="halt the task and fail after S seconds (default "
+                   "120; with --web or --interactive: no limit)")
+    p.add_argument("--operator-timeout", type=float, metavar="S", help="with --web or --interactive: cancel the "
+                   "operator's request after S seconds without an answer (default: wait)")
     p.add_argument("--web", action="store_true", help="serve the dashboard; the operator answers on the page")
     p.add_argument("--host", default="127.0.0.1", help="with --web: address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="with --web: port (default 8080; 0: the OS chooses)")
-    add_server_args(p)
+    p.add_argument("--secure", action="store_true", help="secure mode; users and certificates in a temporary "
+                   "state folder unless --state-dir is given")
+    p.add_argument("--state-dir", metavar="DIR", help="state root for --secure (users, certificates, journals)")
     p.set_defaults(fn=cmd_demo)
 
     p = sub.add_parser("dashboard", help="the live dashboard and operator panel of running devices")
-    p.add_argument("--endpoint", action="append", default=[], help="device server (repeatable)")
-    p.add_argument("--discovery", metavar="URL", help="also the servers registered here (followed)")
+    _endpoint_args(p)
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: the OS chooses)")
     p.add_argument("--users", metavar="FILE", help="with --secure: who may log in on the page (default: the "
@@ -316,38 +420,42 @@ def build_parser() -> argparse.ArgumentParser:
     add_client_args(p)
     p.set_defaults(fn=cmd_dashboard)
 
-    p = sub.add_parser("cell", help="serve a cell's devices")
-    cell_sub = p.add_subparsers(dest="cell_command", required=True)
+    p = sub.add_parser("cell", help="serve a cell's devices (up), run its task (run)")
+    cell_sub = p.add_subparsers(dest="cell_command", required=True, metavar="ACTION")
     up = cell_sub.add_parser("up", help="serve every device of a cell file (no task)")
     up.add_argument("cell", help="cell file, e.g. devices/cell.yaml")
     up.add_argument("--host", default=None, help="address to bind (default: the cell file's, 127.0.0.1)")
     up.add_argument("--free-ports", action="store_true", help="let the OS choose the ports")
+    up.add_argument("--endpoints-file", metavar="FILE", help="write the endpoints here (default <Cell>.endpoints "
+                    "in the current folder; removed on stop)")
     add_server_args(up)
     up.set_defaults(fn=cmd_cell_up)
     run = cell_sub.add_parser("run", help="run a cell's task on devices served elsewhere")
     run.add_argument("cell", help="cell file, e.g. devices/cell.yaml")
-    run.add_argument("--endpoint", action="append", help="a device server (repeat; default: "
-                     "$OPCUA_SKILLS_ENDPOINTS, else the cell file's hosts and ports)")
-    run.add_argument("--operator-value", type=float, help="answer the HMI's request with this value "
-                     "(default: wait for an operator on any OPC UA client, or ask at the prompt)")
-    run.add_argument("--timeout", type=float, default=3600.0)
+    run.add_argument("--endpoint", action="append", metavar="URL", help="a device server (repeat; default: "
+                     "--endpoints-file, else <Cell>.endpoints here, $OPCUA_SKILLS_ENDPOINTS, the cell file's ports)")
+    run.add_argument("--endpoints-file", metavar="FILE", help="the endpoints `cell up` wrote")
+    _operator_args(run)
+    run.add_argument("--timeout", type=float, default=3600.0, metavar="S",
+                     help="halt the task and fail after S seconds (default 3600)")
     run.add_argument("--output", default="cell-output", help="folder for the final tree (DOT, XML)")
-    run.add_argument("--no-live", action="store_true")
+    run.add_argument("--no-live", action="store_true", help="no live tree view, only the outcome")
     add_client_args(run)
     run.set_defaults(fn=cmd_cell_run)
 
     p = sub.add_parser("schema", help="print the JSON Schema of device files")
     p.set_defaults(fn=cmd_schema)
 
-    p = sub.add_parser("check", help="load device files and report errors")
-    p.add_argument("devices", nargs="+")
+    p = sub.add_parser("check", help="check device and cell files as serve would (a folder: every YAML file in it)")
+    p.add_argument("files", nargs="+", metavar="FILE", help="device or cell files, or folders")
     p.set_defaults(fn=cmd_check)
 
     p = sub.add_parser("nodeset", help="regenerate the NodeSet2 XML of the type model")
     p.add_argument("--output", type=Path)
     p.set_defaults(fn=cmd_nodeset)
     p = sub.add_parser("browse", help="show what OPC UA skill servers offer")
-    p.add_argument("endpoints", nargs="*", help="opc.tcp:// endpoints")
+    p.add_argument("endpoints", nargs="*", metavar="URL", help="opc.tcp://host:port/ endpoints")
+    p.add_argument("--endpoints-file", metavar="FILE", help="the endpoints in FILE (one a line; `cell up` writes it)")
     p.add_argument("--discovery", metavar="URL", help="also every server registered with this discovery server")
     p.add_argument("--json", action="store_true", help="print JSON")
     add_client_args(p)
@@ -355,14 +463,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("discovery", help="run a discovery server (LDS) that devices register with")
     p.add_argument("--host", default="127.0.0.1")
-    p.add_argument("--port", type=int, default=4840)
+    p.add_argument("--port", type=int, default=DEFAULT_DISCOVERY_PORT,
+                   help=f"port (default {DEFAULT_DISCOVERY_PORT}, OPC UA's discovery port)")
     p.set_defaults(fn=cmd_discovery)
 
     p = sub.add_parser("plan", help="compose a tree by backchaining from goal predicates")
     p.add_argument("--goal", action="append", required=True, help="goal predicate, highest priority first "
-                   "(repeat), e.g. axis.at_target")
-    p.add_argument("--endpoint", action="append", default=[], help="device server (repeatable)")
-    p.add_argument("--discovery", metavar="URL", help="find the device servers here")
+                   "(repeat), e.g. axis.at_target, or a condition as Device.Condition")
+    _endpoint_args(p)
     p.add_argument("--dataflow", action="append", default=[], metavar="DEV.SKILL.RESULT=DEV.SKILL.PARAM",
                    help="a result that feeds a parameter through the blackboard (repeatable)")
     p.add_argument("--output", default="plan-output", help="folder for plan.dot and plan.xml")
@@ -370,13 +478,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(fn=cmd_plan)
 
     p = sub.add_parser("run", help="run a BehaviorTree.CPP XML tree of remote skills, or plan one with --goal")
-    p.add_argument("tree", nargs="?", help="tree file (XML)")
+    p.add_argument("tree", nargs="?", help="tree file (XML), e.g. plan-output/plan.xml")
     p.add_argument("--goal", action="append", default=[], help="plan from these goal predicates instead (repeat)")
     p.add_argument("--dataflow", action="append", default=[], metavar="DEV.SKILL.RESULT=DEV.SKILL.PARAM",
                    help="with --goal: a result that feeds a parameter (repeatable)")
-    p.add_argument("--endpoint", action="append", default=[], help="device server (repeatable)")
-    p.add_argument("--discovery", metavar="URL", help="find the device servers here")
+    _endpoint_args(p)
+    _operator_args(p)
     p.add_argument("--timeout", type=float, help="halt and fail after this many seconds")
+    p.add_argument("--output", metavar="DIR", help="also write the final tree to DIR/run-tree.dot and .xml")
     p.add_argument("--quiet", action="store_true", help="no live tree, only the outcome")
     add_client_args(p)
     p.set_defaults(fn=cmd_run)
@@ -395,7 +504,22 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.fn(args))
     except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
         return 130
+    except UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except PortInUse as exc:
+        print(f"error: {exc.strerror}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # the last line of defence: one line, the traceback with -v
+        if args.verbose:
+            raise
+        print(f"error: {type(exc).__name__}: {exc} (run with -v for the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

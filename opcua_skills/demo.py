@@ -16,11 +16,12 @@ import asyncio
 import contextlib
 import dataclasses
 import json
+import os
 import secrets
-import sys
+import tempfile
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -34,9 +35,13 @@ from .bt import (
     Sequence,
     skill_bt,
 )
-from .bt.render import render_dot, render_text
+from .bt.blackboard import Blackboard
+from .bt.render import render_text
+from .checks import checked_cell
 from .client import Module
-from .model import CellSpec, DeviceSpec, load_cell
+from .client.cell import CellOutcome, CellRunOptions, Changes, run_tree, task_tree, write_task_parameters
+from .model import CellSpec, DeviceSpec
+from .process import run_until_signalled
 from .security.config import SecurityConfig
 from .security.pki import TrustList, ensure_certificate
 from .security.roles import Role
@@ -47,7 +52,7 @@ from .statemachine import State, Transition
 if TYPE_CHECKING:
     from .web.serve import WebOptions
 
-__all__ = ["DemoOptions", "DemoSummary", "TaskOutcome", "paper_tree", "run_cell_task", "run_demo"]
+__all__ = ["DemoOptions", "DemoSummary", "paper_tree", "run_cell_task", "run_demo"]
 
 CELL_FILE = Path(__file__).resolve().parent / "devices" / "cell.yaml"
 
@@ -65,7 +70,10 @@ class DemoOptions:
     live: bool = True
     planner: bool = True
     """Compose the task by backchaining from the cell's goals (False: the hand-written paper_tree)."""
-    timeout: float = 120.0
+    timeout: float | None = 120.0
+    """Halt the task and fail after this many seconds (None: no limit)."""
+    operator_timeout: float | None = None
+    """Cancel an operator request nobody answered within this many seconds (None: wait)."""
     emergency_stop_at: float | None = None
     """Trip the emergency stop when the axis passes this position (tests, and the curious)."""
     web: WebOptions | None = None
@@ -73,6 +81,8 @@ class DemoOptions:
     print: Callable[[str], None] = print
     secure: bool = False  # secure mode for every device; the demo trusts its own applications
     security: SecurityConfig | None = None  # the orchestrator's settings (run_cell_task)
+    state_dir: str | None = None
+    """Secure mode's state root; None: $OPCUA_SKILLS_STATE_DIR if set, else a temporary folder."""
 
 
 @dataclass
@@ -137,46 +147,6 @@ def paper_tree(module: Module, cell: CellSpec) -> Node:
     ])
 
 
-async def write_task_parameters(module: Module, cell: CellSpec) -> None:
-    """Write the cell file's fixed parameters to the skills' ParameterSets before the task runs,
-    so that the devices' conditions (e.g. the robot's AtTarget) judge the task's real targets."""
-    from asyncua import ua
-
-    for key, params in cell.task.parameters.items():
-        for pname, value in params.items():
-            conn, nid = module.resolve(f"{key}.{pname}")
-            number = isinstance(value, float | int) and not isinstance(value, bool)
-            await conn.write(nid, ua.Variant(float(value), ua.VariantType.Double) if number else ua.Variant(value))
-    if cell.task.parameters:
-        await asyncio.sleep(0.05)  # the conditions that read them are re-published by subscription
-
-
-async def planned_tree(module: Module, cell: CellSpec) -> tuple[Node, dict[str, Any]]:
-    """The cell's task composed by backchaining from its goals (DESIGN section 8)."""
-    from .client.planning import ModuleFactory, module_library
-    from .planning import Planner
-
-    factory = ModuleFactory(module, dataflow=cell.task.dataflow, parameters=cell.task.parameters)
-    planner = Planner(module_library(module, factory), factory, cell.task.goals, name=cell.cell)
-    return planner.build(), factory.blackboard()
-
-
-class _Changes:
-    """An awaitable "something changed" over every connection of a module."""
-
-    def __init__(self, module: Module) -> None:
-        self._event = asyncio.Event()
-        self._off = [conn.on_change(lambda _nid, _value: self._event.set()) for conn in module.connections.values()]
-
-    async def wait(self) -> None:
-        await self._event.wait()
-        self._event.clear()
-
-    def close(self) -> None:
-        for off in self._off:
-            off()
-
-
 class _Recorder:
     """Counts completed skills, and times the first stop after an emergency stop, from the
     device servers' transitions (the server side, where the halt really lands)."""
@@ -209,38 +179,23 @@ def _prepare(specs: list[DeviceSpec], options: DemoOptions) -> list[DeviceSpec]:
     return out
 
 
-async def _operator(module: Module, changes: _Changes, options: DemoOptions, say: Callable[[str], None]) -> None:
-    """Answer the HMI's request: the simulated operator, or the person at the prompt."""
-    hmi = module.devices["HMI"]
-    waiting = hmi.state["Waiting"]
-    while True:
-        await changes.wait()
-        if not waiting.current:
-            continue
-        if options.interactive:
-            loop = asyncio.get_running_loop()
-            while True:
-                text = await loop.run_in_executor(None, input, "axis target position in m (0..1): ")
-                try:
-                    await hmi.call("ConfirmPosition", float(text))
-                    break
-                except Exception as exc:  # refused by the server: say why and ask again
-                    say(f"refused: {exc}")
-        else:
-            await asyncio.sleep(0.05)
-            say(f"operator enters {options.operator_target} m")
-            await hmi.call("ConfirmPosition", options.operator_target)
-        while waiting.current:
-            await changes.wait()
-
-
-async def _fault_injector(module: Module, changes: _Changes, options: DemoOptions, say: Callable[[str], None],
+async def _fault_injector(module: Module, options: DemoOptions, say: Callable[[str], None],
                           stats: dict[str, float]) -> None:
     """Inject one drive fault halfway through the first axis move; trip the e-stop if asked."""
-    axis = module.devices["Axis"]
-    position, moving = axis.state["Position"], axis.state["Moving"]
     halfway = options.operator_target / 2
     injected = not options.fault
+    emergency_stop_at = options.emergency_stop_at
+    changes = Changes(module)
+    try:
+        await _inject(module, changes, say, stats, halfway, injected, emergency_stop_at)
+    finally:
+        changes.close()
+
+
+async def _inject(module: Module, changes: Changes, say: Callable[[str], None], stats: dict[str, float],
+                  halfway: float, injected: bool, emergency_stop_at: float | None) -> None:
+    axis = module.devices["Axis"]
+    position, moving = axis.state["Position"], axis.state["Moving"]
     while True:
         await changes.wait()
         if not moving.current:
@@ -254,8 +209,8 @@ async def _fault_injector(module: Module, changes: _Changes, options: DemoOption
             stats["injected"] += 1
             say(f"injecting a drive fault at {pos:.3f} m")
             await axis.call("InjectFault")
-        if options.emergency_stop_at is not None and pos >= options.emergency_stop_at:
-            options.emergency_stop_at = None
+        if emergency_stop_at is not None and pos >= emergency_stop_at:
+            emergency_stop_at = None
             say(f"EMERGENCY STOP at {pos:.3f} m")
             stats["tripped_at"] = time.perf_counter()
             await module.devices["Safety"].call("TriggerEmergencyStop")
@@ -279,79 +234,32 @@ def _device_lines(module: Module) -> list[str]:
     ]
 
 
-async def _live_view(module: Module, tree: Node, say: Callable[[str], None]) -> None:
-    tty = sys.stdout.isatty()
-    last = ""
-    while True:
-        frame = render_text(tree) + "\n" + "\n".join(_device_lines(module))
-        if tty:
-            say("\x1b[2J\x1b[H" + frame)
-            await asyncio.sleep(0.25)
-        else:
-            shape = render_text(tree)
-            if shape != last:
-                say(frame + "\n")
-                last = shape
-            await asyncio.sleep(0.5)
-
-
-@dataclass
-class TaskOutcome:
-    result: Any
-    final: dict[str, Any]
-    files: list[str]
-
-
 async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptions,
-                        stats: dict[str, float] | None = None, *, simulate_operator: bool = True,
-                        inject_faults: bool = True) -> TaskOutcome:
-    """Connect to the cell's running devices and run its task (the orchestrator's side)."""
-    say = options.print
+                        stats: dict[str, float] | None = None, stop: asyncio.Event | None = None) -> CellOutcome:
+    """The paper's task on the cell's running devices: the cell runner, plus the paper's
+    simulated operator, fault injector and status lines."""
     stats = stats if stats is not None else {"injected": 0.0}
+    operator = options.web is None and not options.interactive
+    run_options = CellRunOptions(
+        operator_value=options.operator_target if operator else None, interactive=options.interactive,
+        operator_timeout=options.operator_timeout, timeout=options.timeout, live=options.live,
+        output=options.output, stem="demo-tree", say=options.print, security=options.security, web=options.web,
+        status_lines=_device_lines, stop=stop,
+        helpers=[lambda module: _fault_injector(module, options, options.print, stats)])
     async with Module.connect(endpoints, name=cell.cell, security=options.security) as module:
         await write_task_parameters(module, cell)
         if options.planner and cell.task.goals:
-            tree, blackboard = await planned_tree(module, cell)
+            tree, blackboard = task_tree(module, cell, options.cell)
         else:
-            tree, blackboard = paper_tree(module, cell), {"axis_target": -1.0}
-        operator_changes, fault_changes = _Changes(module), _Changes(module)
-        helpers = []
-        dashboard = await options.web.start(module) if options.web is not None else None
-        if dashboard is not None:
-            dashboard.show(tree)
-            say(f"dashboard at {dashboard.url}")
-            simulate_operator = False  # the operator answers on the page
-        if simulate_operator or options.interactive:
-            helpers.append(asyncio.create_task(_operator(module, operator_changes, options, say), name="operator"))
-        if inject_faults:
-            helpers.append(asyncio.create_task(_fault_injector(module, fault_changes, options, say, stats),
-                                               name="faults"))
-        if options.live:
-            helpers.append(asyncio.create_task(_live_view(module, tree, say), name="live view"))
-        try:
-            try:
-                result = await module.run(tree, blackboard=blackboard, timeout=options.timeout)
-            finally:
-                for h in helpers:
-                    h.cancel()
-                await asyncio.gather(*helpers, return_exceptions=True)
-                operator_changes.close()
-                fault_changes.close()
-            if dashboard is not None and options.web is not None and options.web.linger_s:
-                say(f"{result}; the dashboard stays at {dashboard.url} (Ctrl-C ends)")
-                await options.web.linger()
-        finally:
-            if dashboard is not None:
-                await dashboard.stop()
-        say(render_text(tree))
-        say("\n".join(_device_lines(module)))
-        final = {
-            "axis position": f"{module.devices['Axis'].state['Position'].current:.4f} m",
-            "robot tcp": "[" + ", ".join(
-                f"{module.devices['Robot'].state[k].current:.4f}" for k in ("TcpX", "TcpY", "TcpZ")) + "] m",
-        }
-        files = _write_outputs(tree, result, options)
-    return TaskOutcome(result, final, files)
+            tree, blackboard = paper_tree(module, cell), Blackboard({"axis_target": -1.0})
+        outcome = await run_tree(module, tree, blackboard, run_options)
+    options.print(render_text(outcome.tree) + "\n" + "\n".join(outcome.final))
+    if options.trace is not None and outcome.result is not None:
+        with options.trace.open("w", encoding="utf-8") as fh:
+            for entry in outcome.result.trace:
+                fh.write(json.dumps(dataclasses.asdict(entry), default=str) + "\n")
+        outcome.files.append(str(options.trace))
+    return outcome
 
 
 def _trust_one_another(servers: list[DeviceServer]) -> SecurityConfig:
@@ -368,12 +276,39 @@ def _trust_one_another(servers: list[DeviceServer]) -> SecurityConfig:
     return config
 
 
-async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
-    """Start the cell, run its task, stop everything, and return the summary."""
+@contextlib.contextmanager
+def _state_folder(options: DemoOptions, secure: bool) -> Iterator[None]:
+    """Secure mode keeps its users and certificates in ``options.state_dir``, the state root
+    the environment names, or else a temporary folder removed afterwards (not the user's own)."""
+    chosen = options.state_dir or os.environ.get("OPCUA_SKILLS_STATE_DIR")
+    if not secure or (chosen and not options.state_dir):
+        yield
+        return
+    before = os.environ.get("OPCUA_SKILLS_STATE_DIR")
+    with contextlib.ExitStack() as stack:
+        folder = options.state_dir or stack.enter_context(tempfile.TemporaryDirectory(prefix="opcua-skills-demo-"))
+        os.environ["OPCUA_SKILLS_STATE_DIR"] = str(folder)
+        try:
+            yield
+        finally:
+            if before is None:
+                os.environ.pop("OPCUA_SKILLS_STATE_DIR", None)
+            else:
+                os.environ["OPCUA_SKILLS_STATE_DIR"] = before
+
+
+async def run_demo(options: DemoOptions | None = None, stop: asyncio.Event | None = None) -> DemoSummary:
+    """Start the cell, run its task, stop everything, and return the summary (``stop``: halt
+    the task when it is set; the summary's outcome is then INTERRUPTED)."""
     options = options or DemoOptions()
+    cell, specs = checked_cell(options.cell)
+    with _state_folder(options, options.secure or cell.secure):
+        return await _run_demo(options, cell, _prepare(specs, options), stop)
+
+
+async def _run_demo(options: DemoOptions, cell: CellSpec, specs: list[DeviceSpec],
+                    stop: asyncio.Event | None) -> DemoSummary:
     say = options.print
-    cell, specs = load_cell(options.cell)
-    specs = _prepare(specs, options)
     secure = options.secure or cell.secure
     servers = [DeviceServer(spec, security=SecurityConfig(secure=secure)) for spec in specs]
     stats: dict[str, float] = {"injected": 0.0}
@@ -389,7 +324,8 @@ async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
         if secure:
             identity = _trust_one_another(servers)
             options = replace(options, security=identity)
-            say(f"secure mode: the orchestrator logs in as {identity.user} (Engineer)")
+            say(f"secure mode: the orchestrator logs in as {identity.user} (Engineer); state in "
+                f"{os.environ.get('OPCUA_SKILLS_STATE_DIR')}")
         clocks = {s.name: s.clock for s in servers}
         sim0 = {n: c.now() for n, c in clocks.items()}
         axis_server = next(s for s in servers if s.name == "Axis")
@@ -397,51 +333,36 @@ async def run_demo(options: DemoOptions | None = None) -> DemoSummary:
         axis_server.state.listen(
             lambda names: max_velocity.__setitem__(0, max(max_velocity[0], abs(axis_server.state["Velocity"])))
             if "Velocity" in names else None)
-        outcome = await run_cell_task([s.endpoint for s in servers], cell, options, stats)
+        outcome = await run_cell_task([s.endpoint for s in servers], cell, options, stats, stop)
         simulated = max(c.now() - sim0[n] for n, c in clocks.items())
-        result, final, files = outcome.result, outcome.final, outcome.files
         injected = int(stats["injected"])
         recovered = recorder.completed.get("Axis.Reset", 0) if injected else 0
         reaction = (None if recorder.stopped_after_trip is None
                     else (recorder.stopped_after_trip - stats["tripped_at"]) * 1000.0)
+        result = outcome.result
         return DemoSummary(
-            outcome=result.status.name, failure_reason=result.failure_reason, simulated_s=simulated,
-            wall_s=time.perf_counter() - wall0, skills_run=dict(recorder.completed),
+            outcome=result.status.name if result is not None else "INTERRUPTED",
+            failure_reason=result.failure_reason if result is not None else outcome.text(),
+            simulated_s=simulated, wall_s=time.perf_counter() - wall0, skills_run=dict(recorder.completed),
             faults_injected=injected, faults_recovered=min(recovered, injected), estop_reaction_ms=reaction,
-            final=final, max_axis_velocity=max_velocity[0], files=files)
+            final=_final(servers), max_axis_velocity=max_velocity[0], files=outcome.files)
     finally:
         for server in reversed(started):
             with contextlib.suppress(Exception):
                 await server.stop()
 
 
-def _write_outputs(tree: Node, result: Any, options: DemoOptions) -> list[str]:
-    from .bt.xml import dump_xml
-
-    out = options.output
-    out.mkdir(parents=True, exist_ok=True)
-    files = []
-    dot = out / "demo-tree.dot"
-    dot.write_text(render_dot(tree), encoding="utf-8")
-    files.append(str(dot))
-    try:
-        xml = out / "demo-tree.xml"
-        xml.write_text(dump_xml(tree), encoding="utf-8")
-        files.append(str(xml))
-    except Exception as exc:  # a node type without an XML model: say so, keep the rest
-        options.print(f"could not write the tree as XML: {exc}")
-    if options.trace is not None:
-        with options.trace.open("w", encoding="utf-8") as fh:
-            for entry in result.trace:
-                row = dataclasses.asdict(entry) if dataclasses.is_dataclass(entry) and not isinstance(entry, type) \
-                    else entry
-                fh.write(json.dumps(row, default=str) + "\n")
-        files.append(str(options.trace))
-    return files
+def _final(servers: list[DeviceServer]) -> dict[str, str]:
+    by_name = {s.name: s.state for s in servers}
+    tcp = ", ".join(f"{by_name['Robot'][k]:.4f}" for k in ("TcpX", "TcpY", "TcpZ"))
+    return {"axis position": f"{by_name['Axis']['Position']:.4f} m", "robot tcp": f"[{tcp}] m"}
 
 
 def main(options: DemoOptions) -> int:
-    summary = asyncio.run(run_demo(options))
-    options.print("\n" + summary.text())
-    return 0 if summary.ok else 1
+    """Run the demo until it ends or Ctrl-C (then: halted, an "interrupted" summary, exit 130)."""
+    async def run(stop: asyncio.Event) -> int:
+        summary = await run_demo(options, stop)
+        options.print("\n" + summary.text())
+        return 130 if summary.outcome == "INTERRUPTED" else 0 if summary.ok else 1
 
+    return asyncio.run(run_until_signalled(run))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Coroutine, Sequence
 from typing import Any, TextIO
 
 from ..bt.core import Node
@@ -59,6 +59,9 @@ async def browse(endpoints: Sequence[str], discovery: str | None, as_json: bool,
                  security: SecurityConfig | None = None) -> int:
     async with Module.connect(endpoints, discovery=discovery, security=security) as module:
         devices = list(module.devices.values())
+        if not devices:
+            print("error: the servers publish no skill devices", file=sys.stderr)
+            return 1
         if as_json:
             out.write(json.dumps([d.to_json() for d in devices], indent=2) + "\n")
         else:
@@ -66,18 +69,34 @@ async def browse(endpoints: Sequence[str], discovery: str | None, as_json: bool,
     return 0
 
 
-def browse_main(endpoints: Sequence[str], discovery: str | None = None, as_json: bool = False,
-                security: SecurityConfig | None = None) -> int:
+def _connecting(main: Callable[[], Coroutine[Any, Any, int]]) -> int:
+    """Run ``main``; a connection that fails, or an error in the user's input, is one line."""
+    from .goals import GoalError
+
     try:
-        return asyncio.run(browse(endpoints, discovery, as_json, sys.stdout, security))
-    except ConnectionError as exc:
+        return asyncio.run(main())
+    except GoalError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except (ConnectionError, OSError, TimeoutError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
 
 
+def browse_main(endpoints: Sequence[str], discovery: str | None = None, as_json: bool = False,
+                security: SecurityConfig | None = None) -> int:
+    return _connecting(lambda: browse(endpoints, discovery, as_json, sys.stdout, security))
+
+
 def discovery_main(host: str, port: int) -> int:
-    from ..cli import run_until_signalled
+    from ..process import PortInUse, ensure_ports_free, run_until_signalled
     from .discovery import DiscoveryServer
+
+    try:
+        ensure_ports_free([(host, port)])
+    except PortInUse as exc:
+        print(f"error: {exc.strerror}", file=sys.stderr)
+        return 1
 
     async def main(stop: asyncio.Event) -> int:
         async with DiscoveryServer(host, port) as lds:
@@ -99,107 +118,85 @@ def parse_dataflow(items: Sequence[str]) -> dict[str, str]:
     return flow
 
 
-def world_state(module: Module) -> dict[str, bool]:
-    """Each predicate's current truth: true when any condition carrying it is true."""
-    state: dict[str, bool] = {}
-    for cond in module.conditions.values():
-        if cond.predicate:
-            state[cond.predicate] = state.get(cond.predicate, False) or bool(cond.value)
-    return state
-
-
 def plan_main(goals: Sequence[str], endpoints: Sequence[str], discovery: str | None = None,
               output: str = "plan-output", dataflow: Sequence[str] = (),
               security: SecurityConfig | None = None) -> int:
     """Backchain ``goals`` over the discovered skills from the current state; print the tree and
-    write it as DOT and BehaviorTree.CPP XML."""
+    write it as DOT and BehaviorTree.CPP XML (which ``run`` runs)."""
     from pathlib import Path
 
     from ..bt.render import render_dot, render_text
-    from ..bt.xml import dump_xml
     from ..planning import plan
+    from .goals import check_goals, world_state
     from .planning import ModuleFactory, module_library
+    from .xmltrees import dump_module_xml
 
     flow = parse_dataflow(dataflow)
 
     async def main() -> int:
         async with Module.connect(endpoints, discovery=discovery, security=security) as module:
-            library = module_library(module, ModuleFactory(module, flow))
-            tree = plan(goals, library, world_state(module))
-        out = Path(output)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "plan.dot").write_text(render_dot(tree), encoding="utf-8")
-        (out / "plan.xml").write_text(dump_xml(tree), encoding="utf-8")
+            factory = ModuleFactory(module, flow)
+            library = module_library(module, factory, live=False)
+            predicates = check_goals(module, goals, library)
+            tree = plan(predicates, library, world_state(module), factory)
+            out = Path(output)
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "plan.dot").write_text(render_dot(tree), encoding="utf-8")
+            (out / "plan.xml").write_text(dump_module_xml(tree, module), encoding="utf-8")
         print(render_text(tree, ascii=not sys.stdout.isatty()))
         print(f"wrote {out / 'plan.dot'} and {out / 'plan.xml'}")
         return 0
 
-    try:
-        return asyncio.run(main())
-    except ConnectionError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    return _connecting(main)
 
 
 def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | None = None, live: bool = True,
              timeout: float | None = None, blackboard: dict[str, Any] | None = None,
              goals: Sequence[str] = (), dataflow: Sequence[str] = (),
-             security: SecurityConfig | None = None) -> int:
+             security: SecurityConfig | None = None, operator_value: float | None = None,
+             output: str | None = None) -> int:
     """Run a BT.CPP XML tree naming remote skills, or plan one from ``goals`` (backchaining at
-    run time); prints the live tree and the outcome."""
+    run time); prints the live tree and the outcome; Ctrl-C halts the tree (exit 130)."""
+    from pathlib import Path
+
     from ..bt.blackboard import Blackboard
     from ..bt.render import render_text
     from ..bt.xml import XMLTreeError, load_xml
     from ..planning import Planner
+    from ..process import run_until_signalled
+    from .cell import CellRunOptions, run_tree
+    from .goals import check_goals
     from .planning import ModuleFactory, module_library
 
     flow = parse_dataflow(dataflow)
 
-    async def main() -> int:
+    async def main(stop: asyncio.Event) -> int:
         async with Module.connect(endpoints, discovery=discovery, security=security) as module:
             bb = Blackboard(blackboard or {})
             if goals:
                 factory = ModuleFactory(module, flow)
                 for key, value in factory.blackboard().items():
                     bb.set(key, value)
-                tree: Node = Planner(module_library(module, factory), factory, goals, name="Plan").build()
+                library = module_library(module, factory)
+                tree: Node = Planner(library, factory, check_goals(module, goals, library), name="Plan").build()
             else:
                 try:
                     tree = load_xml(str(tree_file), module.registry(), bb)
                 except XMLTreeError as exc:
                     print(f"error: {exc}", file=sys.stderr)
                     return 2
-            painter: asyncio.Task[None] | None = None
-            if live:
-                tty = sys.stdout.isatty()
-
-                async def paint() -> None:
-                    last = ""
-                    while True:
-                        text = render_text(tree, ascii=not tty)
-                        if text != last:
-                            if tty:
-                                sys.stdout.write("\x1b[H\x1b[2J")
-                            sys.stdout.write(text + ("" if tty else "--\n"))
-                            sys.stdout.flush()
-                            last = text
-                        await asyncio.sleep(0.1)
-
-                painter = asyncio.create_task(paint())
-            try:
-                result = await module.run(tree, blackboard=bb, timeout=timeout)
-            finally:
-                if painter is not None:
-                    painter.cancel()
-                    await asyncio.gather(painter, return_exceptions=True)
+            options = CellRunOptions(operator_value=operator_value, interactive=operator_value is None
+                                     and sys.stdin.isatty(), timeout=timeout, live=live, stop=stop,
+                                     output=Path(output) if output else None, stem="run-tree",
+                                     status_lines=lambda _m: [])
+            outcome = await run_tree(module, tree, bb, options)
             sys.stdout.write(render_text(tree, ascii=not sys.stdout.isatty()))
-            print(result)
-            for entry in result.trace:
-                print(entry)
-            return 0 if result.ok else 1
+            print(outcome.text())
+            if outcome.result is not None:
+                for entry in outcome.result.trace:
+                    print(entry)
+            for f in outcome.files:
+                print(f"wrote {f}")
+            return 130 if outcome.interrupted else 0 if outcome.ok else 1
 
-    try:
-        return asyncio.run(main())
-    except ConnectionError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    return _connecting(lambda: run_until_signalled(main))

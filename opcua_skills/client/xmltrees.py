@@ -2,28 +2,34 @@
 
 ``module_registry(module)`` is a :class:`~opcua_skills.bt.xml.NodeRegistry` with the builtins plus
 every discovered skill (an Action ``<Device>.<Skill>``, its ports the skill's parameters and
-results), every condition (a Condition ``<Device>.<Condition>``) and
-``<RemoteCondition expression="Station.Position &gt; 50"/>`` over remote variables.
+results), every condition (a Condition ``<Device>.<Condition>``),
+``<RemoteCondition expression="Station.Position &gt; 50"/>`` over remote variables, and
+``<Predicate predicate="station.at_target"/>`` (true when a condition carrying the predicate is).
+``dump_module_xml(tree, module)`` writes a tree so that this registry loads it again: what
+``plan``, ``run --goal``, ``cell run`` and ``demo`` write, ``run`` runs.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING, Any
 
 from ..bt.blackboard import InputPort
 from ..bt.core import Node
-from ..bt.xml import NodeRegistry
+from ..bt.xml import NodeRegistry, dump_xml
 from .browse import ConditionHandle
 from .remote import RemoteCondition
 
 if TYPE_CHECKING:
     from .module import Module
 
-__all__ = ["module_registry"]
+__all__ = ["dump_module_xml", "module_registry"]
 
 
 def module_registry(module: Module, registry: NodeRegistry | None = None) -> NodeRegistry:
     """Register the module's skills and conditions (into ``registry`` or a new one)."""
+    from .planning import ModuleFactory
+
     reg = registry if registry is not None else NodeRegistry()
     for qname, handle in module.skills.items():
         reg.register(qname, handle.node_class)
@@ -34,7 +40,23 @@ def module_registry(module: Module, registry: NodeRegistry | None = None) -> Nod
         return RemoteCondition(str(attrs["expression"]), module, name=name)
 
     reg.register("RemoteCondition", expression, ports=(InputPort("expression", str),), kind="Condition")
+    reg.models["RemoteCondition"] = dataclasses.replace(reg.models["RemoteCondition"],
+                                                        attributes=_expression)
+    predicates = ModuleFactory(module)
+
+    def predicate(name: str | None, attrs: dict[str, Any]) -> Node:
+        node = predicates.condition(str(attrs["predicate"]))
+        if name is not None:
+            node.name = name
+        return node
+
+    reg.register("Predicate", predicate, ports=(InputPort("predicate", str),), kind="Condition")
     return reg
+
+
+def _expression(node: Node) -> dict[str, Any]:
+    assert isinstance(node, RemoteCondition)
+    return {"expression": node.expression}
 
 
 def _condition_factory(cond: ConditionHandle) -> Any:
@@ -42,3 +64,19 @@ def _condition_factory(cond: ConditionHandle) -> Any:
         return RemoteCondition(cond, name=name)
 
     return build
+
+
+def dump_module_xml(tree: Node, module: Module) -> str:
+    """``tree`` as BehaviorTree.CPP XML that ``load_xml(..., module_registry(module))`` loads.
+
+    A run-time plan is written as the tree it has expanded so far (its goal sequence); remote
+    conditions as ``<Device.Condition/>`` or ``<RemoteCondition expression=.../>``.
+    """
+    from ..planning import PlanRoot
+
+    registry = module_registry(module)
+    root = tree.goals if isinstance(tree, PlanRoot) else tree
+    for node in root.iterate():
+        if isinstance(node, RemoteCondition):
+            node.__dict__["xml_id"] = node.expression if node.expression in module.conditions else "RemoteCondition"
+    return dump_xml(root, registry)

@@ -16,7 +16,7 @@ state:
   Entry:          {type: Double, unit: m, min: 0.0, max: 1.0, writable: true,
                    description: The operator's entry; Confirm() submits it}
   Position:       {type: Double, unit: m, description: The last confirmed position}
-  TargetProvided: {type: Boolean, description: A confirmed position is available (ClearTarget resets it)}
+  TargetProvided: {type: Boolean, description: A confirmed position is available (Clear resets it)}
 conditions:
   AxisTargetKnown: {predicate: axis.target_set, expr: "TargetProvided",
                     description: The operator has provided the axis target position}
@@ -41,5 +41,5 @@ methods:
       Position: {type: Double, unit: m, min: 0.0, max: 1.0}
   Cancel:
     description: Decline the waiting request; GetAxisPosition fails.
-  ClearTarget:
+  Clear:
     description: Forget the provided position (TargetProvided = False), e.g. for the next part.

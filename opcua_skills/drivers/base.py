@@ -20,7 +20,7 @@ from __future__ import annotations
 import asyncio
 import importlib
 from collections.abc import Awaitable, Callable, Iterable, Mapping
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 from ..bt.clock import WallClock
 from ..model import DeviceSpec, snake_case
@@ -33,6 +33,7 @@ __all__ = [
     "SkillContext",
     "SkillFailure",
     "WallClock",
+    "driver_problems",
     "load_driver",
 ]
 
@@ -145,6 +146,9 @@ SkillFunction = Callable[[SkillContext], Awaitable[Mapping[str, Any] | None]]
 class Driver:
     """Base class of device behaviour. Subclasses add one coroutine per skill (see module doc)."""
 
+    requires: ClassVar[Mapping[str, str]] = {}
+    """State variables the driver reads and writes: name -> type (checked before serving)."""
+
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: Clock | None = None) -> None:
         self.spec = spec
         self.state = state
@@ -191,6 +195,33 @@ class Driver:
                 self.method_function(method)
             except AttributeError as exc:
                 yield str(exc)
+
+    @classmethod
+    def spec_problems(cls, spec: DeviceSpec) -> list[str]:
+        """What ``spec`` lacks for this driver, without running it: state variables of
+        ``requires``, and the functions of its skills and methods."""
+        out = []
+        for name, type_name in cls.requires.items():
+            var = spec.state.get(name)
+            if var is None:
+                out.append(f"driver {spec.driver} needs the state variable {name} ({type_name})")
+            elif var.type != type_name:
+                out.append(f"driver {spec.driver} needs state.{name} of type {type_name}, not {var.type}")
+        for kind, items in (("skill", spec.skills), ("method", spec.methods)):
+            for item, item_spec in items.items():
+                fn = item_spec.function or snake_case(item)
+                if not callable(getattr(cls, fn, None)):
+                    out.append(f"driver {spec.driver} has no function {fn!r} for {kind} {item}")
+        return out
+
+
+def driver_problems(spec: DeviceSpec) -> list[str]:
+    """Why a server could not serve ``spec`` with its driver (empty: it can)."""
+    try:
+        cls = load_driver(spec.driver)
+    except ValueError as exc:
+        return [str(exc)]
+    return cls.spec_problems(spec)
 
 
 def load_driver(name: str) -> type[Driver]:

@@ -25,7 +25,7 @@ Halting a skill is cancelling its task: the carriage decelerates to rest.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
@@ -42,6 +42,9 @@ DRIVE_FAULT = 2
 
 class LinearAxis(SimulatedDriver):
     """The driver behind ``devices/axis.yaml`` (see the module docstring)."""
+
+    requires: ClassVar[Mapping[str, str]] = {"Position": "Double", "Velocity": "Double", "Command": "Double", "PoweredOn": "Boolean", "Homed": "Boolean",
+                "Moving": "Boolean", "Blocked": "Boolean", "Error": "Boolean", "ErrorCode": "UInt32", "ErrorText": "String"}
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:

@@ -8,7 +8,7 @@ with ``await driver.confirm(value)``. The value is range-checked against ``Entry
 the device file (out of range: ``MethodRefused(..., "BadOutOfRange")``, the request keeps
 waiting). On confirmation ``Position`` and ``TargetProvided`` are set and the skill returns the
 value. ``Cancel()`` makes it fail; ``Timeout > 0`` (clock seconds) fails it when nobody answers;
-halting it (cancelling the task) withdraws the request. ``ClearTarget()`` resets
+halting it (cancelling the task) withdraws the request. ``Clear()`` resets
 ``TargetProvided`` (the postcondition, predicate ``axis.target_set``), so the next
 GetAxisPosition asks again.
 
@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 from ..model import DeviceSpec
 from .base import Clock, DeviceState, Driver, MethodRefused, SkillContext, SkillFailure
@@ -30,6 +31,9 @@ __all__ = ["DRIVER", "OperatorPanel"]
 
 class OperatorPanel(Driver):
     """The driver behind ``devices/hmi.yaml`` (see the module docstring)."""
+
+    requires: ClassVar[Mapping[str, str]] = {"Request": "String", "Waiting": "Boolean", "Entry": "Double", "Position": "Double",
+                "TargetProvided": "Boolean"}
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: Clock | None = None) -> None:
         super().__init__(spec, state, clock)
@@ -72,8 +76,8 @@ class OperatorPanel(Driver):
         assert self._answer is not None
         self._answer.set_exception(SkillFailure("the operator declined the request"))
 
-    async def clear_target(self) -> None:
-        """Device method ``ClearTarget``: forget the provided position."""
+    async def clear(self) -> None:
+        """Device method ``Clear``: forget the last answer (TargetProvided = False)."""
         self.state.set("TargetProvided", False)
 
     async def get_axis_position(self, ctx: SkillContext) -> dict[str, Any]:

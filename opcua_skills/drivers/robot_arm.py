@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
@@ -42,6 +42,9 @@ IK_ACCEPT_M = 0.0005
 
 class RobotArm(SimulatedDriver):
     """The driver behind ``devices/robot.yaml`` (see the module docstring)."""
+
+    requires: ClassVar[Mapping[str, str]] = {"JointPositions": "Double", "TcpPosition": "Double", "TcpX": "Double", "TcpY": "Double", "TcpZ": "Double",
+                "Moving": "Boolean", "HomeError": "Double", "JointsError": "Double"}
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:

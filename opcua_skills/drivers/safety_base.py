@@ -15,6 +15,9 @@ Clock: the one given (a ``SimClock`` in a simulated cell), or a WallClock; no ph
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import ClassVar
+
 from ..model import DeviceSpec
 from .base import Clock, DeviceState, Driver, MethodRefused, SkillContext, SkillFailure
 
@@ -23,6 +26,8 @@ __all__ = ["DRIVER", "SafetyBase"]
 
 class SafetyBase(Driver):
     """The driver behind ``devices/safety.yaml`` (see the module docstring)."""
+
+    requires: ClassVar[Mapping[str, str]] = {"EmergencyStop": "Boolean", "Acknowledged": "Boolean", "TripCount": "UInt32", "LastTrip": "String"}
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: Clock | None = None) -> None:
         super().__init__(spec, state, clock)

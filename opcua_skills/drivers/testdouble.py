@@ -24,6 +24,7 @@ import asyncio
 from collections.abc import Mapping
 from typing import Any
 
+from ..model import DeviceSpec
 from .base import Driver, SkillContext, SkillFailure, SkillFunction
 
 __all__ = ["DRIVER", "TestDoubleDriver"]
@@ -38,6 +39,19 @@ class TestDoubleDriver(Driver):
         super().__init__(*args, **kwargs)
         self.runs: dict[str, int] = {}
         self.calls: list[tuple[str, dict[str, Any]]] = []
+
+    @classmethod
+    def spec_problems(cls, spec: DeviceSpec) -> list[str]:
+        """Every skill and method runs; ``options.skills`` must name skills, ``set`` state variables."""
+        out = []
+        for skill, cfg in dict(spec.options.get("skills") or {}).items():
+            if skill not in spec.skills:
+                out.append(f"options.skills.{skill}: no skill {skill} in this file")
+                continue
+            for name in dict((cfg or {}).get("set") or {}):
+                if name not in spec.state:
+                    out.append(f"options.skills.{skill}.set: no state variable {name}")
+        return out
 
     def skill_function(self, skill: str) -> SkillFunction:
         if skill not in self.spec.skills:

@@ -86,5 +86,5 @@ async def test_cancel_timeout_halt_and_clear() -> None:
         await r.driver.confirm(0.5)
         await task
         assert r.holds("AxisTargetKnown")
-        await r.driver.method_function("ClearTarget")()
+        await r.driver.method_function("Clear")()
         assert not r.holds("AxisTargetKnown")

@@ -1,0 +1,462 @@
+"""The cell runner: runs the task of any cell file on its devices, from what the servers publish.
+
+``await run_cell(endpoints, cell, cell_file, options)`` connects a :class:`Module`, and then:
+
+- writes the task's fixed parameters (``task.parameters``) with the types the servers declare
+  (:func:`parameter_types`), so that the devices' conditions judge the task's real targets;
+- composes the tree: by backchaining from ``task.goals`` (a :class:`~opcua_skills.planning.Planner`
+  over the discovered skills, expanded at run time), or from ``task.tree``, a BehaviorTree.CPP
+  XML file of remote skills (relative to the cell file); ``task.dataflow`` carries results to
+  parameters through the blackboard in both;
+- answers operators: a device that publishes the operator-panel contract (:func:`operator_panels`:
+  state ``Request``, ``Waiting``, writable ``Entry``, method ``Confirm``; optionally ``Clear``
+  and ``Cancel``) gets its answers from ``options.operator_value``, the prompt
+  (``options.interactive``), or any other OPC UA client or the dashboard. Earlier answers are
+  never reused: every panel's ``Clear`` is called before the task, and a predicate that a data
+  flow source achieves is judged on that source's device (the consumer's copy may be old);
+- ticks the tree, with the live tree in the terminal, until it ends, times out or ``options.stop``
+  is set (the tree is then halted and the halts awaited: ``CellOutcome.interrupted``);
+- writes the final tree as DOT and BehaviorTree.CPP XML, which ``opcua-skills run`` runs again.
+
+Nothing here knows a device by its name: a cell's devices are whatever its servers publish.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import sys
+import time
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from asyncua import ua
+
+from ..bt.blackboard import Blackboard
+from ..bt.core import RUNNING, Node
+from ..bt.render import render_dot, render_text
+from ..model import CellSpec
+from .browse import DeviceHandle
+from .module import Module
+from .planning import ModuleFactory
+from .remote import RemoteSkill
+from .ticker import RunResult
+
+if TYPE_CHECKING:
+    from ..security.config import SecurityConfig
+    from ..web.serve import WebOptions
+
+__all__ = [
+    "CellOutcome",
+    "CellRunOptions",
+    "Changes",
+    "TaskError",
+    "TaskFactory",
+    "operator_panels",
+    "parameter_types",
+    "run_cell",
+    "run_tree",
+    "task_tree",
+    "write_task_parameters",
+]
+
+PANEL_STATE = ("Request", "Waiting", "Entry")
+
+
+class TaskError(ValueError):
+    """The cell's task does not fit the devices that are served (the message says how)."""
+
+
+@dataclass
+class CellRunOptions:
+    operator_value: float | None = None
+    """Answer every operator request with this value (None: the prompt or another client)."""
+    interactive: bool = False
+    """Ask the person at the terminal (the live view pauses while the prompt waits)."""
+    operator_timeout: float | None = None
+    """Cancel a request nobody answered within this many seconds (None: wait)."""
+    timeout: float | None = None
+    """Halt the tree and fail after this many seconds (None: no limit)."""
+    live: bool = True
+    output: Path | None = Path("cell-output")
+    stem: str = "cell-tree"
+    """The final tree is written to ``output/<stem>.dot`` and ``.xml``."""
+    say: Callable[[str], None] = print
+    security: SecurityConfig | None = None
+    web: WebOptions | None = None
+    """Serve the dashboard beside the task (the operator then also answers on the page)."""
+    status_lines: Callable[[Module], list[str]] | None = None
+    """Lines under the live tree (default: every device's state variables)."""
+    helpers: list[Callable[[Module], Awaitable[None]]] = field(default_factory=list)
+    """Coroutines run beside the task and cancelled after it (e.g. the demo's fault injector)."""
+    stop: asyncio.Event | None = None
+    """Set it to halt the task (Ctrl-C): the outcome is then ``interrupted``."""
+
+
+@dataclass
+class CellOutcome:
+    result: RunResult | None
+    """None when interrupted."""
+    tree: Node
+    interrupted: bool = False
+    halted: list[str] = field(default_factory=list)
+    """The skills that were running when the task was interrupted (and were halted)."""
+    final: list[str] = field(default_factory=list)
+    """The status lines after the task."""
+    files: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.result is not None and self.result.ok
+
+    def text(self) -> str:
+        if self.interrupted:
+            halted = ", ".join(self.halted) or "no skill was running"
+            return f"interrupted: the tree was halted ({halted})"
+        return str(self.result)
+
+
+# -- what the servers declare -------------------------------------------------------------------
+
+
+def parameter_types(module: Module) -> dict[str, str]:
+    """``Device.Skill.Parameter`` -> the OPC UA type name its server declares (``Double``, ...)."""
+    return {f"{key}.{name}": info.type for key, handle in module.skills.items()
+            for name, info in handle.parameters.items()}
+
+
+_PY = {"Boolean": bool, "Float": float, "Double": float, "String": str}
+
+
+def typed_variant(type_name: str, value: Any, what: str) -> ua.Variant:
+    """``value`` as a Variant of the declared type; TaskError when it cannot be one."""
+    try:
+        variant_type = ua.VariantType[type_name]
+    except KeyError:
+        raise TaskError(f"{what}: the server declares type {type_name!r}, which this client cannot write") from None
+    convert = _PY.get(type_name, int)
+
+    def one(v: Any) -> Any:
+        if convert is not str and isinstance(v, str) or convert is not bool and isinstance(v, bool):
+            raise TaskError(f"{what}: {v!r} is not a {type_name}")
+        if convert is int and isinstance(v, float) and not v.is_integer():
+            raise TaskError(f"{what}: {v!r} is not a whole number ({type_name})")
+        try:
+            return convert(v)
+        except (TypeError, ValueError):
+            raise TaskError(f"{what}: {v!r} is not a {type_name}") from None
+
+    return ua.Variant([one(v) for v in value] if isinstance(value, list) else one(value), variant_type)
+
+
+def _check_task_keys(module: Module, cell: CellSpec) -> None:
+    types = parameter_types(module)
+    for key, params in cell.task.parameters.items():
+        if key not in module.skills:
+            raise TaskError(f"task.parameters: no skill {key} on the servers; skills: {', '.join(sorted(module.skills))}")
+        for name in params:
+            if f"{key}.{name}" not in types:
+                known = ", ".join(module.skills[key].parameters) or "none"
+                raise TaskError(f"task.parameters: {key} has no parameter {name} (parameters: {known})")
+    for source, target in cell.task.dataflow.items():
+        skill, _, result = source.rpartition(".")
+        if skill not in module.skills or result not in module.skills[skill].results:
+            raise TaskError(f"task.dataflow: {source} names no result of a served skill")
+        if target not in types:
+            raise TaskError(f"task.dataflow: {target} names no parameter of a served skill")
+
+
+async def write_task_parameters(module: Module, cell: CellSpec) -> None:
+    """Write the task's fixed parameters to the skills' ParameterSets, typed as the servers declare."""
+    _check_task_keys(module, cell)
+    types = parameter_types(module)
+    for key, params in cell.task.parameters.items():
+        for name, value in params.items():
+            what = f"task.parameters: {key}.{name}"
+            conn, nid = module.resolve(f"{key}.{name}")
+            try:
+                await conn.write(nid, typed_variant(types[f"{key}.{name}"], value, what))
+            except ua.UaStatusCodeError as exc:
+                raise TaskError(f"{what} = {value!r} refused by the server: {type(exc).__name__}") from None
+    if cell.task.parameters:
+        await asyncio.sleep(0.05)  # the conditions that read them are re-published by subscription
+
+
+# -- composing the tree -------------------------------------------------------------------------
+
+
+class TaskFactory(ModuleFactory):
+    """ModuleFactory for a cell's task: a predicate that a data-flow source skill achieves is
+    judged on that skill's device, whose answer is this run's (see the module docstring)."""
+
+    def condition(self, predicate: str) -> Node:
+        for source in self.dataflow:
+            key = source.rpartition(".")[0]
+            handle = self.module.skills.get(key)
+            if handle is None or predicate not in (p for _n, p in handle.post):
+                continue
+            device = self.module.devices[handle.device]
+            names = sorted(c.qualified_name for c in device.conditions.values() if c.predicate == predicate)
+            if names:
+                return self.module.condition(" or ".join(names) if len(names) > 1 else names[0], name=predicate)
+        return super().condition(predicate)
+
+
+def task_tree(module: Module, cell: CellSpec, cell_file: str | Path | None = None) -> tuple[Node, Blackboard]:
+    """The cell's task as a tree, and its blackboard (TaskError: no task, or one that cannot load)."""
+    from ..bt.xml import XMLTreeError, load_xml
+    from ..planning import Planner
+
+    factory = TaskFactory(module, dataflow=cell.task.dataflow, parameters=cell.task.parameters)
+    blackboard = Blackboard(factory.blackboard())
+    if cell.task.goals and cell.task.tree:
+        raise TaskError("the task has both goals and a tree: give one")
+    if cell.task.goals:
+        from .goals import check_goals
+        from .planning import module_library
+
+        library = module_library(module, factory)
+        goals = check_goals(module, cell.task.goals, library)
+        return Planner(library, factory, goals, name=cell.cell).build(), blackboard
+    if cell.task.tree:
+        base = Path(cell_file).resolve().parent if cell_file is not None else Path.cwd()
+        try:
+            return load_xml(base / cell.task.tree, module.registry(), blackboard), blackboard
+        except XMLTreeError as exc:
+            raise TaskError(str(exc)) from None
+    raise TaskError("the cell has no task: give task.goals or task.tree")
+
+
+# -- operators ----------------------------------------------------------------------------------
+
+
+def operator_panels(module: Module) -> list[DeviceHandle]:
+    """The devices that publish the operator-panel contract (request, waiting flag, entry, Confirm)."""
+    return [d for d in module.devices.values()
+            if all(v in d.state for v in PANEL_STATE) and "Confirm" in d.methods]
+
+
+class Changes:
+    """An awaitable "something changed" over every connection of a module."""
+
+    def __init__(self, module: Module) -> None:
+        self._event = asyncio.Event()
+        self._off = [conn.on_change(lambda _nid, _value: self._event.set()) for conn in module.connections.values()]
+
+    async def wait(self) -> None:
+        await self._event.wait()
+        self._event.clear()
+
+    def close(self) -> None:
+        for off in self._off:
+            off()
+
+
+class _Operators:
+    """Answers the panels' requests (see CellRunOptions); ``prompting`` pauses the live view."""
+
+    def __init__(self, module: Module, options: CellRunOptions, notify: Callable[[str, str], None]) -> None:
+        self.module = module
+        self.options = options
+        self.notify = notify  # (device, text): the terminal and the dashboard's log
+        self.panels = operator_panels(module)
+        self.prompting = False
+
+    async def clear(self) -> None:
+        for panel in self.panels:
+            if "Clear" in panel.methods:
+                await panel.call("Clear")
+
+    def _ask(self, panel: DeviceHandle) -> str:
+        entry = panel.state["Entry"]
+        extra = " ".join(x for x in (entry.unit or "", f"{entry.range[0]:g}..{entry.range[1]:g}"
+                                     if entry.range else "") if x)
+        return f"{panel.name}: {panel.state['Request'].current or 'a value'}" + (f" ({extra})" if extra else "") + ": "
+
+    async def _answer(self, panel: DeviceHandle, value: Any) -> None:
+        entry = panel.state["Entry"]
+        conn, nid = self.module.resolve(f"{panel.name}.Entry")
+        await conn.write(nid, typed_variant(entry.type, value, f"{panel.name}.Entry"))
+        await panel.call("Confirm")
+
+    async def _serve(self, panel: DeviceHandle) -> None:
+        o = self.options
+        if o.operator_value is not None:
+            self.notify(panel.name, f"operator enters {o.operator_value:g}")
+            await self._answer(panel, o.operator_value)
+            return
+        if not o.interactive:
+            self.notify(panel.name, f"waits for an operator: {panel.state['Request'].current!r} (answer on the "
+                        "dashboard or any OPC UA client: write Entry, call Confirm)")
+            await asyncio.Event().wait()
+        loop = asyncio.get_running_loop()
+        self.prompting = True
+        try:
+            while True:
+                text = await loop.run_in_executor(None, input, "\n" + self._ask(panel))
+                try:
+                    await self._answer(panel, float(text))
+                    return
+                except (ValueError, ua.UaError, ConnectionError) as exc:  # refused: say why, ask again
+                    print(f"refused: {exc}", flush=True)
+        finally:
+            self.prompting = False
+
+    async def run(self) -> None:
+        changes = Changes(self.module)
+        try:
+            while True:
+                for panel in self.panels:
+                    if panel.state["Waiting"].current:
+                        await self._one(panel, changes)
+                await changes.wait()
+        finally:
+            changes.close()
+
+    async def _one(self, panel: DeviceHandle, changes: Changes) -> None:
+        timeout = self.options.operator_timeout
+        serve = asyncio.ensure_future(self._serve(panel))
+        try:
+            done, _ = await asyncio.wait({serve}, timeout=timeout)
+            if not done and panel.state["Waiting"].current:
+                self.notify(panel.name, f"no answer from the operator within {timeout:g} s (--operator-timeout): "
+                            "the request is cancelled")
+                if "Cancel" in panel.methods:
+                    await panel.call("Cancel")
+            elif done:
+                serve.result()
+        finally:
+            serve.cancel()
+            await asyncio.gather(serve, return_exceptions=True)
+        while panel.state["Waiting"].current:
+            await changes.wait()
+
+
+# -- the terminal -------------------------------------------------------------------------------
+
+
+def device_lines(module: Module) -> list[str]:
+    """One line per device: its state variables (numbers to 3 decimals)."""
+    def fmt(v: Any) -> str:
+        if isinstance(v, float):
+            return f"{v:.3f}"
+        if isinstance(v, list):
+            return "[" + ", ".join(fmt(x) for x in v) + "]"
+        return repr(v) if isinstance(v, str) else str(v)
+
+    width = max((len(n) for n in module.devices), default=0)
+    return [f"{d.name:<{width}}  " + " ".join(f"{k}={fmt(v.current)}" for k, v in d.state.items())
+            for d in module.devices.values()]
+
+
+async def _live_view(module: Module, tree: Node, lines: Callable[[Module], list[str]], operators: _Operators,
+                     say: Callable[[str], None]) -> None:
+    tty = sys.stdout.isatty()
+    last = ""
+    while True:
+        if operators.prompting:  # the prompt stays visible
+            await asyncio.sleep(0.1)
+            continue
+        shape = render_text(tree)
+        frame = shape + "\n" + "\n".join(lines(module))
+        if tty:
+            say("\x1b[2J\x1b[H" + frame)
+            await asyncio.sleep(0.25)
+        else:
+            if shape != last:
+                say(frame + "\n")
+                last = shape
+            await asyncio.sleep(0.5)
+
+
+# -- running ------------------------------------------------------------------------------------
+
+
+async def run_cell(endpoints: list[str], cell: CellSpec, cell_file: str | Path | None,
+                   options: CellRunOptions | None = None) -> CellOutcome:
+    """Connect to the cell's devices and run its task (see the module docstring)."""
+    o = options or CellRunOptions()
+    async with Module.connect(endpoints, name=cell.cell, security=o.security) as module:
+        await write_task_parameters(module, cell)
+        tree, blackboard = task_tree(module, cell, cell_file)
+        return await run_tree(module, tree, blackboard, o)
+
+
+async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: CellRunOptions) -> CellOutcome:
+    """Tick ``tree`` on ``module`` with the operators answered, the live view, the helpers and
+    the dashboard of ``options``; write the final tree (when ``options.output`` is set)."""
+    o = options
+    dashboard = await o.web.start(module) if o.web is not None else None
+
+    def notify(source: str, text: str) -> None:
+        o.say(f"{source} {text}")
+        if dashboard is not None:
+            dashboard.feed.add("operator", source, text)
+
+    operators = _Operators(module, o, notify)
+    lines = o.status_lines or device_lines
+    outcome = CellOutcome(None, tree)
+    try:
+        await operators.clear()
+        tasks = [asyncio.ensure_future(h(module)) for h in o.helpers]
+        tasks.append(asyncio.ensure_future(operators.run()))
+        if dashboard is not None:
+            dashboard.show(tree)
+            o.say(f"dashboard at {dashboard.url}")
+        if o.live:
+            tasks.append(asyncio.ensure_future(_live_view(module, tree, lines, operators, o.say)))
+        try:
+            outcome.result, outcome.halted = await _run(module, tree, blackboard, o)
+            outcome.interrupted = outcome.result is None
+        finally:
+            for t in tasks:
+                t.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+        if dashboard is not None:
+            if not outcome.ok:
+                dashboard.feed.add("tree", tree.name, outcome.text())
+            if o.web is not None and o.web.linger_s and not outcome.interrupted:
+                o.say(f"{outcome.text()}; the dashboard stays at {dashboard.url} (Ctrl-C ends)")
+                await o.web.linger()
+    finally:
+        if dashboard is not None:
+            await dashboard.stop()
+    outcome.final = lines(module)
+    if o.output is not None:
+        outcome.files = write_tree_files(tree, module, o.output, o.stem)
+    return outcome
+
+
+async def _run(module: Module, tree: Node, blackboard: Blackboard, o: CellRunOptions,
+               ) -> tuple[RunResult | None, list[str]]:
+    """The run's result, or None and the halted skills when ``o.stop`` was set first."""
+    run = asyncio.ensure_future(module.run(tree, blackboard=blackboard, timeout=o.timeout))
+    if o.stop is None:
+        return await run, []
+    stop = asyncio.ensure_future(o.stop.wait())
+    try:
+        await asyncio.wait({run, stop}, return_when=asyncio.FIRST_COMPLETED)
+    finally:
+        stop.cancel()
+    if run.done():
+        return run.result(), []
+    halted = [n.name for n in tree.iterate() if isinstance(n, RemoteSkill) and n.status is RUNNING]
+    t0 = time.perf_counter()
+    run.cancel()  # halts the tree and waits for the remote halts
+    with contextlib.suppress(asyncio.CancelledError):
+        await run
+    o.say(f"interrupted: halted {', '.join(halted) or 'nothing'} in {time.perf_counter() - t0:.2f} s")
+    return None, halted
+
+
+def write_tree_files(tree: Node, module: Module, output: Path, stem: str) -> list[str]:
+    """``output/<stem>.dot`` and ``.xml`` (the XML loads back with ``opcua-skills run``)."""
+    from .xmltrees import dump_module_xml
+
+    output.mkdir(parents=True, exist_ok=True)
+    dot, xml = output / f"{stem}.dot", output / f"{stem}.xml"
+    dot.write_text(render_dot(tree), encoding="utf-8")
+    xml.write_text(dump_module_xml(tree, module), encoding="utf-8")
+    return [str(dot), str(xml)]
