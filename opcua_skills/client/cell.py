@@ -12,8 +12,8 @@
   state ``Request``, ``Waiting``, writable ``Entry``, method ``Confirm``; optionally ``Clear``
   and ``Cancel``) gets its answers from ``options.operator_value``, the prompt
   (``options.interactive``), or any other OPC UA client or the dashboard. Earlier answers are
-  never reused: every panel's ``Clear`` is called before the task, and a predicate that a data
-  flow source achieves is judged on that source's device (the consumer's copy may be old);
+  never reused: every panel's ``Clear`` is called before the task, and a condition reading a parameter the data
+  flow feeds counts only once this run has fed it (:class:`TaskFactory`);
 - ticks the tree, with the live tree in the terminal, until it ends, times out or ``options.stop``
   is set (the tree is then halted and the halts awaited: ``CellOutcome.interrupted``);
 - writes the final tree as DOT and BehaviorTree.CPP XML, which ``opcua-skills run`` runs again.
@@ -27,7 +27,7 @@ import asyncio
 import contextlib
 import sys
 import time
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -35,13 +35,16 @@ from typing import TYPE_CHECKING, Any
 from asyncua import ua
 
 from ..bt.blackboard import Blackboard
-from ..bt.core import RUNNING, Node
+from ..bt.core import RUNNING, SUCCESS, Node
 from ..bt.render import render_dot, render_text
+from ..conditions import compile_expression
 from ..model import CellSpec
-from .browse import DeviceHandle
+from ..planning import PredicateCondition
+from ..statemachine import State
+from .browse import ConditionHandle, DeviceHandle, SkillHandle
 from .module import Module
 from .planning import ModuleFactory
-from .remote import RemoteSkill
+from .remote import RemoteCondition, RemoteSkill
 from .ticker import RunResult
 
 if TYPE_CHECKING:
@@ -54,6 +57,7 @@ __all__ = [
     "Changes",
     "TaskError",
     "TaskFactory",
+    "ThisRunCondition",
     "operator_panels",
     "parameter_types",
     "run_cell",
@@ -187,21 +191,63 @@ async def write_task_parameters(module: Module, cell: CellSpec) -> None:
 # -- composing the tree -------------------------------------------------------------------------
 
 
+class ThisRunCondition(PredicateCondition):
+    """A predicate true when one of its remote conditions is; one that reads a data-flow target
+    parameter counts only once this run has fed it and the skill that takes it has completed
+    since (``fed``: the blackboard key and that skill)."""
+
+    def __init__(self, predicate: str, alternatives: list[tuple[RemoteCondition, tuple[str, SkillHandle] | None]],
+                 factory: TaskFactory) -> None:
+        super().__init__(predicate)
+        self.alternatives = alternatives
+        self.factory = factory
+
+    def _fresh(self, fed: tuple[str, SkillHandle] | None) -> bool:
+        if fed is None:
+            return True
+        key, consumer = fed
+        fed_at = self.factory.fed_at.get(key)
+        return (fed_at is not None and consumer.state is State.COMPLETED
+                and consumer.final_seen_at is not None and consumer.final_seen_at > fed_at)
+
+    def check(self) -> bool:
+        return any(node.tick() is SUCCESS and self._fresh(fed) for node, fed in self.alternatives)
+
+
 class TaskFactory(ModuleFactory):
-    """ModuleFactory for a cell's task: a predicate that a data-flow source skill achieves is
-    judged on that skill's device, whose answer is this run's (see the module docstring)."""
+    """ModuleFactory for a cell's task: a condition that reads a parameter the data flow feeds
+    holds only once this run has fed it (:class:`ThisRunCondition`), so that no answer of an
+    earlier run is taken for this one's."""
+
+    def __init__(self, module: Module, dataflow: Mapping[str, str], parameters: Mapping[str, Mapping[str, Any]],
+                 ) -> None:
+        super().__init__(module, dataflow=dataflow, parameters=parameters)
+        self.run_blackboard = Blackboard(self.blackboard())
+        self.fed_at: dict[str, float] = {}
+        self.run_blackboard.subscribe(self._fed_now)
+
+    def _fed_now(self, key: str, value: Any) -> None:
+        if value is not None:
+            self.fed_at[key] = time.perf_counter()
+
+    def _fed(self, cond: ConditionHandle) -> tuple[str, SkillHandle] | None:
+        """The blackboard key of a data-flow target that ``cond`` reads, and the skill taking it."""
+        names = compile_expression(cond.expression).names if cond.expression else set()
+        for target in self.dataflow.values():
+            dev, skill, param = target.split(".")
+            if dev == cond.device and (param in names or f"{skill}.{param}" in names):
+                return target.replace(".", "_"), self.module.skills[f"{dev}.{skill}"]
+        return None
 
     def condition(self, predicate: str) -> Node:
-        for source in self.dataflow:
-            key = source.rpartition(".")[0]
-            handle = self.module.skills.get(key)
-            if handle is None or predicate not in (p for _n, p in handle.post):
-                continue
-            device = self.module.devices[handle.device]
-            names = sorted(c.qualified_name for c in device.conditions.values() if c.predicate == predicate)
-            if names:
-                return self.module.condition(" or ".join(names) if len(names) > 1 else names[0], name=predicate)
-        return super().condition(predicate)
+        conds = sorted((c for c in self.module.conditions.values()
+                        if c.predicate == predicate and c.connection is not None and c.connection.connected),
+                       key=lambda c: c.qualified_name)
+        fed = [self._fed(c) for c in conds]
+        if not any(fed):
+            return super().condition(predicate)
+        alternatives = [(RemoteCondition(c, name=c.qualified_name), f) for c, f in zip(conds, fed, strict=True)]
+        return ThisRunCondition(predicate, alternatives, self)
 
 
 def task_tree(module: Module, cell: CellSpec, cell_file: str | Path | None = None) -> tuple[Node, Blackboard]:
@@ -210,7 +256,7 @@ def task_tree(module: Module, cell: CellSpec, cell_file: str | Path | None = Non
     from ..planning import Planner
 
     factory = TaskFactory(module, dataflow=cell.task.dataflow, parameters=cell.task.parameters)
-    blackboard = Blackboard(factory.blackboard())
+    blackboard = factory.run_blackboard
     if cell.task.goals and cell.task.tree:
         raise TaskError("the task has both goals and a tree: give one")
     if cell.task.goals:
@@ -265,9 +311,22 @@ class _Operators:
         self.prompting = False
 
     async def clear(self) -> None:
-        for panel in self.panels:
-            if "Clear" in panel.methods:
+        """Call every panel's ``Clear`` and wait until the subscription shows its effect, so
+        that the first tick judges the cleared conditions."""
+        changes = Changes(self.module)
+        try:
+            for panel in self.panels:
+                if "Clear" not in panel.methods:
+                    continue
                 await panel.call("Clear")
+                nodes = [c.nodeid for c in panel.conditions.values()] + [v.nodeid for v in panel.state.values()]
+                now = dict(zip(nodes, await panel.connection.read_many(nodes), strict=True))
+                with contextlib.suppress(TimeoutError):
+                    async with asyncio.timeout(2.0):
+                        while any(panel.connection.values.get(n) != v for n, v in now.items()):
+                            await changes.wait()
+        finally:
+            changes.close()
 
     def _ask(self, panel: DeviceHandle) -> str:
         entry = panel.state["Entry"]
