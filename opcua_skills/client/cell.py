@@ -40,7 +40,6 @@ from ..bt.render import render_dot, render_text
 from ..conditions import compile_expression
 from ..model import CellSpec
 from ..planning import PredicateCondition
-from ..statemachine import State
 from .browse import ConditionHandle, DeviceHandle, SkillHandle
 from .module import Module
 from .planning import ModuleFactory
@@ -193,8 +192,8 @@ async def write_task_parameters(module: Module, cell: CellSpec) -> None:
 
 class ThisRunCondition(PredicateCondition):
     """A predicate true when one of its remote conditions is; one that reads a data-flow target
-    parameter counts only once this run has fed it and the skill that takes it has completed
-    since (``fed``: the blackboard key and that skill)."""
+    parameter counts only once this run has fed it and the skill that takes it has ended since
+    (``fed``: the blackboard key and that skill; the condition itself says whether it succeeded)."""
 
     def __init__(self, predicate: str, alternatives: list[tuple[RemoteCondition, tuple[str, SkillHandle] | None]],
                  factory: TaskFactory) -> None:
@@ -207,8 +206,7 @@ class ThisRunCondition(PredicateCondition):
             return True
         key, consumer = fed
         fed_at = self.factory.fed_at.get(key)
-        return (fed_at is not None and consumer.state is State.COMPLETED
-                and consumer.final_seen_at is not None and consumer.final_seen_at > fed_at)
+        return fed_at is not None and consumer.final_seen_at is not None and consumer.final_seen_at > fed_at
 
     def check(self) -> bool:
         return any(node.tick() is SUCCESS and self._fresh(fed) for node, fed in self.alternatives)
@@ -309,6 +307,7 @@ class _Operators:
         self.notify = notify  # (device, text): the terminal and the dashboard's log
         self.panels = operator_panels(module)
         self.prompting = False
+        self.before_prompt: Callable[[], None] = lambda: None
 
     async def clear(self) -> None:
         """Call every panel's ``Clear`` and wait until the subscription shows its effect, so
@@ -352,6 +351,7 @@ class _Operators:
             await asyncio.Event().wait()
         loop = asyncio.get_running_loop()
         self.prompting = True
+        self.before_prompt()
         try:
             while True:
                 text = await loop.run_in_executor(None, input, "\n" + self._ask(panel))
@@ -410,24 +410,34 @@ def device_lines(module: Module) -> list[str]:
             for d in module.devices.values()]
 
 
-async def _live_view(module: Module, tree: Node, lines: Callable[[Module], list[str]], operators: _Operators,
-                     say: Callable[[str], None]) -> None:
-    tty = sys.stdout.isatty()
-    last = ""
-    while True:
-        if operators.prompting:  # the prompt stays visible
-            await asyncio.sleep(0.1)
-            continue
-        shape = render_text(tree)
-        frame = shape + "\n" + "\n".join(lines(module))
-        if tty:
-            say("\x1b[2J\x1b[H" + frame)
-            await asyncio.sleep(0.25)
-        else:
-            if shape != last:
-                say(frame + "\n")
-                last = shape
-            await asyncio.sleep(0.5)
+class _LiveView:
+    """The tree and the status lines, repainted in a terminal (printed when they change otherwise)."""
+
+    def __init__(self, module: Module, tree: Node, lines: Callable[[Module], list[str]],
+                 say: Callable[[str], None]) -> None:
+        self.module, self.tree, self.lines, self.say = module, tree, lines, say
+        self.tty = sys.stdout.isatty()
+
+    def frame(self) -> str:
+        return render_text(self.tree) + "\n" + "\n".join(self.lines(self.module))
+
+    def paint(self) -> None:
+        self.say(("\x1b[2J\x1b[H" if self.tty else "") + self.frame())
+
+    async def run(self, operators: _Operators) -> None:
+        last = ""
+        while True:
+            if operators.prompting:  # the prompt stays visible
+                await asyncio.sleep(0.1)
+            elif self.tty:
+                self.paint()
+                await asyncio.sleep(0.25)
+            else:
+                shape = render_text(self.tree)
+                if shape != last:
+                    self.say(self.frame() + "\n")
+                    last = shape
+                await asyncio.sleep(0.5)
 
 
 # -- running ------------------------------------------------------------------------------------
@@ -465,7 +475,9 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
             dashboard.show(tree)
             o.say(f"dashboard at {dashboard.url}")
         if o.live:
-            tasks.append(asyncio.ensure_future(_live_view(module, tree, lines, operators, o.say)))
+            view = _LiveView(module, tree, lines, o.say)
+            operators.before_prompt = view.paint
+            tasks.append(asyncio.ensure_future(view.run(operators)))
         try:
             outcome.result, outcome.halted = await _run(module, tree, blackboard, o)
             outcome.interrupted = outcome.result is None
