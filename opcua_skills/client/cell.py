@@ -375,17 +375,28 @@ class _Operators:
             changes.close()
 
     async def _one(self, panel: DeviceHandle, changes: Changes) -> None:
+        """Serve one request until it is answered (here or by another client) or times out."""
+        loop = asyncio.get_running_loop()
         timeout = self.options.operator_timeout
+        deadline = None if timeout is None else loop.time() + timeout
         serve = asyncio.ensure_future(self._serve(panel))
+        told = False
         try:
-            done, _ = await asyncio.wait({serve}, timeout=timeout)
-            if not done and panel.state["Waiting"].current:
-                self.notify(panel.name, f"no answer from the operator within {timeout:g} s (--operator-timeout): "
-                            "the request is cancelled")
-                if "Cancel" in panel.methods:
-                    await panel.call("Cancel")
-            elif done:
-                serve.result()
+            while panel.state["Waiting"].current:
+                remaining = None if deadline is None else deadline - loop.time()
+                if remaining is not None and remaining <= 0:
+                    self.notify(panel.name, f"no answer from the operator within {timeout:g} s "
+                                "(--operator-timeout): the request is cancelled")
+                    if "Cancel" in panel.methods:
+                        await panel.call("Cancel")
+                    break
+                if serve.done() and not told and not serve.cancelled() and serve.exception() is not None:
+                    told = True
+                    self.notify(panel.name, f"the answer was refused: {serve.exception()}")
+                change = asyncio.ensure_future(changes.wait())
+                waits = {change} if serve.done() else {serve, change}
+                await asyncio.wait(waits, timeout=remaining, return_when=asyncio.FIRST_COMPLETED)
+                change.cancel()
         finally:
             serve.cancel()
             await asyncio.gather(serve, return_exceptions=True)
