@@ -194,6 +194,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
         ensure_ports_free([(args.host, args.port)])
         options.web = WebOptions(host=args.host, port=args.port, allow_remote=check_host(args.host), linger_s=math.inf)
+        if args.secure:  # the page's logins: the users of `opcua-skills user add` (the demo's own are temporary)
+            from .security.config import SecurityConfig
+            from .security.users import UserStore
+
+            security_commands.apply_state_dir(args)
+            options.web.users = UserStore(SecurityConfig().users_path)
     return main(options)
 
 
@@ -509,10 +515,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except UsageError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except SpecError as exc:
+    except (UsageError, SpecError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except PortInUse as exc:
