@@ -88,6 +88,26 @@ def gripper_state(endpoints_file: Path, cwd: Path) -> dict[str, object]:
     return {v["name"]: v["value"] for v in gripper["state"]}
 
 
+def assert_dashboard_shows_the_gripper(endpoints_file: Path, cwd: Path) -> None:
+    """``dashboard --endpoints-file`` serves the cell's devices: its state API lists the gripper's box."""
+    import urllib.request
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "opcua_skills", "dashboard", "--endpoints-file", str(endpoints_file),
+                             "--port", "0"], cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        line = proc.stdout.readline()
+        assert line.startswith("dashboard at "), line + proc.stderr.read() if proc.stderr else line
+        url = line.split()[2]
+        with urllib.request.urlopen(f"{url.rstrip('/')}/api/state", timeout=10) as reply:
+            state = json.loads(reply.read())
+        assert "Gripper" in json.dumps(state) and "BoxOnPlace" in json.dumps(state)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=30)
+
+
 def test_cell_up_then_run_goal_and_cell_run_on_the_command_line(tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OPCUA_SKILLS_STATE_DIR": str(tmp_path / "state")}
     up = subprocess.Popen([sys.executable, "-m", "opcua_skills", "cell", "up", str(CELL), "--free-ports"],
@@ -116,6 +136,7 @@ def test_cell_up_then_run_goal_and_cell_run_on_the_command_line(tmp_path: Path) 
         assert ran.returncode == 0, ran.stdout + ran.stderr
         state = gripper_state(file, tmp_path)
         assert state["BoxOnPlace"] is True and state["BoxOnPick"] is False
+        assert_dashboard_shows_the_gripper(file, tmp_path)
     finally:
         up.send_signal(signal.SIGINT)
         _out, err = up.communicate(timeout=30)
