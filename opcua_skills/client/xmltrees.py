@@ -78,5 +78,5 @@ def dump_module_xml(tree: Node, module: Module) -> str:
     root = tree.goals if isinstance(tree, PlanRoot) else tree
     for node in root.iterate():
         if isinstance(node, RemoteCondition):
-            node.__dict__["xml_id"] = node.expression if node.expression in module.conditions else "RemoteCondition"
+            node.xml_id = node.expression if node.expression in module.conditions else "RemoteCondition"
     return dump_xml(root, registry)
