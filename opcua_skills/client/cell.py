@@ -12,8 +12,8 @@
   state ``Request``, ``Waiting``, writable ``Entry``, method ``Confirm``; optionally ``Clear``
   and ``Cancel``) gets its answers from ``options.operator_value``, the prompt
   (``options.interactive``), or any other OPC UA client or the dashboard. Earlier answers are
-  never reused: every panel's ``Clear`` is called before the task, and a condition reading a parameter the data
-  flow feeds counts only once this run has fed it (:class:`TaskFactory`);
+  never reused: every panel's ``Clear`` is called before the task, and a condition reading a
+  parameter the data flow feeds counts only once this run has fed it (:class:`TaskFactory`);
 - ticks the tree, with the live tree in the terminal, until it ends, times out or ``options.stop``
   is set (the tree is then halted and the halts awaited: ``CellOutcome.interrupted``);
 - writes the final tree as DOT and BehaviorTree.CPP XML, which ``opcua-skills run`` runs again.
