@@ -171,13 +171,24 @@ class ParameterSpec(RangedSpec):
 
     default: Any = None
     required: bool = False
-    unset: float | None = None
-    """A value outside the range that means "not set" (e.g. -1 for a target); only the default may be it."""
+    unset: float | int | None = None
+    """A number outside the range that means "not set" (e.g. -1 for a target); only the default may be it.
+
+    Published as the parameter's ``Unset`` property; ``contract.is_unset`` is the test."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _required(cls, data: Any) -> Any:
+        if isinstance(data, Mapping) and data.get("required") and data.get("default") is not None:
+            raise ValueError("a required parameter has no default")
+        return data
 
     @model_validator(mode="after")
     def _default(self) -> ParameterSpec:
-        if self.required and self.default is not None:
-            raise ValueError("a required parameter has no default")
+        if self.unset is not None:
+            if self.type not in NUMERIC_TYPES or self.length:
+                raise ValueError(f"unset applies to single numbers, not to {self.type}" + (" arrays" if self.length else ""))
+            self.unset = check_value(self.type, None, self.unset, "unset")
         if self.default is None:
             zero = self.zero()
             if self.min is not None and self.type in NUMERIC_TYPES and not self.length:
@@ -327,7 +338,8 @@ Path_ = tuple[str | int, ...]
 
 
 class _LineLoader(yaml.SafeLoader):
-    """A SafeLoader that refuses duplicate keys and records the line of every mapping key."""
+    """The SafeLoader that composes the node tree ``load_yaml`` walks (which records every key's
+    line and refuses duplicate keys)."""
 
 
 def load_yaml(text: str, file: str = "<string>") -> tuple[Any, dict[Path_, int]]:
@@ -418,7 +430,28 @@ def device_from_data(data: Any, lines: Mapping[Path_, int], file: str) -> Device
             if sname not in spec.skills:
                 raise SpecError(f"capability {capname}: realized_by names undefined skill {sname!r}", file,
                                 _line_for(lines, ("capabilities", capname, "realized_by", i)))
+    _check_sim(spec, lines, file)
     return spec
+
+
+def _check_sim(spec: DeviceSpec, lines: Mapping[Path_, int], file: str) -> None:
+    """The ``sim:`` block against its driver's ``sim_spec``: unknown keys and wrong types fail here."""
+    from .drivers.base import load_driver  # the file names its driver, which types its sim: block
+
+    try:
+        driver = load_driver(spec.driver)
+    except ValueError:
+        return  # an unknown driver is refused when the device is served
+    if driver.sim_spec is None:
+        if spec.sim:
+            raise SpecError(f"driver {spec.driver} takes no sim: options", file, _line_for(lines, ("sim",)))
+        return
+    try:
+        driver.sim_spec.model_validate(spec.sim)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        loc = ("sim", *first["loc"])
+        raise SpecError(_pydantic_reason({**first, "loc": loc}), file, _line_for(lines, loc)) from None
 
 
 def load_cell(source: str | Path) -> tuple[CellSpec, list[DeviceSpec]]:

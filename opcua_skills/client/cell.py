@@ -40,7 +40,7 @@ from ..bt.render import render_dot, render_text
 from ..conditions import compile_expression
 from ..model import CellSpec
 from ..planning import PredicateCondition
-from .browse import ConditionHandle, DeviceHandle, SkillHandle
+from .browse import ConditionHandle, DeviceHandle
 from .module import Module
 from .planning import ModuleFactory
 from .remote import RemoteCondition, RemoteSkill
@@ -193,20 +193,21 @@ async def write_task_parameters(module: Module, cell: CellSpec) -> None:
 class ThisRunCondition(PredicateCondition):
     """A predicate true when one of its remote conditions is; one that reads a data-flow target
     parameter counts only once this run has fed it and the skill that takes it has ended since
-    (``fed``: the blackboard key and that skill; the condition itself says whether it succeeded)."""
+    (``fed``: the blackboard key and that skill's name; the condition says whether it succeeded)."""
 
-    def __init__(self, predicate: str, alternatives: list[tuple[RemoteCondition, tuple[str, SkillHandle] | None]],
+    def __init__(self, predicate: str, alternatives: list[tuple[RemoteCondition, tuple[str, str] | None]],
                  factory: TaskFactory) -> None:
         super().__init__(predicate)
         self.alternatives = alternatives
         self.factory = factory
 
-    def _fresh(self, fed: tuple[str, SkillHandle] | None) -> bool:
+    def _fresh(self, fed: tuple[str, str] | None) -> bool:
         if fed is None:
             return True
         key, consumer = fed
         fed_at = self.factory.fed_at.get(key)
-        return fed_at is not None and consumer.final_seen_at is not None and consumer.final_seen_at > fed_at
+        ended_at = self.factory.module.monitor.skills[consumer].final_seen_at
+        return fed_at is not None and ended_at is not None and ended_at > fed_at
 
     def check(self) -> bool:
         return any(node.tick() is SUCCESS and self._fresh(fed) for node, fed in self.alternatives)
@@ -228,13 +229,13 @@ class TaskFactory(ModuleFactory):
         if value is not None:
             self.fed_at[key] = time.perf_counter()
 
-    def _fed(self, cond: ConditionHandle) -> tuple[str, SkillHandle] | None:
+    def _fed(self, cond: ConditionHandle) -> tuple[str, str] | None:
         """The blackboard key of a data-flow target that ``cond`` reads, and the skill taking it."""
         names = compile_expression(cond.expression).names if cond.expression else set()
         for target in self.dataflow.values():
             dev, skill, param = target.split(".")
             if dev == cond.device and (param in names or f"{skill}.{param}" in names):
-                return target.replace(".", "_"), self.module.skills[f"{dev}.{skill}"]
+                return target.replace(".", "_"), f"{dev}.{skill}"
         return None
 
     def condition(self, predicate: str) -> Node:

@@ -31,8 +31,8 @@ def module_registry(module: Module, registry: NodeRegistry | None = None) -> Nod
     from .planning import ModuleFactory
 
     reg = registry if registry is not None else NodeRegistry()
-    for qname, handle in module.skills.items():
-        reg.register(qname, handle.node_class)
+    for qname in module.skills:
+        reg.register(qname, module.leaf_class(qname))
     for qname, cond in module.conditions.items():
         reg.register(qname, _condition_factory(cond), ports=(), kind="Condition")
 

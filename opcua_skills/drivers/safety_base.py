@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from typing import ClassVar
 
 from ..model import DeviceSpec
-from .base import Clock, DeviceState, Driver, MethodRefused, SkillContext, SkillFailure
+from .base import DeviceState, Driver, MethodRefused, SkillClock, SkillContext, SkillFailure
 
 __all__ = ["DRIVER", "SafetyBase"]
 
@@ -29,7 +29,7 @@ class SafetyBase(Driver):
 
     requires: ClassVar[Mapping[str, str]] = {"EmergencyStop": "Boolean", "Acknowledged": "Boolean", "TripCount": "UInt32", "LastTrip": "String"}
 
-    def __init__(self, spec: DeviceSpec, state: DeviceState, clock: Clock | None = None) -> None:
+    def __init__(self, spec: DeviceSpec, state: DeviceState, clock: SkillClock | None = None) -> None:
         super().__init__(spec, state, clock)
         self.acknowledge_s = float(self.options.get("acknowledge_s", 0.2))
 

@@ -25,20 +25,37 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
+from pydantic import Field
+
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
 from ..sim.world import SimWorld, pb
 from .base import DeviceState, SkillContext, SkillFailure
-from .simulated import SimulatedDriver
+from .simulated import SimSpec, SimulatedDriver
 
-__all__ = ["DRIVER", "VacuumGripper"]
+__all__ = ["DRIVER", "GripperSim", "VacuumGripper"]
 
 CUP_HALF = (0.02, 0.02, 0.005)
+
+
+class GripperSim(SimSpec):
+    """The ``sim:`` keys of a vacuum gripper (see the module docstring)."""
+
+    pick_station: tuple[float, float, float] = Field(default=(0.5, -0.3, 0.25), description="x, y, top z (m)")
+    place_station: tuple[float, float, float] = (0.5, 0.3, 0.25)
+    box_size_m: float = Field(default=0.05, gt=0)
+    box_mass_kg: float = Field(default=0.2, gt=0)
+    contact_m: float = Field(default=0.003, gt=0, description="the vacuum holds when the cup is this close")
+    cup_velocity_m_s: float = Field(default=0.5, gt=0)
+    settle_s: float = Field(default=0.2, ge=0, description="before releasing, the carried box settles")
+    sample_period_s: float = Field(default=0.02, gt=0)
 
 
 class VacuumGripper(SimulatedDriver):
     """The driver behind a vacuum gripper's device file (see the module docstring)."""
 
+    sim_spec = GripperSim
+    sim: GripperSim
     requires: ClassVar[Mapping[str, str]] = {
         "BoxX": "Double", "BoxY": "Double", "BoxZ": "Double", "Holding": "Boolean", "Vacuum": "Boolean",
         "BoxOnPick": "Boolean", "BoxOnPlace": "Boolean"}
@@ -46,15 +63,10 @@ class VacuumGripper(SimulatedDriver):
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:
         super().__init__(spec, state, clock, sim=sim)
-        opts = self.sim_options
-        self.pick = [float(v) for v in opts.get("pick_station", [0.5, -0.3, 0.25])]
-        self.place = [float(v) for v in opts.get("place_station", [0.5, 0.3, 0.25])]
-        self.box_size = float(opts.get("box_size_m", 0.05))
-        self.box_mass = float(opts.get("box_mass_kg", 0.2))
-        self.contact = float(opts.get("contact_m", 0.003))
-        self.cup_velocity = float(opts.get("cup_velocity_m_s", 0.5))
-        self.sample_period = float(opts.get("sample_period_s", 0.02))
-        self.settle_s = float(opts.get("settle_s", 0.2))
+        self.pick, self.place = list(self.sim.pick_station), list(self.sim.place_station)
+        self.box_size, self.box_mass = self.sim.box_size_m, self.sim.box_mass_kg
+        self.contact, self.cup_velocity = self.sim.contact_m, self.sim.cup_velocity_m_s
+        self.sample_period, self.settle_s = self.sim.sample_period_s, self.sim.settle_s
         self.world: SimWorld | None = None
         self.box = self.cup = self.pick_top = self.place_top = -1
         self.constraint: int | None = None

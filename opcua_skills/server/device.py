@@ -6,7 +6,9 @@
         print(device.endpoint)          # opc.tcp://127.0.0.1:<free port>/
         await device.serve_forever()
 
-Every NodeId is a stable string, ``<Device>.<path>`` in ``urn:opcua-skills:<Device>``. State
+The nodes are built by ``addressspace.py`` (every NodeId a stable string, ``<Device>.<path>``
+in ``urn:opcua-skills:<Device>``); this class binds the behaviour to them: one ``SkillRuntime``
+per skill, method handlers, write guards, authorization, events and the journal. State
 variables follow the driver; conditions are re-evaluated whenever a value they read changes and
 published as Boolean variables (under ``Conditions`` and mirrored under each skill). Several
 devices can share one ``ServerHost`` (one port, one namespace each).
@@ -21,50 +23,32 @@ from collections.abc import Iterable, Mapping, Sequence
 from datetime import UTC, datetime
 from typing import Any
 
-from asyncua import Node, ua
-from asyncua.common.instantiate_util import instantiate
+from asyncua import ua
 from asyncua.crypto.permission_rules import User
 
-from ..drivers.base import Clock, DeviceState, Driver, MethodRefused, WallClock, load_driver
-from ..model import DeviceSpec, RangedSpec, ValueSpec
+from ..codec import (
+    DeviceNodes,
+    Refusal,
+    check_variant,
+    variant,
+)
+from ..contract import SKILL_METHODS, device_uri
+from ..drivers.base import DeviceState, Driver, MethodRefused, SkillClock, WallClock, load_driver
+from ..model import DeviceSpec, ValueSpec
 from ..security.config import SecurityConfig
 from ..security.roles import Permission
 from ..security.server import current_caller
 from ..state import state_dir
-from ..statemachine import METHOD_COMMANDS, Command, Transition
+from ..statemachine import Command, State, Transition
+from .addressspace import build_address_space
 from .host import ServerHost
-from .journal import TERMINAL, Journal
-from .skill import SkillNodes, SkillRuntime
+from .journal import Journal
+from .skill import SkillRuntime
 from .typemodel import state_node_id
-from .values import VARIANT_TYPES, Refusal, check_variant, data_type_id, variant
 
 __all__ = ["DeviceServer"]
 
 log = logging.getLogger(__name__)
-
-UNECE_UNITS = {  # UNECE Recommendation 20 common codes, as EUInformation.UnitId
-    "m": (5057364, "metre"), "mm": (5066068, "millimetre"), "m/s": (5067859, "metre per second"),
-    "mm/s": (4405825, "millimetre per second"), "s": (5457219, "second"), "rad": (4538704, "radian"),
-    "deg": (17476, "degree"), "N": (5141838, "newton"), "rad/s": (12616, "radian per second"),
-}  # fmt: skip
-UNITS_URI = "http://www.opcfoundation.org/UA/units/un/cefact"
-
-
-def eu_information(unit: str) -> ua.EUInformation:
-    code, description = UNECE_UNITS.get(unit, (-1, unit))
-    return ua.EUInformation(NamespaceUri=UNITS_URI, UnitId=code, DisplayName=ua.LocalizedText(unit),
-                            Description=ua.LocalizedText(description))
-
-
-class _QuietInstantiation(logging.Filter):
-    """Instantiating a variable of our ConditionVariableType makes asyncua warn that the type has
-    no AccessLevel (VariableTypes have none); the instance gets its defaults, so drop the noise."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        return not str(record.msg).startswith("Instantiate: while copying attributes")
-
-
-logging.getLogger("asyncua.common.copy_node_util").addFilter(_QuietInstantiation())
 
 
 class DeviceServer:
@@ -81,7 +65,7 @@ class DeviceServer:
         *,
         host: str = "127.0.0.1",
         port: int = 0,
-        clock: Clock | None = None,
+        clock: SkillClock | None = None,
         shared: ServerHost | None = None,
         security: SecurityConfig | None = None,
         journal: str | os.PathLike[str] | bool | None = True,
@@ -90,7 +74,7 @@ class DeviceServer:
         self.name = spec.device
         self.state = driver.state if driver is not None else DeviceState(spec)
         self.driver = driver or load_driver(spec.driver)(spec, self.state, clock or WallClock())
-        self.clock: Clock = self.driver.clock  # simulated drivers bring their own clock
+        self.clock: SkillClock = self.driver.clock  # simulated drivers bring their own clock
         missing = list(self.driver.missing_functions())
         if missing:
             raise ValueError(f"{spec.device}: " + "; ".join(missing))
@@ -104,6 +88,7 @@ class DeviceServer:
         self.written_parameters: dict[str, set[str]] = {}
         self.last_refusal = ""
         self.idx = 0
+        self.nodes = DeviceNodes(ua.NodeId(spec.device))  # where everything is, once built
         self._value_nodes: dict[str, ua.NodeId] = {}
         self._condition_nodes: dict[str, list[ua.NodeId]] = {}
         self._published: dict[ua.NodeId, Any] = {}
@@ -113,6 +98,7 @@ class DeviceServer:
         self._publisher: asyncio.Task[None] | None = None
         self._unlisten: Any = None
         self._events: list[Any] = []
+        self._transition_fields: dict[tuple[str, State, State], dict[str, tuple[Any, ua.VariantType]]] = {}
         self.transition_listeners: list[Any] = []
         if journal is True:
             journal = state_dir(spec.device) / "journal.jsonl"
@@ -152,10 +138,7 @@ class DeviceServer:
             if skill.state.is_active and skill.sm.allows(Command.STOP):
                 await skill.command(Command.STOP)
         for skill in self.skills.values():
-            task = skill._task
-            if task is not None and not task.done():
-                task.cancel()
-                await asyncio.gather(task, return_exceptions=True)
+            await skill.cancel()
         if self._unlisten is not None:
             self._unlisten()
             self._unlisten = None
@@ -179,55 +162,26 @@ class DeviceServer:
     async def serve_forever(self) -> None:
         await asyncio.Event().wait()
 
-    # -- address space -----------------------------------------------------------------------
-
-    def _nid(self, path: str) -> ua.NodeId:
-        return ua.NodeId(f"{self.name}.{path}" if path else self.name, self.idx)
-
-    def _qn(self, name: str) -> ua.QualifiedName:
-        return ua.QualifiedName(name, self.idx)
-
-    def _type(self, name: str) -> Node:
-        return self.server.get_node(ua.NodeId(name, self.types_idx))
+    # -- address space and behaviour -----------------------------------------------------------
 
     async def _build(self) -> None:
-        server = self.server
-        self.idx = await server.register_namespace(f"urn:opcua-skills:{self.name}")
-        objects = server.nodes.objects
-        await objects.add_object(self._nid(""), self._qn(self.name), objecttype=self._type("DeviceType").nodeid,
-                                 instantiate_optional=False)
-        ident = self.spec.identification
-        for prop, value in (("Manufacturer", ident.manufacturer), ("Model", ident.model or self.spec.driver),
-                            ("SerialNumber", ident.serial_number or self.name),
-                            ("SoftwareRevision", ident.software_revision or _version())):
-            await server.write_attribute_value(self._nid(f"Identification.{prop}"),
-                                               ua.DataValue(ua.Variant(value, ua.VariantType.String)))
-        state_folder = server.get_node(self._nid("State"))
-        for name, var in self.spec.state.items():
-            node = await self._add_value(state_folder, f"State.{name}", name, var, var.initial, var.writable)
-            self._value_nodes[name] = node.nodeid
+        """Build the nodes (``addressspace.py``), then bind the behaviour: skills, handlers, guards."""
+        server, host, spec = self.server, self.host, self.spec
+        self.idx = await server.register_namespace(device_uri(self.name))
+        nodes = self.nodes = await build_address_space(server, spec, self.idx, self.types_idx, _version())
+        for name, var in spec.state.items():
+            nid = self._value_nodes[name] = nodes.state[name]
             if var.writable:
-                self.host.guards[node.nodeid] = self._state_write_guard(name, var)
-                self.host.authorizer.protect_write(node.nodeid, Permission.CONFIGURE)
-        cond_folder = server.get_node(self._nid("Conditions"))
-        for cname in self.spec.conditions:
-            nid = await self._add_condition(cond_folder, f"Conditions.{cname}", cname)
+                host.guards[nid] = self._state_write_guard(name, var)
+                host.authorizer.protect_write(nid, Permission.CONFIGURE)
+        for cname, nid in nodes.conditions.items():
             self._condition_nodes.setdefault(cname, []).append(nid)
-        for sname, sspec in self.spec.skills.items():
-            await self._build_skill(sname, sspec)
-        for capname, cap in self.spec.capabilities.items():
-            cnode = await server.get_node(self._nid("Capabilities")).add_object(
-                self._nid(f"Capabilities.{capname}"), self._qn(capname), objecttype=self._type("CapabilityType").nodeid,
-                instantiate_optional=False)
-            await server.write_attribute_value(self._nid(f"Capabilities.{capname}.Description"),
-                                               ua.DataValue(ua.Variant(cap.description, ua.VariantType.String)))
-            for sname in cap.realized_by:
-                await cnode.add_reference(self.skills[sname].nodes.root, ua.NodeId("IsRealizedBy", self.types_idx),
-                                          True, bidirectional=True)
-        methods = server.get_node(self._nid("Methods"))
-        for mname, mspec in self.spec.methods.items():
-            await self._add_method(methods, f"Methods.{mname}", mname, mspec.inputs, self._device_method(mname))
-        skill_type = self._type("SkillTransitionEventType")
+        for sname, sspec in spec.skills.items():
+            self._bind_skill(SkillRuntime(self, sname, sspec, nodes.skills[sname]))
+        for mname, nid in nodes.methods.items():
+            server.link_method(server.get_node(nid), self._device_method(mname))
+            host.authorizer.protect_call(nid, Permission.COMMAND)
+        skill_type = server.get_node(ua.NodeId("SkillTransitionEventType", self.types_idx))
         for emitter in ("server", *self.skills):
             node = server.nodes.server if emitter == "server" else server.get_node(self.skills[emitter].nodes.root)
             gen = await server.get_event_generator(skill_type, emitting_node=node)
@@ -235,94 +189,22 @@ class DeviceServer:
         for skill in self.skills.values():
             await skill.publish_initial()
 
-    async def _add_value(self, parent: Node, path: str, name: str, spec: ValueSpec, value: Any,
-                         writable: bool) -> Node:
-        node = await parent.add_variable(self._nid(path), self._qn(name), variant(spec, value),
-                                         datatype=data_type_id(spec))
-        if spec.length is not None:
-            await node.write_value_rank(1)
-            await node.write_array_dimensions([spec.length])
-        if writable:
-            await node.set_writable(True)
-        if spec.description:
-            await node.write_attribute(ua.AttributeIds.Description,
-                                       ua.DataValue(ua.Variant(ua.LocalizedText(spec.description))))
-        if spec.unit:
-            await node.add_property(self._nid(f"{path}.EngineeringUnits"), ua.QualifiedName("EngineeringUnits", 0),
-                                    ua.Variant(eu_information(spec.unit), ua.VariantType.ExtensionObject))
-        if isinstance(spec, RangedSpec) and (spec.min is not None or spec.max is not None):
-            lo = spec.min if spec.min is not None else float("-inf")
-            hi = spec.max if spec.max is not None else float("inf")
-            await node.add_property(self._nid(f"{path}.EURange"), ua.QualifiedName("EURange", 0),
-                                    ua.Variant(ua.Range(Low=lo, High=hi), ua.VariantType.ExtensionObject))
-        return node
-
-    async def _add_condition(self, parent: Node, path: str, cname: str) -> ua.NodeId:
-        cvt = self._type("ConditionVariableType")
-        node, *_ = await instantiate(parent, cvt, nodeid=self._nid(path), bname=self._qn(cname),
-                                     instantiate_optional=False)
-        cond = self.spec.conditions[cname]
-        await self.server.write_attribute_value(node.nodeid, ua.DataValue(ua.Variant(False, ua.VariantType.Boolean)))
-        for prop, value in (("Expression", cond.expr), ("Predicate", self.spec.predicate(cname))):
-            await self.server.write_attribute_value(self._nid(f"{path}.{prop}"),
-                                                    ua.DataValue(ua.Variant(value, ua.VariantType.String)))
-        if cond.description:
-            await node.write_attribute(ua.AttributeIds.Description,
-                                       ua.DataValue(ua.Variant(ua.LocalizedText(cond.description))))
-        return node.nodeid
-
-    async def _add_method(self, parent: Node, path: str, name: str, inputs: Mapping[str, ValueSpec],
-                          handler: Any) -> Node:
-        args = [_argument(n, s) for n, s in inputs.items()]
-        node = await parent.add_method(self._nid(path), self._qn(name), handler, args, [])
-        self.host.authorizer.protect_call(node.nodeid, Permission.COMMAND)
-        return node
-
-    async def _build_skill(self, sname: str, sspec: Any) -> None:
-        server = self.server
-        root = self._nid(f"Skills.{sname}")
-        await instantiate(server.get_node(self._nid("Skills")), self._type("SkillType"), nodeid=root,
-                          bname=self._qn(sname), instantiate_optional=False)
-        if sspec.description:
-            await server.get_node(root).write_attribute(
-                ua.AttributeIds.Description, ua.DataValue(ua.Variant(ua.LocalizedText(sspec.description))))
-        await server.write_attribute_value(ua.NodeId(f"{root.Identifier}.Priority", self.idx),
-                                           ua.DataValue(ua.Variant(sspec.priority, ua.VariantType.Int32)))
-        await server.write_attribute_value(ua.NodeId(f"{root.Identifier}.Cost", self.idx),
-                                           ua.DataValue(ua.Variant(float(sspec.cost), ua.VariantType.Double)))
-        nodes = SkillNodes.under(root)
-        skill = SkillRuntime(self, sname, sspec, nodes)
-        self.skills[sname] = skill
-        pset = server.get_node(self._nid(f"Skills.{sname}.ParameterSet"))
-        for pname, pspec in sspec.parameters.items():
-            node = await self._add_value(pset, f"Skills.{sname}.ParameterSet.{pname}", pname, pspec, pspec.default, True)
-            nodes.parameters[pname] = node.nodeid
-            self._value_nodes[f"{sname}.{pname}"] = node.nodeid
-            self.host.guards[node.nodeid] = self._parameter_write_guard(skill, pname)
-            self.host.authorizer.protect_write(node.nodeid, Permission.WRITE_PARAMETER)
-        frd = server.get_node(self._nid(f"Skills.{sname}.FinalResultData"))
-        for rname, rspec in sspec.results.items():
-            node = await self._add_value(frd, f"Skills.{sname}.FinalResultData.{rname}", rname, rspec, rspec.zero(), False)
-            nodes.results[rname] = node.nodeid
-        for kind, folder in (("pre", "Preconditions"), ("inv", "Invariants"), ("post", "Postconditions")):
-            parent = server.get_node(self._nid(f"Skills.{sname}.{folder}"))
-            for cname in getattr(sspec, kind):
-                nid = await self._add_condition(parent, f"Skills.{sname}.{folder}.{cname}", cname)
+    def _bind_skill(self, skill: SkillRuntime) -> None:
+        server, host, nodes = self.server, self.host, skill.nodes
+        self.skills[skill.name] = skill
+        for pname, nid in nodes.parameters.items():
+            self._value_nodes[f"{skill.name}.{pname}"] = nid
+            host.guards[nid] = self._parameter_write_guard(skill, pname)
+            host.authorizer.protect_write(nid, Permission.WRITE_PARAMETER)
+        for group in nodes.conditions.values():
+            for cname, nid in group.items():
                 self._condition_nodes.setdefault(cname, []).append(nid)
-        start = server.get_node(nodes.methods["Start"])
-        args = [_argument(n, p) for n, p in sspec.parameters.items()]
-        if args:
-            prop = await start.add_property(self._nid(f"Skills.{sname}.Start.InputArguments"),
-                                            ua.QualifiedName("InputArguments", 0),
-                                            ua.Variant(args, ua.VariantType.ExtensionObject))
-            await prop.write_value_rank(1)
-            await prop.write_array_dimensions([0])
-        for method in METHOD_COMMANDS:
+        for method in SKILL_METHODS:
             server.link_method(server.get_node(nodes.methods[method]), self._skill_method(skill, method))
-            self.host.authorizer.protect_call(nodes.methods[method], Permission.COMMAND)
-        self.host.authorizer.protect_call(nodes.methods["Start"], _start_permission)
-        self.host.guards[nodes.command_op] = self._command_op_guard(skill)
-        self.host.authorizer.protect_write(nodes.command_op, Permission.COMMAND)
+            host.authorizer.protect_call(nodes.methods[method], Permission.COMMAND)
+        host.authorizer.protect_call(nodes.methods["Start"], _start_permission)
+        host.guards[nodes.command_op] = self._command_op_guard(skill)
+        host.authorizer.protect_write(nodes.command_op, Permission.COMMAND)
 
     # -- handlers ----------------------------------------------------------------------------
 
@@ -340,7 +222,7 @@ class DeviceServer:
     def _device_method(self, mname: str) -> Any:
         mspec = self.spec.methods[mname]
         fn = self.driver.method_function(mname)
-        owners = (self._nid("Methods"), self._nid(""))  # its folder (its parent) or the device itself
+        owners = (self.nodes.methods_folder, self.nodes.root)  # its folder (its parent) or the device itself
 
         async def handler(parent: ua.NodeId, *args: ua.Variant) -> ua.StatusCode | list[ua.Variant]:
             if parent not in owners:  # asyncua runs a method for any ObjectId it is given
@@ -370,7 +252,7 @@ class DeviceServer:
             except Refusal as refusal:
                 self.refused(None, refusal.reason)
                 return refusal.status_code
-            self.state.set(name, checked)
+            self.state.set(name, checked, checked=True)
             await self._flush()
             return ua.StatusCode(ua.StatusCodes.Good)
 
@@ -416,7 +298,7 @@ class DeviceServer:
         self._pending |= names
         self._dirty.set()
         for skill in self.skills.values():
-            skill.wake()
+            skill.values_changed(names)
 
     async def _publish_loop(self) -> None:
         while True:
@@ -482,7 +364,8 @@ class DeviceServer:
         """Record why a call or write was refused: the device's LastRefusal (and ``last_refusal``),
         and the skill's own LastRefusal when a skill refused it."""
         self.last_refusal = reason
-        self._refusals[self._nid("LastRefusal")] = reason
+        assert self.nodes.last_refusal is not None
+        self._refusals[self.nodes.last_refusal] = reason
         if skill is not None:
             self._refusals[skill.nodes.last_refusal] = reason
         self._dirty.set()
@@ -513,38 +396,47 @@ class DeviceServer:
         caller = current_caller()
         if caller is not None:
             extra["user"] = caller  # who commanded it (a client's user name, or "anonymous")
-        if target in TERMINAL:
+        if transition.target.is_final:
             extra["result"] = skill.result
             extra["failure_reason"] = skill.failure_reason
             if target == "Completed" and skill.last_results:
                 extra["results"] = skill.last_results
         self.journal.transition(skill.name, transition.source.label, target, transition.cause, **extra)
 
-    async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
-        """Fire SkillTransitionEventType from the skill and the Server object."""
-        types = self.types_idx
-        for emitter, gen in self._events:
-            if emitter not in ("server", skill.name):
-                continue
-            ev = gen.event
-            ev.SourceNode = skill.nodes.root
-            ev.SourceName = f"{self.name}.{skill.name}"
-            ev.Message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
-            ev.Severity = 100
-            fields = {
+    def _event_fields(self, skill: SkillRuntime, transition: Transition) -> dict[str, tuple[Any, ua.VariantType]]:
+        """A transition's SkillTransitionEventType fields but IntermediateResult, made once per transition."""
+        key = (skill.name, transition.source, transition.target)
+        fields = self._transition_fields.get(key)
+        if fields is None:
+            types = self.types_idx
+            fields = self._transition_fields[key] = {
                 "FromState": (ua.LocalizedText(transition.source.label), ua.VariantType.LocalizedText),
                 "FromState/Id": (state_node_id(types, transition.source), ua.VariantType.NodeId),
                 "ToState": (ua.LocalizedText(transition.target.label), ua.VariantType.LocalizedText),
                 "ToState/Id": (state_node_id(types, transition.target), ua.VariantType.NodeId),
                 "Transition": (ua.LocalizedText(transition.name), ua.VariantType.LocalizedText),
                 "Transition/Id": (skill.transition_node(transition), ua.VariantType.NodeId),
-                "IntermediateResult": (skill.result, ua.VariantType.String),
                 "FromStateCur": (int(transition.source), ua.VariantType.UInt32),
                 "ToStateCur": (int(transition.target), ua.VariantType.UInt32),
                 "SkillName": (skill.name, ua.VariantType.String),
             }
+        return fields
+
+    async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
+        """Fire SkillTransitionEventType from the skill and the Server object."""
+        fields = self._event_fields(skill, transition)
+        message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
+        for emitter, gen in self._events:
+            if emitter not in ("server", skill.name):
+                continue
+            ev = gen.event
+            ev.SourceNode = skill.nodes.root
+            ev.SourceName = f"{self.name}.{skill.name}"
+            ev.Message = message
+            ev.Severity = 100
             for key, (value, vtype) in fields.items():
                 ev.add_property(key, value, vtype)
+            ev.add_property("IntermediateResult", skill.result, ua.VariantType.String)
             await gen.trigger()
         for listener in self.transition_listeners:
             listener(skill, transition)
@@ -553,21 +445,6 @@ class DeviceServer:
 def _start_permission(args: Sequence[ua.Variant]) -> Permission:
     """Start alone is a command; Start with arguments also writes the skill's parameters."""
     return Permission.WRITE_PARAMETER if args else Permission.COMMAND
-
-
-def _argument(name: str, spec: ValueSpec) -> ua.Argument:
-    arg = ua.Argument()
-    arg.Name = name
-    arg.DataType = ua.NodeId(VARIANT_TYPES[spec.type].value)
-    arg.ValueRank = 1 if spec.length is not None else -1
-    arg.ArrayDimensions = [spec.length] if spec.length is not None else []
-    text = spec.description or name
-    if spec.unit:
-        text += f" [{spec.unit}]"
-    if isinstance(spec, RangedSpec) and (spec.min is not None or spec.max is not None):
-        text += f" range {spec.min}..{spec.max}"
-    arg.Description = ua.LocalizedText(text)
-    return arg
 
 
 def _version() -> str:
