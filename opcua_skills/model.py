@@ -145,6 +145,17 @@ class RangedSpec(ValueSpec):
             raise ValueError(f"min {self.min} is greater than max {self.max}")
         return self
 
+    def fallback(self) -> Any:
+        """The value when the file gives none: the type's zero, moved to the nearest bound of the range."""
+        zero = self.zero()
+        if self.type not in NUMERIC_TYPES or self.length:
+            return zero
+        if self.min is not None and zero < self.min:
+            return check_value(self.type, None, self.min, "min")
+        if self.max is not None and zero > self.max:
+            return check_value(self.type, None, self.max, "max")
+        return zero
+
     def check(self, value: Any, what: str = "value") -> Any:
         """Coerce and range-check ``value``; raises TypeMismatch or OutOfRange."""
         value = check_value(self.type, self.length, value, what)
@@ -162,7 +173,7 @@ class StateVarSpec(RangedSpec):
 
     @model_validator(mode="after")
     def _initial(self) -> StateVarSpec:
-        self.initial = self.zero() if self.initial is None else self.check(self.initial, "initial")
+        self.initial = self.fallback() if self.initial is None else self.check(self.initial, "initial")
         return self
 
 
@@ -190,10 +201,7 @@ class ParameterSpec(RangedSpec):
                 raise ValueError(f"unset applies to single numbers, not to {self.type}" + (" arrays" if self.length else ""))
             self.unset = check_value(self.type, None, self.unset, "unset")
         if self.default is None:
-            zero = self.zero()
-            if self.min is not None and self.type in NUMERIC_TYPES and not self.length:
-                zero = check_value(self.type, None, self.min, "min")
-            self.default = zero
+            self.default = self.fallback()
         elif self.unset is not None and self.default == self.unset:
             self.default = check_value(self.type, self.length, self.default, "default")
         else:

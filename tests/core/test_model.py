@@ -115,3 +115,14 @@ def test_mutated_design_example_is_a_spec_error_or_a_spec(pos: int, insert: str)
         load_device("m.yaml", text=GOOD[:pos] + insert + GOOD[pos + 1:])
     except SpecError as err:
         assert err.file == "m.yaml" and err.line >= 0
+
+
+def test_a_ranged_value_without_initial_starts_inside_its_range() -> None:
+    """A state variable ``min: 1`` without ``initial`` was served as 0, which the client's browse
+    then refused as out of range and dropped the whole device."""
+    from opcua_skills.model import ParameterSpec, StateVarSpec
+
+    assert StateVarSpec(type="Int32", min=1, max=5).initial == 1
+    assert StateVarSpec(type="Double", min=-5.0, max=-1.0).initial == -1.0
+    assert StateVarSpec(type="Int32", min=-3, max=3).initial == 0
+    assert ParameterSpec(type="Int32", min=2, max=4).default == 2
