@@ -10,7 +10,7 @@
                  py_trees' nearest: SetBlackboardVariable, CheckBlackboardVariableValues(and)
                  and Selector(CheckBlackboardVariableValue(x < 0), Success)
 
-Prints a table, then as its LAST line one JSON object (DESIGN section 11).
+Prints a table, then as its LAST line one JSON object (README: Benchmarks).
 ``--quick`` runs a small number of ticks (a smoke test, not a measurement).
 """
 

@@ -16,7 +16,7 @@ page's stream handler stamps each tree message before parsing and rendering it):
 sampling and coalescing, SSE and the browser's event dispatch, without JSON parsing and the DOM.
 Changes that never reached the page (coalesced away between two pushes) are counted.
 
-Prints a table, then as its LAST line one JSON object (DESIGN section 11).
+Prints a table, then as its LAST line one JSON object (README: Benchmarks).
 ``--quick`` is a small run (a smoke test, not a measurement).
 """
 

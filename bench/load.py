@@ -10,7 +10,7 @@ alternate on the same servers: *baseline* (no other client) and *load* (a second
 ``--clients`` asyncua clients, default 50, each subscribed to every variable of the loaded
 devices, default the axis). Side by side in the same run, ``--rounds`` times.
 
-Figures (DESIGN section 11):
+Figures (README: Benchmarks):
 - ``load_tick_p99_ms``: the orchestrator's tick duration p99 under load; baseline: the same
   ticks in the baseline phases.
 - ``load_failed_skills``: skill runs that failed (a RemoteSkill leaf FAILURE in the trace, a task

@@ -17,7 +17,7 @@ as timeit does):
   chain is expanded and done, with instant skills), for comparison.
 
 No baseline applies (``baseline`` null). Prints a table, then as its LAST line one JSON object
-(DESIGN section 11). ``--quick`` runs one repetition (a smoke test, not a measurement).
+(README: Benchmarks). ``--quick`` runs one repetition (a smoke test, not a measurement).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@
     all N*10 skills started at once under one Parallel and ticked until all complete: tick p99;
     CPU per tick (the orchestrator's process time / ticks) and its memory (RSS) in the table.
 
-Prints a table, then as its LAST line one JSON object (DESIGN section 11).
+Prints a table, then as its LAST line one JSON object (README: Benchmarks).
 ``--quick`` is a small run (a smoke test, not a measurement).
 """
 

@@ -1,4 +1,4 @@
-"""The benchmarks' common last line (DESIGN section 11): one JSON object of named figures.
+"""The benchmarks' common last line (README: Benchmarks): one JSON object of named figures.
 
 Scripts in bench/ are run as ``python bench/<name>.py``, so this module imports as ``report``.
 """

@@ -12,7 +12,7 @@
     workload for N simulated seconds; |wall - simulated| / simulated * 100 over that window.
     The largest lag behind the schedule seen on the way is in the table.
 
-Prints a table, then as its LAST line one JSON object (DESIGN section 11).
+Prints a table, then as its LAST line one JSON object (README: Benchmarks).
 ``--quick`` is a small run (a smoke test, not a measurement).
 """
 
@@ -189,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
                better="higher", digits=2),
         figure("realtime_drift_pct", r["drift_pct"], "%"),
     ]
-    emit("sim", figures)  # the figures JSON (DESIGN section 11), last line
+    emit("sim", figures)  # the figures JSON (README: Benchmarks), last line
     return 0
 
 

@@ -32,7 +32,7 @@ reads ``VmRSS`` from ``/proc/self/status``, starts N more Station DeviceServers 
 asyncua server and port), collects garbage, reads ``VmRSS`` again; the figure is the growth
 divided by N.
 
-The last line of the output is one JSON object (DESIGN section 11).
+The last line of the output is one JSON object (README: Benchmarks).
 """
 
 from __future__ import annotations

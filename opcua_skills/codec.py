@@ -10,7 +10,7 @@ The server publishes with it, the client's browse decodes with it:
 - :class:`SkillNodes`, :class:`DeviceNodes`: where a skill's and a device's nodes are (the
   server builds them, the client finds them by browse names);
 - ``check_variant``: the one place where a value from a client (a method argument or a write) is
-  accepted or refused, with the status code DESIGN section 4 names for each refusal.
+  accepted or refused, with the status code docs/wire-contract.md names for each refusal.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ _INTEGER_VARIANTS = frozenset(VARIANT_TYPES[n] for n in INTEGER_TYPES)
 _TYPE_OF_DATA_TYPE = {vt.value: name for name, vt in VARIANT_TYPES.items()}
 MAX_STRING = 4096
 
-#: A Start whose precondition is false. DESIGN section 4 names "BadConditionNotSatisfied", which
+#: A Start whose precondition is false. docs/wire-contract.md names "BadConditionNotSatisfied", which
 #: no OPC UA stack defines (asyncua and node-opcua would show an unknown code); we answer with
 #: the standard BadRequestNotAllowed and name the condition in the skill's LastRefusal variable.
 BAD_CONDITION_NOT_SATISFIED = ua.StatusCodes.BadRequestNotAllowed

@@ -1,4 +1,4 @@
-"""The skill contract both ends of the wire import (DESIGN section 4): names, codes, types, keys.
+"""The skill contract both ends of the wire import (docs/wire-contract.md): names, codes, types, keys.
 
 Pure: no asyncua. The server builds its address space from these names, the client browses by
 them; ``codec.py`` maps the types below to OPC UA Variants. What is here:

@@ -264,7 +264,7 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
 
 def _trust_one_another(servers: list[DeviceServer]) -> SecurityConfig:
     """Secure mode for a cell in one process: its applications trust one another, and the
-    orchestrator gets an Engineer account with a fresh random password (DESIGN section 10)."""
+    orchestrator gets an Engineer account with a fresh random password (README: Secure mode)."""
     config = SecurityConfig(secure=True, user="demo-orchestrator", password=secrets.token_urlsafe(16))
     trust = TrustList(config.trust_folder)
     for server in servers:

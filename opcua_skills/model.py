@@ -262,7 +262,7 @@ class DeviceSpec(_Strict):
     driver: Identifier = "testdouble"
     description: str = ""
     secure: bool = Field(default=False, description="serve only signed and encrypted endpoints, with users and "
-                         "roles (DESIGN section 10); the CLI's --secure sets it too")
+                         "roles (see the README, Secure mode); the CLI's --secure sets it too")
     identification: IdentificationSpec = IdentificationSpec()
     sim: dict[str, Any] = {}
     options: dict[str, Any] = {}

@@ -1,4 +1,4 @@
-"""Where a device or orchestrator keeps what must survive a restart (DESIGN section 10).
+"""Where a device or orchestrator keeps what must survive a restart (README: Secure mode).
 
 The state root is ``$OPCUA_SKILLS_STATE_DIR``, else ``$XDG_STATE_HOME/opcua-skills``, else
 ``~/.local/state/opcua-skills``. It holds what a cell shares (``users.json``, the trust folder

@@ -1,4 +1,4 @@
-"""The harmonized skill state machine (DESIGN section 4): pure, table-driven, no I/O.
+"""The harmonized skill state machine (docs/wire-contract.md): pure, table-driven, no I/O.
 
 ISA-88/PackML states with their MTP codes, nested in the OPC UA Part 10 program states;
 commands with their MTP codes; the command table and the automatic ("state complete")

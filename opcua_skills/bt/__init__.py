@@ -1,4 +1,4 @@
-"""The behavior-tree engine: pure Python, no OPC UA (DESIGN section 6).
+"""The behavior-tree engine: pure Python, no OPC UA (docs/bt.md).
 
 Leaves (:class:`Action`, :class:`SyncAction`, :class:`AsyncAction`, :class:`Condition`,
 :class:`ExpressionCondition`), BehaviorTree.CPP 4's standard node library (controls, decorators,

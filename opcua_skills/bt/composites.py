@@ -6,7 +6,7 @@
 - :class:`SequenceWithMemory` (the paper's ``Sequence*``) resumes at the running child without
   re-ticking earlier ones, and forgets its index on SUCCESS, on FAILURE *and* on halt, so after
   an invariant failure the next activation checks the precondition again. (BehaviorTree.CPP's
-  SequenceWithMemory keeps the index on failure; we do not, DESIGN 6.4. With that rule its
+  SequenceWithMemory keeps the index on failure; we do not, docs/bt.md. With that rule its
   behaviour equals :class:`Sequence`; the name states the intent.)
 
 Fallbacks mirror them; :class:`AsyncSequence`/:class:`AsyncFallback` yield RUNNING (and ask for

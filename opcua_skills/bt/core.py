@@ -1,4 +1,4 @@
-"""Status, Node, Branch and the leaf kinds: the tick/halt contract (DESIGN section 6).
+"""Status, Node, Branch and the leaf kinds: the tick/halt contract (docs/bt.md).
 
 Nobody overrides ``tick()`` (the engine's, final). Leaves implement hooks:
 

@@ -1,4 +1,4 @@
-"""Discovery of a server's address space by browse names only (DESIGN sections 3.3 and 4).
+"""Discovery of a server's address space by browse names only (docs/wire-contract.md).
 
 ``browse_devices(conn)`` walks ``Objects`` for objects of our ``DeviceType`` and decodes each
 into the specs a device file gives (``DeviceSpec`` with its ``SkillSpec``, ``ParameterSpec``,

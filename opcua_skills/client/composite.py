@@ -129,7 +129,7 @@ async def publish(module: Module, skills: Sequence[CompositeSkill], *, host: str
                   port: int = 0, security: SecurityConfig | None = None) -> DeviceServer:
     """Start the module's server with these composite skills; returns the DeviceServer.
 
-    ``security``: the server's secure mode (DESIGN section 10), as for any device server; by
+    ``security``: the server's secure mode (README: Secure mode), as for any device server; by
     default the module's own connections' setting (secure modules publish securely)."""
     state_vars: dict[str, StateVarSpec] = {}
     conditions: dict[str, ConditionSpec] = {}

@@ -1,4 +1,4 @@
-"""RemoteSkill and RemoteCondition: behavior-tree leaves over OPC UA (DESIGN section 7).
+"""RemoteSkill and RemoteCondition: behavior-tree leaves over OPC UA (docs/wire-contract.md).
 
 ``RemoteSkill`` (one subclass per discovered skill, named ``<Device>.<Skill>``, with an input
 port per parameter and an output port per result)::

@@ -1,4 +1,4 @@
-"""Backchaining and skill lookup (DESIGN section 8): pure, no OPC UA.
+"""Backchaining and skill lookup (docs/architecture.md): pure, no OPC UA.
 
 - :mod:`.skills`: :class:`SkillDescription`, :class:`SkillLibrary`, the :class:`BTFactory`
   protocol the orchestrator implements (skill leaves and condition leaves).

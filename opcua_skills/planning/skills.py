@@ -7,7 +7,7 @@ a ``SkillLibrary`` (adding and removing skills as devices appear and disappear; 
 bumps ``version``), and implements ``BTFactory`` to turn a description into an executable leaf
 (a RemoteSkill) and a predicate into a condition leaf (a RemoteCondition).
 
-Ordering of achievers (DESIGN section 8: "by priority, then cost, then name"): a **larger
+Ordering of achievers (docs/architecture.md: "by priority, then cost, then name"): a **larger
 priority comes first**, then a **lower cost**, then the key in ascending order.
 
 Data flow: ``provides`` maps a result name to a blackboard key (``{"Position": "{axis_target}"}``),

@@ -32,7 +32,7 @@ def _state_dir_arg(p: argparse.ArgumentParser) -> None:
 
 def add_server_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--secure", action="store_true",
-                   help="only signed and encrypted endpoints, users and roles, trusted clients (DESIGN 10)")
+                   help="only signed and encrypted endpoints, users and roles, trusted clients")
     _state_dir_arg(p)
 
 

@@ -13,7 +13,7 @@ from .users import default_users_file
 
 __all__ = ["SecurityConfig", "SECURE_POLICIES"]
 
-# Sign and SignAndEncrypt of the three policies DESIGN section 10 names; never None.
+# Sign and SignAndEncrypt of the three policies the README names (Secure mode); never None.
 SECURE_POLICIES: tuple[ua.SecurityPolicyType, ...] = (
     ua.SecurityPolicyType.Basic256Sha256_SignAndEncrypt,
     ua.SecurityPolicyType.Basic256Sha256_Sign,

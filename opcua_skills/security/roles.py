@@ -1,4 +1,4 @@
-"""Roles and what each may do (DESIGN section 10).
+"""Roles and what each may do (README: Secure mode).
 
 Observer browses, reads and subscribes; Operator also commands skills and calls device methods;
 Engineer also writes parameters (a ParameterSet write, or Start with arguments) and device

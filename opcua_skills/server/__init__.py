@@ -1,4 +1,4 @@
-"""The device side: asyncua servers publishing skills (DESIGN section 4)."""
+"""The device side: asyncua servers publishing skills (docs/wire-contract.md)."""
 
 from ..contract import TYPES_URI
 from .device import DeviceServer

@@ -1,4 +1,4 @@
-"""A device's address space built from its spec (DESIGN section 4): nodes only, no behaviour.
+"""A device's address space built from its spec (docs/wire-contract.md): nodes only, no behaviour.
 
 ``build_address_space(server, spec, idx, types_idx)`` creates ``Objects/<Device>`` of our
 ``DeviceType`` in namespace ``idx`` - identification, state variables, conditions, skills (of

@@ -1,4 +1,4 @@
-"""DeviceServer: a DeviceSpec and its driver, published as the address space of DESIGN section 4.
+"""DeviceServer: a DeviceSpec and its driver, published as the address space of docs/wire-contract.md.
 
 ::
 

@@ -1,4 +1,4 @@
-"""One asyncua server that carries one or more devices (DESIGN section 4).
+"""One asyncua server that carries one or more devices (docs/wire-contract.md).
 
 The host loads our type model from NodeSet2 XML, binds to 127.0.0.1 unless told otherwise, and
 routes client writes through per-node guards: asyncua itself checks neither ranges nor skill
@@ -8,7 +8,7 @@ writable from the wire, and only where a node's AccessLevel says so. Sessions ar
 connection, with quotas per client (``sessions.py``, ``channels.py``); open mode has anonymous
 clients only (asyncua's default user manager, which makes ``admin`` an Admin, is replaced). In secure mode
 (``security=SecurityConfig(secure=True)``) the host offers only signed and encrypted endpoints,
-and its ``authorizer`` checks the caller's role on every call and write (DESIGN section 10).
+and its ``authorizer`` checks the caller's role on every call and write (README: Secure mode).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Transport limits of a device server: what one peer may make the server hold (DESIGN section 10).
+"""Transport limits of a device server: what one peer may make the server hold (README: Secure mode).
 
 asyncua's defaults accept 100 MiB messages of 1601 chunks, 1000 connections and buffer a chunk of
 any declared size (up to 4 GiB) before checking it, all before any session exists (asyncua issues

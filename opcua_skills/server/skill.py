@@ -1,6 +1,6 @@
 """One skill on a device server: its state machine, its own Skill_BT, and its nodes.
 
-``SkillRuntime`` is the contract of DESIGN section 4 in code: every command is checked against
+``SkillRuntime`` is the contract of docs/wire-contract.md in code: every command is checked against
 the state table, every argument against its parameter, preconditions before anything moves;
 a refused call returns its status and changes nothing. ``Start`` returns at once and the skill
 runs ``skill_bt(pre, inv, post, F_skill)`` as a task, ticked when a value its conditions read

@@ -1,4 +1,4 @@
-"""Our OPC UA type model (DESIGN section 4), built from code and exported as NodeSet2 XML.
+"""Our OPC UA type model (docs/wire-contract.md), built from code and exported as NodeSet2 XML.
 
 ``python -m opcua_skills.server.typemodel [PATH]`` (or ``opcua-skills nodeset``) regenerates
 the committed ``nodesets/opcua-skills.NodeSet2.xml``; servers load that file with asyncua's XML
