@@ -186,6 +186,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
                           live=not args.no_live and not args.web, secure=args.secure,
                           timeout=args.timeout if args.timeout is not None else None if web else 120.0,
                           operator_timeout=args.operator_timeout, state_dir=args.state_dir)
+    options.groot2, options.btlog = groot2_options(args)
     if args.web:
         import math
 
@@ -227,12 +228,14 @@ def cmd_cell_run(args: argparse.Namespace) -> int:
     if not endpoints:
         raise UsageError(f"no endpoints for cell {cell.cell}: give --endpoint or --endpoints-file, or ports in "
                          "the cell file")
+    groot2, btlog = groot2_options(args)
 
     async def main(stop: asyncio.Event) -> int:
         options = CellRunOptions(operator_value=args.operator_value, live=not args.no_live,
                                  interactive=args.operator_value is None and sys.stdin.isatty(),
                                  operator_timeout=args.operator_timeout, timeout=args.timeout,
-                                 output=Path(args.output), security=client_security(args, cell.secure), stop=stop)
+                                 output=Path(args.output), security=client_security(args, cell.secure), stop=stop,
+                                 groot2=groot2, btlog=btlog)
         outcome = await run_cell(endpoints, cell, args.cell, options)
         print(outcome.text())
         for f in outcome.files:
@@ -337,10 +340,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     if bool(args.tree) == bool(args.goal):
         raise UsageError("give a tree file or --goal (not both)")
     endpoints = need_endpoints(args)
+    groot2, btlog = groot2_options(args)
     try:
         return run_main(args.tree, endpoints, args.discovery, live=not args.quiet, timeout=args.timeout,
                         goals=args.goal, dataflow=args.dataflow, security=client_security(args),
-                        operator_value=args.operator_value, output=args.output)
+                        operator_value=args.operator_value, output=args.output, groot2=groot2, btlog=btlog)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -373,6 +377,27 @@ def _operator_args(p: argparse.ArgumentParser) -> None:
                    "answered within S seconds (default: wait)")
 
 
+def _groot2_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--groot2", type=int, nargs="?", const=1667, metavar="PORT", help="serve the live tree to "
+                   "Groot2 on PORT and PORT+1 (default 1667; 0: ports the OS picks); needs the groot2 extra")
+    p.add_argument("--btlog", type=Path, metavar="FILE.btlog", help="record the run for Groot2's replay")
+
+
+def groot2_options(args: argparse.Namespace) -> tuple[int | None, Path | None]:
+    """``--groot2`` and ``--btlog``, checked: UsageError names what is wrong."""
+    if args.btlog is not None and args.btlog.suffix != ".btlog":
+        raise UsageError(f"--btlog {args.btlog}: the file must end in .btlog (Groot2 opens only those)")
+    if args.groot2 is not None:
+        if not 0 <= args.groot2 <= 65534:
+            raise UsageError(f"--groot2 {args.groot2}: a port from 0 to 65534 (it uses the next one too)")
+        try:
+            import msgpack  # noqa: F401
+            import zmq  # noqa: F401
+        except ImportError:
+            raise UsageError("--groot2 needs pyzmq and msgpack: pip install 'opcua-skills[groot2]'") from None
+    return args.groot2, args.btlog
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="opcua-skills", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -402,6 +427,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-fault", action="store_true", help="do not inject the axis fault")
     p.add_argument("--gui", action="store_true", help="show pybullet's window (needs a display)")
     p.add_argument("--trace", metavar="FILE", help="write the tick trace as JSON lines")
+    _groot2_args(p)
     p.add_argument("--output", default="demo-output", help="folder for the final tree (DOT, XML)")
     p.add_argument("--no-live", action="store_true", help="no live tree view, only the summary")
     p.add_argument("--cell", help="another cell file (default: the paper's module)")
@@ -446,6 +472,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="halt the task and fail after S seconds (default 3600)")
     run.add_argument("--output", default="cell-output", help="folder for the final tree (DOT, XML)")
     run.add_argument("--no-live", action="store_true", help="no live tree view, only the outcome")
+    _groot2_args(run)
     add_client_args(run)
     run.set_defaults(fn=cmd_cell_run)
     from .containers.command import add_compose_parser
@@ -496,6 +523,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, help="halt and fail after this many seconds")
     p.add_argument("--output", metavar="DIR", help="also write the final tree to DIR/run-tree.dot and .xml")
     p.add_argument("--quiet", action="store_true", help="no live tree, only the outcome")
+    _groot2_args(p)
     add_client_args(p)
     p.set_defaults(fn=cmd_run)
 

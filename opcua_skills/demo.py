@@ -78,6 +78,10 @@ class DemoOptions:
     """Trip the emergency stop when the axis passes this position (tests, and the curious)."""
     web: WebOptions | None = None
     """Serve the dashboard beside the module; the operator then answers on the page."""
+    groot2: int | None = None
+    """Serve the live tree to Groot2 on this port and the next (0: ports the OS picks)."""
+    btlog: Path | None = None
+    """Record the run as a BehaviorTree.CPP ``.btlog`` file for Groot2's replay."""
     print: Callable[[str], None] = print
     secure: bool = False  # secure mode for every device; the demo trusts its own applications
     security: SecurityConfig | None = None  # the orchestrator's settings (run_cell_task)
@@ -244,7 +248,7 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
         operator_value=options.operator_target if operator else None, interactive=options.interactive,
         operator_timeout=options.operator_timeout, timeout=options.timeout, live=options.live,
         output=options.output, stem="demo-tree", say=options.print, security=options.security, web=options.web,
-        status_lines=_device_lines, stop=stop,
+        status_lines=_device_lines, stop=stop, groot2=options.groot2, btlog=options.btlog,
         helpers=[lambda module: _fault_injector(module, options, options.print, stats)])
     async with Module.connect(endpoints, name=cell.cell, security=options.security) as module:
         await write_task_parameters(module, cell)

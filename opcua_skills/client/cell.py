@@ -96,6 +96,10 @@ class CellRunOptions:
     """Coroutines run beside the task and cancelled after it (e.g. the demo's fault injector)."""
     stop: asyncio.Event | None = None
     """Set it to halt the task (Ctrl-C): the outcome is then ``interrupted``."""
+    groot2: int | None = None
+    """Serve the live tree to Groot2 on this port and the next (0: ports the OS picks)."""
+    btlog: Path | None = None
+    """Also record the run as a BehaviorTree.CPP ``.btlog`` file for Groot2's replay."""
 
 
 @dataclass
@@ -515,7 +519,9 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
 async def _run(module: Module, tree: Node, blackboard: Blackboard, o: CellRunOptions,
                ) -> tuple[RunResult | None, list[str]]:
     """The run's result, or None and the halted skills when ``o.stop`` was set first."""
-    run = asyncio.ensure_future(module.run(tree, blackboard=blackboard, timeout=o.timeout))
+    run = asyncio.ensure_future(module.run(
+        tree, blackboard=blackboard, timeout=o.timeout, groot2=o.groot2, btlog=o.btlog,
+        on_groot2=lambda port: o.say(f"Groot2 can attach: 127.0.0.1, server port {port}, publisher port {port + 1}")))
     if o.stop is None:
         return await run, []
     stop = asyncio.ensure_future(o.stop.wait())

@@ -6,6 +6,7 @@ import asyncio
 import json
 import sys
 from collections.abc import Callable, Coroutine, Sequence
+from pathlib import Path
 from typing import Any, TextIO
 
 from ..bt.core import Node
@@ -154,11 +155,9 @@ def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | N
              timeout: float | None = None, blackboard: dict[str, Any] | None = None,
              goals: Sequence[str] = (), dataflow: Sequence[str] = (),
              security: SecurityConfig | None = None, operator_value: float | None = None,
-             output: str | None = None) -> int:
+             output: str | None = None, groot2: int | None = None, btlog: Path | None = None) -> int:
     """Run a BT.CPP XML tree naming remote skills, or plan one from ``goals`` (backchaining at
     run time); prints the live tree and the outcome; Ctrl-C halts the tree (exit 130)."""
-    from pathlib import Path
-
     from ..bt.blackboard import Blackboard
     from ..bt.render import render_text
     from ..bt.xml import XMLTreeError, load_xml
@@ -188,7 +187,7 @@ def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | N
             options = CellRunOptions(operator_value=operator_value, interactive=operator_value is None
                                      and sys.stdin.isatty(), timeout=timeout, live=live, stop=stop,
                                      output=Path(output) if output else None, stem="run-tree",
-                                     status_lines=lambda _m: [])
+                                     status_lines=lambda _m: [], groot2=groot2, btlog=btlog)
             outcome = await run_tree(module, tree, bb, options)
             sys.stdout.write(render_text(tree, ascii=not sys.stdout.isatty()))
             print(outcome.text())

@@ -19,14 +19,18 @@ running tree is halted, every connection closed, no task is left behind.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
+import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from asyncua import ua
 
 from ..bt.blackboard import Blackboard
+from ..bt.btlog import BtLogWriter
 from ..bt.core import Node
+from ..bt.groot2 import Groot2Publisher
 from ..bt.xml import NodeRegistry
 from ..security.config import SecurityConfig
 from ..server.device import DeviceServer
@@ -234,18 +238,36 @@ class Module:
     # -- running -----------------------------------------------------------------------------
 
     async def run(self, tree: Node, *, blackboard: Blackboard | Mapping[str, Any] | None = None,
-                  timeout: float | None = None, period: float = 0.1, trace: bool = True) -> RunResult:
+                  timeout: float | None = None, period: float = 0.1, trace: bool = True,
+                  groot2: int | None = None, btlog: str | os.PathLike[str] | None = None,
+                  on_groot2: Callable[[int], None] | None = None) -> RunResult:
         """Tick ``tree`` until it finishes; returns status, failure reason, trace and timing.
 
+        ``groot2``: serve the live tree to Groot2 (BehaviorTree.CPP's publisher protocol) on that
+        port and the next (0: ports the OS picks; ``on_groot2(port)`` is told which).
+        ``btlog``: also record the run as a BehaviorTree.CPP ``.btlog`` file for Groot2's replay.
         Cancelling the call halts the tree (waiting for remote halts) before it re-raises.
         """
         bb = blackboard if isinstance(blackboard, Blackboard) or blackboard is None else Blackboard(blackboard)
-        loop = TickLoop(tree, blackboard=bb, period=period, timeout=timeout, trace=trace)
-        self._loops.add(loop)
-        try:
-            return await loop.run()
-        finally:
-            self._loops.discard(loop)
+        async with contextlib.AsyncExitStack() as stack:
+            watchers: list[Callable[[Node], None]] = []
+            if groot2 is not None:
+                publisher = await stack.enter_async_context(
+                    Groot2Publisher(tree, port=groot2, registry=module_registry(self)))
+                watchers.append(publisher)
+                if on_groot2 is not None:
+                    on_groot2(publisher.port)
+            if btlog is not None:
+                recorder = BtLogWriter(tree, btlog, registry=module_registry(self))
+                stack.callback(recorder.close)
+                watchers.append(recorder)
+            loop = TickLoop(tree, blackboard=bb, period=period, timeout=timeout, trace=trace,
+                            on_tick=(lambda t, _s: [w(t) for w in watchers]) if watchers else None)
+            self._loops.add(loop)
+            try:
+                return await loop.run()
+            finally:
+                self._loops.discard(loop)
 
     # -- composite skills --------------------------------------------------------------------
 
