@@ -96,3 +96,46 @@ def test_groot2_options_are_checked_before_anything_starts(tmp_path: Path) -> No
                            "opc.tcp://127.0.0.1:9/", "--btlog", "run.log"], capture_output=True, text=True,
                           cwd=tmp_path, timeout=30)
     assert done.returncode == 2 and "must end in .btlog" in done.stderr and "Traceback" not in done.stderr
+
+
+PROJECT = """<?xml version="1.0" encoding="UTF-8"?>
+<root BTCPP_format="4" main_tree_to_execute="Main">
+  <include path="trees/park.xml"/>
+  <BehaviorTree ID="Main">
+    <Sequence>
+      <Script code="target := 17.5"/>
+      <SubTree ID="Park" _autoremap="true"/>
+      <Station.Count _skipIf="target &lt; 0"/>
+    </Sequence>
+  </BehaviorTree>
+  <TreeNodesModel>
+    <Action ID="Station.Move">
+      <input_port name="Target" type="double"/>
+      <input_port name="Duration" type="double"/>
+    </Action>
+    <Action ID="Station.Count"/>
+  </TreeNodesModel>
+</root>
+"""
+PARK = """<root BTCPP_format="4">
+  <BehaviorTree ID="Park">
+    <Station.Move Target="{target}" Duration="0.1"/>
+  </BehaviorTree>
+</root>
+"""
+
+
+@pytest.mark.timeout(60)
+async def test_run_executes_a_groot2_project_with_includes_scripts_and_models(
+        station: DeviceServer, tmp_path: Path) -> None:
+    (tmp_path / "trees").mkdir()
+    (tmp_path / "project.xml").write_text(PROJECT)
+    (tmp_path / "trees" / "park.xml").write_text(PARK)
+    proc = await asyncio.create_subprocess_exec(
+        sys.executable, "-m", "opcua_skills", "run", str(tmp_path / "project.xml"), "--endpoint", station.endpoint,
+        "--quiet", cwd=tmp_path, env=dict(os.environ), stdout=asyncio.subprocess.PIPE,
+        stderr=asyncio.subprocess.PIPE)
+    out, err = await asyncio.wait_for(proc.communicate(), 50)
+    assert proc.returncode == 0, (out + err).decode()
+    assert b"SUCCESS" in out
+    assert station.state.values["Position"] == 17.5
