@@ -264,6 +264,8 @@ class IdentificationSpec(_Strict):
     model: str = ""
     serial_number: str = ""
     software_revision: str = ""
+    product_instance_uri: str = Field(default="", description="a globally unique URI of this very machine "
+                                      "(Machinery's ProductInstanceUri); default urn:<manufacturer>:<model>:<serial>")
 
 
 class DeviceSpec(_Strict):

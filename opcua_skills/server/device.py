@@ -46,6 +46,7 @@ from .addressspace import build_address_space
 from .alarms import DeviceAlarms
 from .host import ServerHost
 from .journal import Journal
+from .machinery import MachineryItemState, present_as_machine
 from .skill import SkillRuntime
 from .typemodel import state_node_id
 
@@ -107,6 +108,7 @@ class DeviceServer:
             journal = state_dir(spec.device) / "journal.jsonl"
         self.journal = Journal(journal, spec.device) if journal else None
         self.alarms = DeviceAlarms(self)
+        self.machinery_state: MachineryItemState | None = None
         self.host.devices.append(self)
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -151,6 +153,8 @@ class DeviceServer:
             await asyncio.gather(self._publisher, return_exceptions=True)
             self._publisher = None
         await self.driver.stop()
+        if self.machinery_state is not None:
+            await self.machinery_state.follow("NotAvailable")
         if self._owns_host:
             await self.host.stop()
         if self.journal is not None:
@@ -195,6 +199,7 @@ class DeviceServer:
         for skill in self.skills.values():
             await skill.publish_initial()
         await self.alarms.build()
+        self.machinery_state = await present_as_machine(self)
 
     def _bind_skill(self, skill: SkillRuntime) -> None:
         server, host, nodes = self.server, self.host, skill.nodes
@@ -323,6 +328,8 @@ class DeviceServer:
         await self.write_many(writes, now)
         if names:
             await self.alarms.update(self.state.values, names)
+            if self.machinery_state is not None:
+                await self.machinery_state.follow()
         refusals, self._refusals = self._refusals, {}
         await self.write_many([(n, ua.Variant(r, ua.VariantType.String)) for n, r in refusals.items()], now)
 
@@ -446,6 +453,8 @@ class DeviceServer:
             await gen.isession.subscription_service.trigger_event(ev)
         finally:
             ev.emitting_node = skill.nodes.root
+        if self.machinery_state is not None:
+            await self.machinery_state.follow()
         for listener in self.transition_listeners:
             listener(skill, transition)
 

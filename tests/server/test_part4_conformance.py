@@ -6,7 +6,7 @@ module's published composite skills, from a real client by Browse and Read only:
 - ValueRank and ArrayDimensions agree with the value (scalar or one-dimensional, the length);
 - the value's type is the declared DataType, a subtype of it, or the built-in type it is encoded as;
 - hierarchical references are there both ways (the child's inverse points at its parent);
-- browse names are in namespace 0, the types namespace or the device's own;
+- browse names are in namespace 0, DI's, Machinery's, the types namespace or the device's own;
 - analog values declare EngineeringUnits and, where the spec has bounds, EURange;
 - every method declares InputArguments matching its spec (one-dimensional Argument array).
 """
@@ -26,6 +26,7 @@ from opcua_skills.client import Module
 from opcua_skills.client.composite import CompositeSkill
 from opcua_skills.model import DeviceSpec, load_device
 from opcua_skills.server import DeviceServer
+from opcua_skills.server.machinery import DI_URI, MACHINERY_URI
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -144,7 +145,8 @@ class Walk:
 async def walk(client: Client, device: str) -> Walk:
     types = await client.get_namespace_index("urn:opcua-skills:types")
     own = await client.get_namespace_index(f"urn:opcua-skills:{device}")
-    result = Walk(client, {0, types, own})
+    standard = {await client.get_namespace_index(uri) for uri in (DI_URI, MACHINERY_URI)}
+    result = Walk(client, {0, types, own, *standard})
     await result.node(await client.nodes.objects.get_child(f"{own}:{device}"), device)
     return result
 
