@@ -1,0 +1,151 @@
+// What a Machinery client does with node-opcua: find the device under Objects/Machines, read its
+// MachineIdentification, and follow an alarm from the Server object: raised by the device's own
+// method, acknowledged with Acknowledge, cleared, confirmed with Confirm.
+//
+//   node conventions.mjs opc.tcp://127.0.0.1:4840/ --device Station --method SetError
+//
+// Prints one JSON object of what it saw as its last stdout line (the pytest test judges it).
+
+import opcua from "node-opcua-client";
+
+const {
+  AttributeIds, BrowseDirection, ClientMonitoredItem, ClientSubscription, DataType, MessageSecurityMode,
+  OPCUAClient, SecurityPolicy, TimestampsToReturn, Variant, constructEventFilter,
+} = opcua;
+
+const MACHINERY_URI = "http://opcfoundation.org/UA/Machinery/";
+const DI_URI = "http://opcfoundation.org/UA/DI/";
+const TYPES_URI = "urn:opcua-skills:types";
+const NS0_SERVER = "ns=0;i=2253";
+const NS0_OBJECTS = "ns=0;i=85";
+const ORGANIZES = "ns=0;i=35";
+const ACKNOWLEDGE = "ns=0;i=9111";
+const CONFIRM = "ns=0;i=9113";
+const FIELDS = ["EventId", "EventType", "SourceName", "ConditionName", "Severity", "Message", "Retain",
+  "ActiveState.Id", "AckedState.Id", "ConfirmedState.Id", "ConditionId"];
+
+function parseArgs(argv) {
+  const opts = { endpoint: null, device: "Station", method: "SetError" };
+  for (let i = 0; i < argv.length; i++) {
+    if (argv[i] === "--device") opts.device = argv[++i];
+    else if (argv[i] === "--method") opts.method = argv[++i];
+    else opts.endpoint = argv[i];
+  }
+  return opts;
+}
+
+async function children(session, nodeId, referenceTypeId) {
+  const result = await session.browse({ nodeId, referenceTypeId, includeSubtypes: true,
+    browseDirection: BrowseDirection.Forward, nodeClassMask: 0, resultMask: 63 });
+  return result.references || [];
+}
+
+async function child(session, nodeId, ns, name) {
+  const ref = (await children(session, nodeId, "ns=0;i=33")).find(
+    (r) => r.browseName.name === name && r.browseName.namespaceIndex === ns);
+  if (!ref) throw new Error(`no ${ns}:${name} under ${nodeId}`);
+  return ref.nodeId.toString();
+}
+
+const plain = (v) => {
+  if (v === null || v === undefined) return null;
+  if (v instanceof Date) return v.toISOString();
+  if (Buffer.isBuffer(v)) return v.toString("hex");
+  if (typeof v === "object" && "text" in v) return v.text;
+  if (typeof v === "object" && "toString" in v && v.constructor && v.constructor.name === "NodeId") return v.toString();
+  return v;
+};
+
+async function main() {
+  const opts = parseArgs(process.argv.slice(2));
+  const out = { ok: false };
+  const client = OPCUAClient.create({ applicationName: "opcua-skills-interop",
+    securityMode: MessageSecurityMode.None, securityPolicy: SecurityPolicy.None, endpointMustExist: false,
+    connectionStrategy: { maxRetry: 2, initialDelay: 200, maxDelay: 1000 } });
+  let session = null;
+  let subscription = null;
+  try {
+    await client.connect(opts.endpoint);
+    session = await client.createSession();
+    const nsArray = (await session.read({ nodeId: "ns=0;i=2255", attributeId: AttributeIds.Value })).value.value;
+    const m = nsArray.indexOf(MACHINERY_URI);
+    const di = nsArray.indexOf(DI_URI);
+    const t = nsArray.indexOf(TYPES_URI);
+    const d = nsArray.indexOf(`urn:opcua-skills:${opts.device}`);
+
+    // -- Objects/Machines -> the device, and its identification --------------------------------
+    const machines = await child(session, NS0_OBJECTS, m, "Machines");
+    const organized = await children(session, machines, ORGANIZES);
+    out.machines = organized.map((r) => r.browseName.name);
+    const machine = organized.find((r) => r.browseName.name === opts.device).nodeId.toString();
+    const ident = await child(session, machine, di, "Identification");
+    out.identification = {};
+    for (const name of ["Manufacturer", "Model", "SerialNumber", "ProductInstanceUri"]) {
+      const dv = await session.read({ nodeId: await child(session, ident, di, name), attributeId: AttributeIds.Value });
+      out.identification[name] = plain(dv.value.value);
+    }
+    const itemState = await child(session, await child(session, machine, m, "MachineryItemState"), 0, "CurrentState");
+    out.item_state = plain((await session.read({ nodeId: itemState, attributeId: AttributeIds.Value })).value.value);
+
+    // -- an alarm from the Server object ---------------------------------------------------------
+    subscription = ClientSubscription.create(session, { requestedPublishingInterval: 20,
+      requestedLifetimeCount: 600, requestedMaxKeepAliveCount: 20, publishingEnabled: true });
+    await new Promise((resolve, reject) => { subscription.once("started", resolve); subscription.once("internal_error", reject); });
+    const events = [];
+    const waiters = [];
+    const item = await ClientMonitoredItem.create(subscription,
+      { nodeId: NS0_SERVER, attributeId: AttributeIds.EventNotifier },
+      { samplingInterval: 0, discardOldest: false, queueSize: 100, filter: constructEventFilter(FIELDS) },
+      TimestampsToReturn.Both);
+    item.on("changed", (fields) => {
+      const ev = { raw: {} };
+      FIELDS.forEach((name, i) => { ev[name] = plain(fields[i] ? fields[i].value : null); ev.raw[name] = fields[i]; });
+      if (ev.ConditionName === null) return; // not an alarm (a skill transition)
+      events.push(ev);
+      for (const w of waiters.splice(0)) if (!w(ev)) waiters.push(w);
+    });
+    const next = (test, what) => new Promise((resolve, reject) => {
+      const seen = events.find(test);
+      if (seen) { events.splice(events.indexOf(seen), 1); resolve(seen); return; }
+      const timer = setTimeout(() => reject(new Error(`timed out waiting for ${what}`)), 5000);
+      waiters.push((ev) => { if (!test(ev)) return false; clearTimeout(timer); events.splice(events.indexOf(ev), 1); resolve(ev); return true; });
+    });
+    const methods = await child(session, machine, t, "Methods");
+    const setFault = await child(session, methods, d, opts.method);
+    const callFault = (value) => session.call({ objectId: methods, methodId: setFault,
+      inputArguments: [new Variant({ dataType: DataType.Boolean, value })] });
+    const ackCall = (methodId, ev, comment) => session.call({ objectId: ev.ConditionId, methodId,
+      inputArguments: [ev.raw.EventId, new Variant({ dataType: DataType.LocalizedText, value: { text: comment } })] });
+    const summary = (ev) => ({ SourceName: ev.SourceName, ConditionName: ev.ConditionName, Severity: ev.Severity,
+      Message: ev.Message, Retain: ev.Retain, Active: ev["ActiveState.Id"], Acked: ev["AckedState.Id"],
+      Confirmed: ev["ConfirmedState.Id"] });
+
+    await callFault(true);
+    const raised = await next((ev) => ev["ActiveState.Id"] === true, "the alarm raised");
+    out.raised = summary(raised);
+    out.acknowledge = (await ackCall(ACKNOWLEDGE, raised, "seen by node-opcua")).statusCode.name;
+    out.acked = summary(await next((ev) => ev["AckedState.Id"] === true, "the alarm acknowledged"));
+    await callFault(false);
+    const cleared = await next((ev) => ev["ActiveState.Id"] === false, "the alarm cleared");
+    out.cleared = summary(cleared);
+    out.confirm = (await ackCall(CONFIRM, cleared, "done")).statusCode.name;
+    out.confirmed = summary(await next((ev) => ev["ConfirmedState.Id"] === true, "the alarm confirmed"));
+    out.ok = true;
+  } catch (err) {
+    out.error = String(err && err.stack ? err.stack : err);
+  } finally {
+    try {
+      if (subscription) await subscription.terminate();
+      if (session) await session.close();
+      await client.disconnect();
+    } catch (err) {
+      out.disconnect_error = String(err);
+    }
+  }
+  process.stdout.write(`${JSON.stringify(out)}\n`);
+}
+
+main().then(() => process.exit(0), (err) => {
+  process.stdout.write(`${JSON.stringify({ ok: false, error: String(err && err.stack ? err.stack : err) })}\n`);
+  process.exit(1);
+});
