@@ -44,6 +44,7 @@ from ..state import state_dir
 from ..statemachine import Command, State, Transition
 from .addressspace import build_address_space
 from .alarms import DeviceAlarms
+from .eventhistory import serve_journal_history
 from .host import ServerHost
 from .journal import Journal
 from .machinery import MachineryItemState, present_as_machine
@@ -200,6 +201,8 @@ class DeviceServer:
             await skill.publish_initial()
         await self.alarms.build()
         self.machinery_state = await present_as_machine(self)
+        if self.journal is not None:
+            await serve_journal_history(self)
 
     def _bind_skill(self, skill: SkillRuntime) -> None:
         server, host, nodes = self.server, self.host, skill.nodes

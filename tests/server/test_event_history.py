@@ -1,0 +1,104 @@
+"""Skill journals as event history: a client's HistoryRead of events on a skill, on the device and
+on the Server object returns the past transitions with their fields - who commanded them, the
+parameters and the result - also after the device restarts."""
+
+from __future__ import annotations
+
+import asyncio
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+
+import pytest
+from asyncua import Client, Node, ua
+from asyncua.common.events import get_filter_from_event_type
+
+from opcua_skills.model import load_device
+from opcua_skills.server import DeviceServer
+
+pytestmark = pytest.mark.asyncio(loop_scope="module")
+
+COMPLETED = 131072
+NO_TIME = datetime(1601, 1, 1, tzinfo=UTC)  # Part 11: no bound
+
+
+async def run_move(client: Client, device: DeviceServer, target: float) -> None:
+    move = client.get_node(device.nodes.skills["Move"].root)
+    state = client.get_node(device.nodes.skills["Move"].state_cur)
+    await move.call_method("0:Start", ua.Variant(target, ua.VariantType.Double))
+    for _ in range(300):
+        if await state.read_value() == COMPLETED:
+            break
+        await asyncio.sleep(0.01)
+    await move.call_method("0:Reset")
+
+
+async def history(client: Client, node: Node, t: int, **kw: object) -> list[object]:
+    event_type = client.get_node(ua.NodeId("SkillTransitionEventType", t))
+    return await node.read_event_history(evtypes=event_type, **kw)  # type: ignore[arg-type]
+
+
+async def test_past_transitions_are_read_by_history_read_across_a_restart(devices_dir: Path, tmp_path: Path) -> None:
+    journal = tmp_path / "journal.jsonl"
+    spec = load_device(devices_dir / "station.yaml")
+    async with DeviceServer(spec, journal=journal) as first, Client(first.endpoint) as client:
+        await run_move(client, first, 12.5)
+    async with DeviceServer(spec, journal=journal) as device, Client(device.endpoint) as client:
+        t = await client.get_namespace_index("urn:opcua-skills:types")
+        caps = await client.nodes.server.get_child(["0:ServerCapabilities", "0:HistoryServerCapabilities",
+                                                    "0:AccessHistoryEventsCapability"])
+        assert await caps.read_value() is True
+        move = client.get_node(device.nodes.skills["Move"].root)
+        notifier = await move.read_attribute(ua.AttributeIds.EventNotifier)
+        assert notifier.Value.Value & ua.EventNotifier.HistoryRead
+        await run_move(client, device, 30.0)
+        events = await history(client, move, t)
+        pairs = [(e.FromState.Text, e.ToState.Text) for e in events]
+        run = [("Idle", "Starting"), ("Starting", "Execute"), ("Execute", "Completing"), ("Completing", "Completed"),
+               ("Completed", "Resetting"), ("Resetting", "Idle")]
+        assert pairs == run + run  # the run before the restart, then this one
+        start = events[0]
+        assert start.SourceNode == device.nodes.skills["Move"].root and start.SourceName == "Station.Move"
+        assert start.Transition.Text == "IdleToStarting" and (start.FromStateCur, start.ToStateCur) == (16, 8)
+        assert "by anonymous" in start.Message.Text and "Target=12.5" in start.Message.Text
+        completed = events[3]
+        assert completed.IntermediateResult == "Success" and "Reached=12.5" in completed.Message.Text
+        assert [e.Time for e in events] == sorted(e.Time for e in events)
+        on_server = await history(client, client.nodes.server, t)
+        assert len(on_server) == 12 and {e.SkillName for e in on_server} == {"Move"}
+        count = client.get_node(device.nodes.skills["Count"].root)
+        assert await history(client, count, t) == []
+
+
+async def test_history_read_bounds_times_and_counts(devices_dir: Path, tmp_path: Path) -> None:
+    spec = load_device(devices_dir / "station.yaml")
+    async with DeviceServer(spec, journal=tmp_path / "journal.jsonl") as device, Client(device.endpoint) as client:
+        t = await client.get_namespace_index("urn:opcua-skills:types")
+        await run_move(client, device, 5.0)
+        middle = datetime.now(UTC)
+        await asyncio.sleep(0.01)
+        await run_move(client, device, 6.0)
+        move = client.get_node(device.nodes.skills["Move"].root)
+        later = await history(client, move, t, starttime=middle)
+        assert len(later) == 6 and "Target=6.0" in later[0].Message.Text
+        earlier = await history(client, move, t, endtime=middle)
+        assert len(earlier) == 6 and "Target=5.0" in earlier[0].Message.Text
+        backwards = await history(client, move, t, starttime=datetime.now(UTC) + timedelta(seconds=1),
+                                  endtime=middle - timedelta(days=1))
+        assert [e.Time for e in backwards] == sorted((e.Time for e in backwards), reverse=True)
+        everything = await history(client, move, t)
+        assert len(everything) == 12
+        first = await history(client, move, t, numvalues=4)
+        assert [e.EventId for e in first] == [e.EventId for e in everything[:4]]
+        evfilter = await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
+        pages, point = [], None
+        while True:
+            params = ua.HistoryReadParameters(
+                HistoryReadDetails=ua.ReadEventDetails(NumValuesPerNode=5, Filter=evfilter, StartTime=NO_TIME,
+                                                       EndTime=NO_TIME),
+                NodesToRead=[ua.HistoryReadValueId(NodeId=move.nodeid, ContinuationPoint=point)])
+            result = (await client.uaclient.history_read(params))[0]
+            pages.append(len(result.HistoryData.Events))
+            point = result.ContinuationPoint
+            if not point:
+                break
+        assert pages == [5, 5, 2]
