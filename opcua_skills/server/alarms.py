@@ -19,7 +19,7 @@ RefreshStart and RefreshEnd events, to the subscription that asks.
 
 from __future__ import annotations
 
-import logging
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -36,8 +36,6 @@ if TYPE_CHECKING:
     from .device import DeviceServer
 
 __all__ = ["ALARM_TYPES", "DeviceAlarms"]
-
-log = logging.getLogger(__name__)
 
 I = ua.ObjectIds  # noqa: E741
 ALARM_TYPES = {"OffNormalAlarm": I.OffNormalAlarmType, "TripAlarm": I.TripAlarmType, "Alarm": I.AlarmConditionType}
@@ -82,7 +80,7 @@ class _Registry:
         self.refresh: tuple[Any, Any] | None = None
 
 
-_REGISTRIES: dict[int, _Registry] = {}
+_REGISTRIES: weakref.WeakKeyDictionary[Any, _Registry] = weakref.WeakKeyDictionary()  # by InternalServer
 
 
 class DeviceAlarms:
@@ -116,7 +114,7 @@ class DeviceAlarms:
         registry.devices.append(self)
 
     async def _registry(self) -> _Registry:
-        key = id(self.server.iserver)
+        key = self.server.iserver
         registry = _REGISTRIES.get(key)
         if registry is None:
             registry = _REGISTRIES[key] = _Registry()

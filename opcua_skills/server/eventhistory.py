@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 __all__ = ["JournalHistory", "serve_journal_history"]
 
 _STATES = {state.label: state for state in State}
-_NOTIFIER = int(ua.EventNotifier.SubscribeToEvents | ua.EventNotifier.HistoryRead)
+_NOTIFIER = (1 << ua.EventNotifier.SubscribeToEvents) | (1 << ua.EventNotifier.HistoryRead)  # the enum holds bit numbers
 
 
 @dataclass

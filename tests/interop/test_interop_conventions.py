@@ -4,14 +4,12 @@ object - raised, acknowledged, cleared, confirmed - with its fields."""
 
 from __future__ import annotations
 
-import asyncio
-import json
 from pathlib import Path
 from typing import Any
 
 import pytest
 import pytest_asyncio
-from test_interop_node_opcua import NODE_TIMEOUT, _require_node_opcua
+from test_interop_node_opcua import run_script
 
 from opcua_skills.server import DeviceServer
 
@@ -22,21 +20,7 @@ HERE = Path(__file__).resolve().parent
 
 @pytest_asyncio.fixture(loop_scope="module", scope="module")
 async def observed(station: DeviceServer) -> dict[str, Any]:
-    node = _require_node_opcua()
-    proc = await asyncio.create_subprocess_exec(
-        node, str(HERE / "conventions.mjs"), station.endpoint, "--device", "Station", "--method", "SetError",
-        cwd=HERE, stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE)
-    try:
-        stdout, stderr = await asyncio.wait_for(proc.communicate(), NODE_TIMEOUT)
-    except TimeoutError:
-        proc.kill()
-        await proc.wait()
-        pytest.fail(f"conventions.mjs did not finish within {NODE_TIMEOUT} s")
-    lines = [ln for ln in stdout.decode().splitlines() if ln.startswith("{")]
-    assert lines, f"no JSON from conventions.mjs (exit {proc.returncode}):\n{stdout.decode()}\n{stderr.decode()}"
-    result: dict[str, Any] = json.loads(lines[-1])
-    assert result.get("ok") is True, f"conventions.mjs failed: {result.get('error')}\n{stderr.decode()}"
-    return result
+    return await run_script(HERE / "conventions.mjs", station.endpoint, "--device", "Station", "--method", "SetError")
 
 
 async def test_the_device_is_found_under_machines_with_its_identification(observed: dict[str, Any]) -> None:

@@ -37,26 +37,30 @@ def _require_node_opcua() -> str:
     return node
 
 
-@pytest_asyncio.fixture(loop_scope="module", scope="module")
-async def observed(station: DeviceServer) -> dict[str, Any]:
-    """Run the node-opcua script against the module's Station server and parse its JSON."""
+async def run_script(script: Path, *args: str) -> dict[str, Any]:
+    """Run a node-opcua script of this folder and return the JSON object of its last line."""
     node = _require_node_opcua()
-    proc = await asyncio.create_subprocess_exec(
-        node, str(SCRIPT), station.endpoint, "--device", "Station", "--skill", "Move",
-        "--target", str(TARGET), cwd=HERE,
-        stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE)
+    proc = await asyncio.create_subprocess_exec(node, str(script), *args, cwd=HERE,
+                                                stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE)
     try:
         stdout, stderr = await asyncio.wait_for(proc.communicate(), NODE_TIMEOUT)
     except TimeoutError:
         proc.kill()
         await proc.wait()
-        pytest.fail(f"interop.mjs did not finish within {NODE_TIMEOUT} s")
+        pytest.fail(f"{script.name} did not finish within {NODE_TIMEOUT} s")
     lines = [ln for ln in stdout.decode().splitlines() if ln.startswith("{")]
-    assert lines, f"no JSON from interop.mjs (exit {proc.returncode}):\n{stdout.decode()}\n{stderr.decode()}"
+    assert lines, f"no JSON from {script.name} (exit {proc.returncode}):\n{stdout.decode()}\n{stderr.decode()}"
     result: dict[str, Any] = json.loads(lines[-1])
-    assert result.get("ok") is True, f"interop.mjs failed: {result.get('error')}\n{stderr.decode()}"
+    assert result.get("ok") is True, f"{script.name} failed: {result.get('error')}\n{stderr.decode()}"
     assert proc.returncode == 0
     return result
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def observed(station: DeviceServer) -> dict[str, Any]:
+    """Run the node-opcua script against the module's Station server and parse its JSON."""
+    return await run_script(SCRIPT, station.endpoint, "--device", "Station", "--skill", "Move",
+                            "--target", str(TARGET))
 
 
 async def test_node_opcua_is_installed() -> None:

@@ -49,7 +49,7 @@ async def test_past_transitions_are_read_by_history_read_across_a_restart(device
         assert await caps.read_value() is True
         move = client.get_node(device.nodes.skills["Move"].root)
         notifier = await move.read_attribute(ua.AttributeIds.EventNotifier)
-        assert notifier.Value.Value & ua.EventNotifier.HistoryRead
+        assert notifier.Value.Value == (1 << ua.EventNotifier.SubscribeToEvents) | (1 << ua.EventNotifier.HistoryRead)
         await run_move(client, device, 30.0)
         events = await history(client, move, t)
         pairs = [(e.FromState.Text, e.ToState.Text) for e in events]
