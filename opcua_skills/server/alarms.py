@@ -13,8 +13,8 @@ one event (the same EventId and Time) reported by the device and by the Server o
 condition's variables (ActiveState, AckedState, ConfirmedState, Retain, Severity, Message, ...)
 read what the last event said. ``Acknowledge`` and ``Confirm`` (the standard methods, called on
 the condition with the EventId to acknowledge) need the Operator role in secure mode and are
-journalled with the caller; ``ConditionRefresh`` re-sends every retained alarm, between
-RefreshStart and RefreshEnd events, to the subscription that asks.
+journalled with the caller; ``ConditionRefresh`` (any role that may subscribe) re-sends every
+retained alarm, between RefreshStart and RefreshEnd events, to the subscription that asks.
 """
 
 from __future__ import annotations
@@ -124,8 +124,10 @@ class DeviceAlarms:
             server.link_method(server.get_node(ua.NodeId(I.AcknowledgeableConditionType_Confirm)),
                                _method(registry, "Confirm"))
             server.link_method(server.get_node(ua.NodeId(I.ConditionType_ConditionRefresh)), _refresh(registry))
+            authorizer = self.device.host.authorizer
             for method in (I.AcknowledgeableConditionType_Acknowledge, I.AcknowledgeableConditionType_Confirm):
-                self.device.host.authorizer.protect_call(ua.NodeId(method), Permission.COMMAND)
+                authorizer.protect_call(ua.NodeId(method), Permission.COMMAND)
+            authorizer.protect_call(ua.NodeId(I.ConditionType_ConditionRefresh), Permission.READ)  # who may subscribe
             registry.refresh = (
                 await server.get_event_generator(ua.NodeId(I.RefreshStartEventType)),
                 await server.get_event_generator(ua.NodeId(I.RefreshEndEventType)))

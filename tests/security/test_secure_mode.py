@@ -389,6 +389,22 @@ async def test_an_alarm_is_acknowledged_by_an_operator_not_an_observer(as_user: 
     assert await acked.read_value() is False
     await fault.call_method(ua.NodeId(ua.ObjectIds.AcknowledgeableConditionType_Acknowledge), *args)
     assert await acked.read_value() is True
+    refreshed: list[Any] = []
+
+    class Events:
+        def event_notification(self, event: Any) -> None:
+            refreshed.append(event)
+
+    sub = await observer.create_subscription(20, Events())
+    await sub.subscribe_events(observer.nodes.server, ua.NodeId(ua.ObjectIds.OffNormalAlarmType))
+    await observer.get_node(ua.NodeId(ua.ObjectIds.ConditionType)).call_method(  # an Observer may refresh
+        ua.NodeId(ua.ObjectIds.ConditionType_ConditionRefresh), ua.Variant(sub.subscription_id, ua.VariantType.UInt32))
+    for _ in range(200):
+        if refreshed:
+            break
+        await asyncio.sleep(0.01)
+    assert refreshed and refreshed[0].EventId == await (await fault.get_child("0:EventId")).read_value()
+    await sub.delete()
     await _call_device(operator, "D:SetError", False)
     journal = [json.loads(line) for line in (cell.root / "journal.jsonl").read_text().splitlines()]
     assert {"event": "alarm", "alarm": "Fault", "action": "acknowledged", "user": "otto", "comment": "ok"} in [
