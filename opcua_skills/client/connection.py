@@ -8,8 +8,15 @@
     await conn.call(object_id, method_id, 1.0)
     await conn.close()                     # no stray tasks
 
-Contract: a background task owns the asyncua ``Client``. A loss (socket closed, keep-alive probe
-missed, session gone) is noticed by asyncua's supervisor; the connection then turns ``LOST``,
+Contract: a background task owns the asyncua ``Client``. A loss is a closed socket (noticed by
+asyncua at once), a bad subscription status, or a keep-alive probe left unanswered: a probe (a
+Read of the server's state every ``probe_interval`` s) that is ``late_after`` s late makes the
+link ``UNSURE`` (still connected: requests go on, skills are not failed); it is lost when the
+operating system also shows the probe's bytes unacknowledged and retransmitted (the link is cut:
+on Linux, read from the socket's TCP_INFO), or when no answer came for ``loss_window`` s (a hung
+server). A loaded machine answers late but its kernel acknowledges at once, so it stays unsure
+and never turns lost; time in which the orchestrator's own loop was stalled is not counted.
+On a loss the connection turns ``LOST``,
 drops every cached value, tells its listeners, throws the client away and connects a fresh one
 with exponential back-off (``backoff`` to ``max_backoff`` s). Every new connection re-reads the
 namespace array (NodeIds are remapped by namespace URI, so a restarted server with another
@@ -25,6 +32,8 @@ import asyncio
 import contextlib
 import enum
 import logging
+import socket
+import struct
 import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
@@ -48,6 +57,30 @@ _REFUSALS = ("BadUserAccessDenied", "BadIdentityTokenRejected", "BadIdentityToke
              "BadCertificateUriInvalid", "BadCertificateUseNotAllowed", "BadCertificateTimeInvalid")
 
 
+_IDLE_WATCHDOG_S = 3600.0
+_TCP_INFO_RETRANSMITS, _TCP_INFO_BACKOFF, _TCP_INFO_UNACKED = 2, 4, 24  # offsets in Linux' struct tcp_info
+
+
+def _link_cut(client: Client) -> bool:
+    """The kernel holds bytes we sent that the peer never acknowledged, and retransmits them.
+
+    False where TCP_INFO cannot be read (the loss window then decides alone)."""
+    protocol = getattr(client.uaclient, "protocol", None)
+    transport = getattr(protocol, "transport", None)
+    sock = transport.get_extra_info("socket") if transport is not None else None
+    tcp_info = getattr(socket, "TCP_INFO", None)
+    if sock is None or tcp_info is None:
+        return False
+    try:
+        info = sock.getsockopt(socket.IPPROTO_TCP, tcp_info, 104)
+    except OSError:
+        return False
+    if len(info) < _TCP_INFO_UNACKED + 4:
+        return False
+    unacked = struct.unpack_from("I", info, _TCP_INFO_UNACKED)[0]
+    return unacked > 0 and (info[_TCP_INFO_RETRANSMITS] > 0 or info[_TCP_INFO_BACKOFF] > 0)
+
+
 def _refusal(exc: BaseException) -> bool:
     """A first connection refused for who we are (identity, certificate, security), not for the network."""
     if isinstance(exc, ua.UaStatusCodeError):
@@ -58,6 +91,7 @@ def _refusal(exc: BaseException) -> bool:
 class LinkState(enum.Enum):
     CONNECTING = "connecting"
     CONNECTED = "connected"
+    UNSURE = "unsure"  # connected, but a keep-alive probe is late
     LOST = "lost"
     CLOSED = "closed"
 
@@ -104,7 +138,9 @@ class Connection:
         *,
         name: str | None = None,
         request_timeout: float = 2.0,
-        watchdog_interval: float = 0.5,
+        probe_interval: float = 0.5,
+        late_after: float = 1.0,
+        loss_window: float = 10.0,
         backoff: float = 0.1,
         max_backoff: float = 2.0,
         publishing_interval_ms: float = 0.0,
@@ -115,7 +151,11 @@ class Connection:
         self.security = security or SecurityConfig()
         self.name = name or endpoint
         self.request_timeout = request_timeout
-        self.watchdog_interval = watchdog_interval
+        self.probe_interval = probe_interval
+        self.late_after = late_after
+        self.loss_window = loss_window
+        #: monotonic time the link turned unsure, None while probes are answered in time
+        self.unsure_since: float | None = None
         self.backoff = backoff
         self.max_backoff = max_backoff
         self.publishing_interval_ms = publishing_interval_ms
@@ -139,12 +179,14 @@ class Connection:
         self._connected_event = asyncio.Event()
         self._sub_lock = asyncio.Lock()
         self._pending_watch: asyncio.Task[None] | None = None
+        self._keepalive_task: asyncio.Task[None] | None = None
 
     # -- lifecycle ---------------------------------------------------------------------------
 
     @property
     def connected(self) -> bool:
-        return self.state is LinkState.CONNECTED
+        """Connected, also while unsure (a late probe is no loss)."""
+        return self.state in (LinkState.CONNECTED, LinkState.UNSURE)
 
     async def start(self, timeout: float = 5.0) -> None:
         """Start the background task and wait for the first connection (ConnectionError on timeout)."""
@@ -313,11 +355,15 @@ class Connection:
     def _set_state(self, state: LinkState) -> None:
         if self.state is state:
             return
-        self.state = state
-        if state is LinkState.CONNECTED:
+        previous, self.state = self.state, state
+        if state is LinkState.UNSURE:
+            self.unsure_since = time.monotonic()
+        else:
+            self.unsure_since = None
+        if state is LinkState.CONNECTED and previous is not LinkState.UNSURE:
             self._connected_event.set()
             self.connected_at = time.monotonic()
-        else:
+        elif not self.connected:
             self._connected_event.clear()
         for fn in list(self._state_listeners):
             try:
@@ -335,7 +381,7 @@ class Connection:
                 log.exception("%s: change listener failed", self.name)
 
     def _lost(self, reason: str) -> None:
-        if self.state is not LinkState.CONNECTED:
+        if not self.connected:
             return
         log.info("%s: connection lost: %s", self.name, reason)
         self.last_error = reason
@@ -364,7 +410,7 @@ class Connection:
                     self._set_state(LinkState.CLOSED)  # no retry mends a wrong password or an untrusted certificate
                     self._connected_event.set()
                     return
-                if self.state is LinkState.CONNECTED:
+                if self.connected:
                     self._lost(self.last_error)
             if self.state is LinkState.CLOSED:
                 return
@@ -376,8 +422,10 @@ class Connection:
 
     async def _connect_once(self) -> None:
         self._lost_event.clear()
-        client = Client(self.endpoint, timeout=self.request_timeout, watchdog_intervall=self.watchdog_interval,
-                        auto_reconnect=False)
+        # requests wait as long as the loss window (a lost link fails them sooner, when the
+        # keep-alive drops the client); asyncua's own probe, which gives up after 1 s, is idled
+        client = Client(self.endpoint, timeout=max(self.request_timeout, self.loss_window),
+                        watchdog_intervall=_IDLE_WATCHDOG_S, auto_reconnect=False)
         client.session_timeout = 60_000
         client.name = client.description = "opcua-skills orchestrator"
         client.application_uri = "urn:opcua-skills:orchestrator"
@@ -409,6 +457,7 @@ class Connection:
         await self._subscribe(list(self._watched), gen)
         self.last_error = ""
         self._set_state(LinkState.CONNECTED)
+        self._keepalive_task = asyncio.create_task(self._keepalive(client, gen), name=f"keep-alive {self.name}")
 
     async def _subscribe(self, nodeids: list[ua.NodeId], gen: int) -> None:
         if not nodeids or self._sub is None or self.client is None or gen != self.generation:
@@ -429,9 +478,63 @@ class Connection:
                     if isinstance(handle, int):
                         self._handles[self.from_server(node.nodeid)] = handle
 
+    async def _keepalive(self, client: Client, gen: int) -> None:
+        """Probe the server; turn unsure on a late answer, lost on a cut link or a long silence."""
+        params = ua.ReadParameters()
+        rv = ua.ReadValueId()
+        rv.NodeId = ua.NodeId(ua.ObjectIds.Server_ServerStatus_State)
+        rv.AttributeId = ua.AttributeIds.Value
+        params.NodesToRead.append(rv)
+        step = min(0.1, self.probe_interval)
+        probe: asyncio.Future[Any] | None = None
+        sent = answered = time.monotonic()
+        try:
+            while self.generation == gen and self.connected:
+                now = time.monotonic()
+                if probe is None and now - answered >= self.probe_interval:
+                    probe, sent = asyncio.ensure_future(client.uaclient.read(params)), now
+                if probe is not None and probe.done():
+                    if probe.cancelled() or probe.exception() is not None:
+                        exc = probe.exception() if not probe.cancelled() else None
+                        if not isinstance(exc, TimeoutError):  # a timed-out probe is judged by its age below
+                            self._lost(f"keep-alive failed: {type(exc).__name__}: {exc}")
+                            return
+                    else:
+                        probe, answered = None, now
+                        if self.state is LinkState.UNSURE:
+                            log.info("%s: keep-alive answered again", self.name)
+                            self._set_state(LinkState.CONNECTED)
+                        continue
+                if probe is not None:
+                    age = now - sent
+                    if age >= self.loss_window:
+                        self._lost(f"keep-alive unanswered for {age:.1f} s")
+                        return
+                    if age >= self.late_after:
+                        if _link_cut(client):
+                            self._lost(f"keep-alive unanswered for {age:.1f} s and the link does not "
+                                       "acknowledge (cut)")
+                            return
+                        if self.state is LinkState.CONNECTED:
+                            log.info("%s: keep-alive %.1f s late: unsure", self.name, age)
+                            self._set_state(LinkState.UNSURE)
+                before = time.monotonic()
+                await asyncio.sleep(step)
+                stalled = time.monotonic() - before - step
+                if stalled > step:  # our own loop was busy: that time says nothing about the server
+                    sent += stalled
+                    answered += stalled
+        finally:
+            if probe is not None and not probe.done():
+                probe.cancel()
+
     async def _drop_client(self) -> None:
         client, self.client = self.client, None
         self._sub = None
+        keepalive, self._keepalive_task = self._keepalive_task, None
+        if keepalive is not None and keepalive is not asyncio.current_task():
+            keepalive.cancel()
+            await asyncio.gather(keepalive, return_exceptions=True)
         if client is None:
             return
         client.connection_lost_callback = None

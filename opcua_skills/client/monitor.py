@@ -6,7 +6,8 @@ and every notification is decoded here once: a skill's ``StateCur`` into a
 Starting notifications and when a final state was seen, which a RemoteSkill compares around its
 Start call), the other nodes into a :class:`Change` naming what changed. Listeners
 (``listen``) get every Change - the module wakes its trees with it, the dashboard logs from it.
-A lost connection makes its skills' states unknown (None) and is a Change of kind ``link``.
+A lost connection makes its skills' states unknown (None); every link change (also to and from
+``unsure``) is a Change of kind ``link``.
 """
 
 from __future__ import annotations
@@ -144,6 +145,9 @@ class Monitor:
         self._emit(Change(kind, key, value, conn))
 
     def _link(self, conn: Connection, state: LinkState) -> None:
+        if conn.connected:  # connected, back from unsure, or unsure: the cached states hold
+            self._emit(Change("link", conn.name, state, conn))
+            return
         for live in {entry[2] for entry in self._index.get(conn, {}).values() if entry[2] is not None}:
             live._set(None)
         self._emit(Change("link", conn.name, state, conn))
