@@ -23,6 +23,8 @@ log = logging.getLogger("opcua_skills")
 def _quiet_asyncua() -> None:
     for name in ("asyncua", "asyncua.server", "asyncua.client", "asyncua.common"):
         logging.getLogger(name).setLevel(logging.ERROR)
+    # a lost server makes asyncua's publish loop log a traceback; the connection reports the loss
+    logging.getLogger("asyncua.client.ua_session.UaSession").setLevel(logging.CRITICAL)
 
 
 async def run_until_signalled(main: Callable[[asyncio.Event], Awaitable[int]]) -> int:
@@ -185,7 +187,7 @@ def cmd_cell_run(args: argparse.Namespace) -> int:
         endpoints = [f"opc.tcp://{d.host}:{d.port}/" for d in cell.devices]
     options = DemoOptions(live=not args.no_live, output=Path(args.output), timeout=args.timeout,
                           interactive=args.operator_value is None and sys.stdin.isatty(),
-                          security=client_security(args, cell.secure))
+                          security=client_security(args, cell.secure), grace=args.grace)
     if args.operator_value is not None:
         options.operator_target = args.operator_value
     outcome = asyncio.run(run_cell_task(endpoints, cell, options, simulate_operator=args.operator_value is not None,
@@ -253,7 +255,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         return 2
     try:
         return run_main(args.tree, args.endpoint, args.discovery, live=not args.quiet, timeout=args.timeout,
-                        goals=args.goal, dataflow=args.dataflow, security=client_security(args))
+                        goals=args.goal, dataflow=args.dataflow, security=client_security(args),
+                        grace=args.grace)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -268,6 +271,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+
+
+def add_grace_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--grace", type=float, default=5.0, metavar="S",
+                   help="wait this long for a device that drops out before the task fails (default 5 s; 0: "
+                   "fail at once); skills left running by an earlier run are adopted or halted either way")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -333,6 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--timeout", type=float, default=3600.0)
     run.add_argument("--output", default="cell-output", help="folder for the final tree (DOT, XML)")
     run.add_argument("--no-live", action="store_true")
+    add_grace_arg(run)
     add_client_args(run)
     run.set_defaults(fn=cmd_cell_run)
     from .containers.command import add_compose_parser
@@ -381,6 +391,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--discovery", metavar="URL", help="find the device servers here")
     p.add_argument("--timeout", type=float, help="halt and fail after this many seconds")
     p.add_argument("--quiet", action="store_true", help="no live tree, only the outcome")
+    add_grace_arg(p)
     add_client_args(p)
     p.set_defaults(fn=cmd_run)
 

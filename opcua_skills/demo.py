@@ -73,6 +73,8 @@ class DemoOptions:
     print: Callable[[str], None] = print
     secure: bool = False  # secure mode for every device; the demo trusts its own applications
     security: SecurityConfig | None = None  # the orchestrator's settings (run_cell_task)
+    grace: float = 0.0
+    """run_cell_task: wait this long for a device that drops out (`cell run --grace`)."""
 
 
 @dataclass
@@ -330,7 +332,8 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
             helpers.append(asyncio.create_task(_live_view(module, tree, say), name="live view"))
         try:
             try:
-                result = await module.run(tree, blackboard=blackboard, timeout=options.timeout)
+                result = await module.run(tree, blackboard=blackboard, timeout=options.timeout,
+                                          grace=options.grace, adopt=True)
             finally:
                 for h in helpers:
                     h.cancel()

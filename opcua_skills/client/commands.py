@@ -144,9 +144,10 @@ def plan_main(goals: Sequence[str], endpoints: Sequence[str], discovery: str | N
 def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | None = None, live: bool = True,
              timeout: float | None = None, blackboard: dict[str, Any] | None = None,
              goals: Sequence[str] = (), dataflow: Sequence[str] = (),
-             security: SecurityConfig | None = None) -> int:
+             security: SecurityConfig | None = None, grace: float = 0.0) -> int:
     """Run a BT.CPP XML tree naming remote skills, or plan one from ``goals`` (backchaining at
-    run time); prints the live tree and the outcome."""
+    run time); prints the live tree and the outcome. ``grace``: see ``Module.run``; skills left
+    running by an earlier run are adopted or halted."""
     from ..bt.blackboard import Blackboard
     from ..bt.render import render_text
     from ..bt.xml import XMLTreeError, load_xml
@@ -187,7 +188,7 @@ def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | N
 
                 painter = asyncio.create_task(paint())
             try:
-                result = await module.run(tree, blackboard=bb, timeout=timeout)
+                result = await module.run(tree, blackboard=bb, timeout=timeout, grace=grace, adopt=True)
             finally:
                 if painter is not None:
                     painter.cancel()

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
@@ -66,6 +67,8 @@ class Module:
         self._topology: list[Callable[[], None]] = []
         self.follow_discovery = follow_discovery
         self._follower: asyncio.Task[None] | None = None
+        #: monotonic time each lost connection was lost (removed when it is back)
+        self.lost_at: dict[Connection, float] = {}
 
     @classmethod
     def connect(cls, endpoints: Iterable[str] | str = (), **kw: Any) -> Module:
@@ -175,9 +178,30 @@ class Module:
 
     def _changed(self, change: Change) -> None:
         if change.kind == "link" and change.value in (LinkState.LOST, LinkState.CONNECTED):
+            if change.value is LinkState.LOST:
+                self.lost_at.setdefault(change.connection, time.monotonic())
+            else:
+                self.lost_at.pop(change.connection, None)
             self._topology_changed()
         for loop in self._loops:
             loop.wake()
+
+    def waiting(self, grace: float) -> dict[Connection, float]:
+        """The lost connections lost less than ``grace`` s ago, with the seconds left."""
+        now = time.monotonic()
+        return {c: grace - (now - t) for c, t in self.lost_at.items() if now - t < grace}
+
+    def gone(self) -> list[Connection]:
+        """The connections lost now (however long ago)."""
+        return [c for c in self.lost_at if not c.connected]
+
+    def device_names(self, conn: Connection) -> str:
+        """The devices a connection serves, as a person reads them (``Axis``, ``A, B``)."""
+        return ", ".join(sorted(d.name for d in self.devices.values() if d.connection is conn)) or conn.name
+
+    def running_nodes(self) -> list[Node]:
+        """Every node of every tree the module runs now."""
+        return [n for loop in self._loops for n in loop.tree.iterate()]
 
     def wake(self) -> None:
         """Wake every running tree."""
@@ -234,12 +258,20 @@ class Module:
     # -- running -----------------------------------------------------------------------------
 
     async def run(self, tree: Node, *, blackboard: Blackboard | Mapping[str, Any] | None = None,
-                  timeout: float | None = None, period: float = 0.1, trace: bool = True) -> RunResult:
+                  timeout: float | None = None, period: float = 0.1, trace: bool = True,
+                  grace: float = 0.0, adopt: bool = False) -> RunResult:
         """Tick ``tree`` until it finishes; returns status, failure reason, trace and timing.
 
-        Cancelling the call halts the tree (waiting for remote halts) before it re-raises.
+        ``grace`` > 0: a device that drops out is waited for that long before the task fails;
+        ``adopt``: skills left running that no leaf follows are halted and reset
+        (:class:`~opcua_skills.client.ridethrough.RideThrough`). Cancelling the call halts the
+        tree (waiting for remote halts) before it re-raises.
         """
         bb = blackboard if isinstance(blackboard, Blackboard) or blackboard is None else Blackboard(blackboard)
+        if grace > 0 or adopt:
+            from .ridethrough import RideThrough
+
+            tree = RideThrough(self, tree, grace, adopt)
         loop = TickLoop(tree, blackboard=bb, period=period, timeout=timeout, trace=trace)
         self._loops.add(loop)
         try:

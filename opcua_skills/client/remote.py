@@ -8,6 +8,10 @@ port per parameter and an output port per result)::
     later ticks  state from the subscription cache, no round trip:
                  Starting..Held -> RUNNING; Completed -> SUCCESS (results to the output ports);
                  Stopped/Aborted -> FAILURE with FailureReason
+    adopted      the skill is already running (left by an earlier run of the orchestrator, or
+                 resumed by its restarted server) with the parameters the ports ask for (a port
+                 not set asks for any): no Start, the leaf follows that run to its end; running
+                 with other parameters, or stopping: Halt, wait for the final state, Reset, Start
     refused      FAILURE "<Dev>.<Skill>.Start refused (<StatusCode>): <LastRefusal>"
     lost         connection lost or server restarted (new connection generation) -> FAILURE
     halt         Halt, stay halting until the skill reports Stopped (bounded by halt_timeout),
@@ -45,7 +49,7 @@ from .monitor import SkillLive
 if TYPE_CHECKING:
     from .module import Module
 
-__all__ = ["RemoteCondition", "RemoteSkill", "remote_skill_class"]
+__all__ = ["ADOPTABLE_STATES", "RemoteCondition", "RemoteSkill", "halt_and_reset", "remote_skill_class"]
 
 log = logging.getLogger(__name__)
 
@@ -90,16 +94,25 @@ class RemoteSkill(Action):
             self.failure_reason = _lost_reason(conn, h.qualified_name)
             return FAILURE
         args = []
+        same = True
         for pname, spec in h.spec.parameters.items():
             v = self.get_input(pname)
             if is_unset(spec, v) or (isinstance(v, float) and math.isnan(v)):
                 args.append(ua.Variant())
             else:
                 args.append(ua.Variant(v, VARIANT_TYPES[spec.type], is_array=spec.length is not None))
+                same = same and _equal(v, conn.values.get(h.nodes.parameters[pname]))
         self._gen = conn.generation
+        self._error = None
+        state = self.live.state
+        if same and state in ADOPTABLE_STATES:
+            log.info("%s: adopted, already %s", h.qualified_name, state.label)
+            self.stamps["adopted"] = self.stamps["start_returned"] = self.stamps["ticked"]
+            self._epoch0 = self.live.start_epoch - 1  # its Start is behind us
+            self._started = True
+            return RUNNING
         self._epoch0 = self.live.start_epoch
         self._started = False
-        self._error = None
         task = asyncio.get_running_loop().create_task(self._start(args), name=f"start {h.qualified_name}")
         self._call = task
         task.add_done_callback(self._call_done)
@@ -178,7 +191,9 @@ class RemoteSkill(Action):
         nodes = h.nodes
         what = f"{h.qualified_name}.Start"
         try:
-            if self.live.state in FINAL_STATES:
+            if self.live.state is not None and self.live.state.is_active:
+                await halt_and_reset(conn, self.live)
+            elif self.live.state in FINAL_STATES:
                 try:
                     await conn.call(nodes.root, nodes.methods["Reset"])
                 except ua.UaStatusCodeError as exc:
@@ -227,6 +242,36 @@ class RemoteSkill(Action):
         finally:
             self._halter = None
         self.confirm_halted()
+
+
+#: the states of a run a leaf may adopt (not its end: Stopping, Aborting)
+ADOPTABLE_STATES = frozenset({State.STARTING, State.EXECUTE, State.COMPLETING, State.HOLDING, State.HELD,
+                              State.UNHOLDING})
+
+
+def _equal(wanted: Any, current: Any) -> bool:
+    if isinstance(wanted, float) and isinstance(current, (int, float)):
+        return math.isclose(wanted, current, rel_tol=1e-9, abs_tol=1e-12)
+    if isinstance(wanted, (list, tuple)) and isinstance(current, (list, tuple)):
+        return len(wanted) == len(current) and all(_equal(a, b) for a, b in zip(wanted, current, strict=True))
+    return bool(wanted == current)
+
+
+async def halt_and_reset(conn: Connection, live: SkillLive, timeout: float = 10.0) -> None:
+    """Halt a running skill (unless it is stopping already), wait for its final state, Reset it.
+
+    Raises TimeoutError when it does not end within ``timeout`` s."""
+    nodes = live.handle.nodes
+    if live.state not in (State.STOPPING, State.ABORTING):
+        with contextlib.suppress(ua.UaStatusCodeError):
+            await conn.call(nodes.root, nodes.methods["Halt"])
+    async with asyncio.timeout(timeout):
+        while live.state not in FINAL_STATES:
+            if not conn.connected:
+                raise ConnectionLost(f"lost connection to {conn.name} while halting {live.handle.qualified_name}")
+            await live.changed(0.5)
+    with contextlib.suppress(ua.UaStatusCodeError):  # someone reset it already
+        await conn.call(nodes.root, nodes.methods["Reset"])
 
 
 def remote_skill_class(handle: SkillHandle, live: SkillLive) -> type[RemoteSkill]:
