@@ -10,11 +10,12 @@
 
 Contract: a background task owns the asyncua ``Client``. A loss is a closed socket (noticed by
 asyncua at once), a bad subscription status, or a keep-alive probe left unanswered: a probe (a
-Read of the server's state every ``probe_interval`` s) that is ``late_after`` s late makes the
-link ``UNSURE`` (still connected: requests go on, skills are not failed); it is lost when the
-operating system also shows the probe's bytes unacknowledged and retransmitted (the link is cut:
-on Linux, read from the socket's TCP_INFO), or when no answer came for ``loss_window`` s (a hung
-server). A loaded machine answers late but its kernel acknowledges at once, so it stays unsure
+Read of the server's state every ``probe_interval`` s) that is unanswered while nothing at all
+came from the server for ``late_after`` s makes the link ``UNSURE`` (still connected: requests go
+on, skills are not failed) - a probe queued behind a server's other work is no sign of a loss
+while its answers still arrive. It is lost when the operating system also shows the probe's
+bytes unacknowledged and retransmitted (the link is cut: on Linux, read from the socket's
+TCP_INFO), or when nothing came for ``loss_window`` s (a hung server). A loaded machine answers late but its kernel acknowledges at once, so it stays unsure
 and never turns lost; time in which the orchestrator's own loop was stalled is not counted.
 On a loss the connection turns ``LOST``,
 drops every cached value, tells its listeners, throws the client away and connects a fresh one
@@ -58,6 +59,7 @@ _REFUSALS = ("BadUserAccessDenied", "BadIdentityTokenRejected", "BadIdentityToke
 
 
 _IDLE_WATCHDOG_S = 3600.0
+_OPERATIONS_PER_REQUEST = 500  # nodes per Read or CreateMonitoredItems, under a server's usual 1000
 _TCP_INFO_RETRANSMITS, _TCP_INFO_BACKOFF, _TCP_INFO_UNACKED = 2, 4, 24  # offsets in Linux' struct tcp_info
 
 
@@ -141,6 +143,7 @@ class Connection:
         probe_interval: float = 0.5,
         late_after: float = 1.0,
         loss_window: float = 10.0,
+        answer_timeout: float = 60.0,
         backoff: float = 0.1,
         max_backoff: float = 2.0,
         publishing_interval_ms: float = 0.0,
@@ -154,6 +157,8 @@ class Connection:
         self.probe_interval = probe_interval
         self.late_after = late_after
         self.loss_window = loss_window
+        #: a request waits this long for its answer while the link lives (a loss fails it sooner)
+        self.answer_timeout = answer_timeout
         #: monotonic time the link turned unsure, None while probes are answered in time
         self.unsure_since: float | None = None
         self.backoff = backoff
@@ -180,6 +185,7 @@ class Connection:
         self._sub_lock = asyncio.Lock()
         self._pending_watch: asyncio.Task[None] | None = None
         self._keepalive_task: asyncio.Task[None] | None = None
+        self._heard = 0.0  # monotonic time the server last sent anything
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -306,7 +312,9 @@ class Connection:
         request.InputArguments = [a if isinstance(a, ua.Variant) else ua.Variant(a) for a in args]
         try:
             results = await client.uaclient.call([request])
-        except (OSError, TimeoutError, ConnectionError) as exc:
+        except TimeoutError:
+            raise TimeoutError(f"no answer from {self.name} to a call within {self.answer_timeout:g} s") from None
+        except (OSError, ConnectionError) as exc:
             raise ConnectionLost(f"lost connection to {self.name} during a call: {exc or type(exc).__name__}") from None
         result = results[0]
         result.StatusCode.check()
@@ -319,16 +327,18 @@ class Connection:
                         attribute: ua.AttributeIds = ua.AttributeIds.Value) -> list[Any]:
         """Read one attribute of many nodes in one request; a bad status reads as None."""
         client = self._client()
-        params = ua.ReadParameters()
-        for nid in nodeids:
-            rv = ua.ReadValueId()
-            rv.NodeId = self.to_server(nid)
-            rv.AttributeId = attribute
-            params.NodesToRead.append(rv)
-        try:
-            results = await client.uaclient.read(params) if nodeids else []
-        except (OSError, TimeoutError, ConnectionError) as exc:
-            raise ConnectionLost(f"lost connection to {self.name} during a read: {exc}") from None
+        results: list[ua.DataValue] = []
+        for i in range(0, len(nodeids), _OPERATIONS_PER_REQUEST):
+            params = ua.ReadParameters()
+            for nid in nodeids[i:i + _OPERATIONS_PER_REQUEST]:
+                rv = ua.ReadValueId()
+                rv.NodeId = self.to_server(nid)
+                rv.AttributeId = attribute
+                params.NodesToRead.append(rv)
+            try:
+                results += await client.uaclient.read(params)
+            except (OSError, TimeoutError, ConnectionError) as exc:
+                raise ConnectionLost(f"lost connection to {self.name} during a read: {exc}") from None
         out = []
         for dv in results:
             good = dv.StatusCode is None or dv.StatusCode.is_good()
@@ -422,9 +432,9 @@ class Connection:
 
     async def _connect_once(self) -> None:
         self._lost_event.clear()
-        # requests wait as long as the loss window (a lost link fails them sooner, when the
-        # keep-alive drops the client); asyncua's own probe, which gives up after 1 s, is idled
-        client = Client(self.endpoint, timeout=max(self.request_timeout, self.loss_window),
+        # a busy server answers late: requests wait up to answer_timeout, a lost link fails them
+        # sooner (the keep-alive drops the client); asyncua's own probe, which gives up after 0.5 s, is idled
+        client = Client(self.endpoint, timeout=max(self.request_timeout, self.answer_timeout),
                         watchdog_intervall=_IDLE_WATCHDOG_S, auto_reconnect=False)
         client.session_timeout = 60_000
         client.name = client.description = "opcua-skills orchestrator"
@@ -440,6 +450,14 @@ class Connection:
                 self._lost(f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__)
 
         client.connection_lost_callback = lost
+        protocol = client.uaclient.protocol
+        received = protocol.data_received
+
+        def heard(data: bytes) -> None:
+            self._heard = time.monotonic()
+            received(data)
+
+        protocol.data_received = heard  # type: ignore[method-assign]
         namespaces = await client.get_namespace_array()
         if not self.namespaces:
             self.namespaces = list(namespaces)
@@ -466,17 +484,23 @@ class Connection:
             nodes = [self.client.get_node(self.to_server(n)) for n in nodeids if n not in self._handles]
             if not nodes:
                 return
-            for i in range(0, len(nodes), 500):
-                chunk = nodes[i:i + 500]
+            for i in range(0, len(nodes), _OPERATIONS_PER_REQUEST):
+                chunk = nodes[i:i + _OPERATIONS_PER_REQUEST]
                 try:
                     handles = await self._sub.subscribe_data_change(chunk, queuesize=self.queue_size,
                                                                   sampling_interval=0.0)
                 except (OSError, TimeoutError, ConnectionError, ua.UaError) as exc:
                     log.info("%s: subscribe failed: %s", self.name, exc)
                     return
+                refused = []
                 for node, handle in zip(chunk, handles, strict=True):
                     if isinstance(handle, int):
                         self._handles[self.from_server(node.nodeid)] = handle
+                    else:
+                        refused.append(handle)
+                if refused:
+                    log.warning("%s: the server refused %d of %d monitored items (%s): their values stay unknown",
+                                self.name, len(refused), len(chunk), getattr(refused[0], "name", refused[0]))
 
     async def _keepalive(self, client: Client, gen: int) -> None:
         """Probe the server; turn unsure on a late answer, lost on a cut link or a long silence."""
@@ -506,17 +530,17 @@ class Connection:
                             self._set_state(LinkState.CONNECTED)
                         continue
                 if probe is not None:
-                    age = now - sent
+                    age = now - max(sent, self._heard)
                     if age >= self.loss_window:
-                        self._lost(f"keep-alive unanswered for {age:.1f} s")
+                        self._lost(f"keep-alive unanswered, nothing from the server for {age:.1f} s")
                         return
                     if age >= self.late_after:
                         if _link_cut(client):
-                            self._lost(f"keep-alive unanswered for {age:.1f} s and the link does not "
-                                       "acknowledge (cut)")
+                            self._lost(f"keep-alive unanswered, nothing from the server for {age:.1f} s and the "
+                                       "link does not acknowledge (cut)")
                             return
                         if self.state is LinkState.CONNECTED:
-                            log.info("%s: keep-alive %.1f s late: unsure", self.name, age)
+                            log.info("%s: nothing from the server for %.1f s: unsure", self.name, age)
                             self._set_state(LinkState.UNSURE)
                 before = time.monotonic()
                 await asyncio.sleep(step)
@@ -524,6 +548,7 @@ class Connection:
                 if stalled > step:  # our own loop was busy: that time says nothing about the server
                     sent += stalled
                     answered += stalled
+                    self._heard = min(self._heard + stalled, time.monotonic())
         finally:
             if probe is not None and not probe.done():
                 probe.cancel()

@@ -212,7 +212,7 @@ class RemoteSkill(Action):
         except ConnectionLost as exc:
             self._error = f"{what}: {exc}"
         except (TimeoutError, OSError) as exc:
-            self._error = f"{what}: no answer ({type(exc).__name__})"
+            self._error = f"{what}: {exc or type(exc).__name__}"
         else:
             self._started = True
             self.stamps["start_returned"] = time.perf_counter()

@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import socket
 from collections.abc import Awaitable, Callable
+from dataclasses import replace
 from typing import Any
 
 from asyncua import Server, ua
@@ -139,6 +140,9 @@ class ServerHost:
 
     async def start(self) -> None:
         await self.init()
+        if len(self.devices) > 1:  # the monitored-item quota is per device served, as if each had its own server
+            self.sessions.limits = replace(self.limits, max_monitored_items_per_session=(
+                self.limits.max_monitored_items_per_session * len(self.devices)))
         if not self._started:
             await self.server.start()
             self._started = True

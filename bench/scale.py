@@ -1,0 +1,282 @@
+#!/usr/bin/env python3
+"""Benchmark: a generated cell of N test-double devices with 10 skills each (issue 19).
+
+Each cell is served by ``opcua-skills serve --shared`` - all devices of a process on one asyncua
+server - in one process, and the N = 100 cell also over 2 processes; one orchestrator (this
+process, a ``Module``) connects once per server. Every figure is side by side with the N = 1
+cell of the same run:
+
+- ``scale_rss_mb_per_device_n100``: RSS of the whole cell (every serve process plus the
+  orchestrator) beyond the N = 1 cell, divided by 99;
+- ``scale_start_s_n100``: from the command to every endpoint answering a Browse;
+- ``scale_tick_p99_ms_n100``: the orchestrator's tick with all N*10 skills running under one
+  Parallel (the first tick, which starts them all, reported apart);
+- ``scale_reaction_p99_ms_n100``: ``ReactiveSequence(Dev0.NoError, Dev<N-1>.S0)``: Dev0's Error
+  set by a plain asyncua client, until the orchestrator sees Dev<N-1>.S0 in Stopping;
+- ``scale_false_losses``: devices declared lost while the N = 100 cell runs its skills for 60 s
+  beside two busy-looping processes.
+
+Prints a table, then as its LAST line one JSON object (DESIGN section 11). ``--quick``: N = 1, 3
+(and 3 over 2 processes), short runs - a smoke test, not a measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import logging
+import os
+import platform
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from asyncua import Client, ua  # noqa: E402
+from report import emit, figure, print_figures  # bench/report.py
+
+from opcua_skills.bt import Parallel, ReactiveSequence, Repeat  # noqa: E402
+from opcua_skills.client import Module  # noqa: E402
+from opcua_skills.client.connection import LinkState  # noqa: E402
+from opcua_skills.contract import device_uri  # noqa: E402
+from opcua_skills.statemachine import State  # noqa: E402
+
+SKILL = """  S{i}:
+    parameters:
+      Duration: {{type: Double, unit: s, min: 0.0, max: 600.0, default: 0.0}}
+    inv: [NoError]
+    results: {{Count: {{type: Int32}}}}
+"""
+
+
+def device_file(name: str) -> str:
+    """A test-double device with 10 skills, an Error flag and its NoError condition."""
+    skills = "".join(SKILL.format(i=i) for i in range(10))
+    return (f"device: {name}\ndriver: testdouble\nstate:\n  Counter: {{type: Int32}}\n  Error: {{type: Boolean}}\n"
+            f"conditions:\n  NoError: {{predicate: {name.lower()}.no_error, expr: \"not Error\"}}\n"
+            f"skills:\n{skills}methods:\n  SetError:\n    inputs: {{Error: {{type: Boolean}}}}\n"
+            "options:\n  skills:\n" + "".join(f"    S{i}: {{results: {{Count: \"$Counter\"}}}}\n" for i in range(10)))
+
+
+def rss_mb(pid: int | str = "self") -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return float("nan")
+
+
+def pct(values: list[float], q: float) -> float:
+    if not values:
+        return float("nan")
+    s = sorted(values)
+    return s[min(len(s) - 1, int(round(q / 100 * (len(s) - 1))))]
+
+
+@dataclass
+class Cell:
+    n: int
+    processes: int
+    procs: list[asyncio.subprocess.Process] = field(default_factory=list)
+    endpoints: list[str] = field(default_factory=list)
+    start_s: float = 0.0
+
+    async def up(self, folder: Path) -> None:
+        files = []
+        for i in range(self.n):
+            f = folder / f"dev{i}.yaml"
+            f.write_text(device_file(f"Dev{i}"))
+            files.append(str(f))
+        per = -(-self.n // self.processes)
+        t0 = time.perf_counter()
+        for i in range(0, self.n, per):
+            self.procs.append(await asyncio.create_subprocess_exec(
+                sys.executable, "-m", "opcua_skills.cli", "serve", *files[i:i + per], "--shared", "--port", "0",
+                "--state-dir", str(folder / f"state{i}"), stdout=asyncio.subprocess.PIPE,
+                stderr=asyncio.subprocess.DEVNULL))
+        for proc in self.procs:
+            assert proc.stdout is not None
+            async with asyncio.timeout(300):
+                while True:
+                    line = (await proc.stdout.readline()).decode()
+                    if not line:
+                        raise RuntimeError(f"a serve process ended (exit {await proc.wait()})")
+                    if " at opc.tcp://" in line and not line.startswith(" "):
+                        ep = line.split(" at ", 1)[1].strip()
+                        if ep not in self.endpoints:
+                            self.endpoints.append(ep)
+                    if line.startswith("serving"):
+                        break
+        for ep in self.endpoints:
+            async with Client(ep, timeout=30) as client:
+                await client.nodes.objects.get_children()
+        self.start_s = time.perf_counter() - t0
+
+    def rss_mb(self) -> float:
+        return sum(rss_mb(p.pid) for p in self.procs) + rss_mb()
+
+    async def down(self) -> None:
+        for p in self.procs:
+            if p.returncode is None:
+                p.terminate()
+        for p in self.procs:
+            try:
+                await asyncio.wait_for(p.wait(), 30)
+            except TimeoutError:
+                p.kill()
+                await p.wait()
+
+
+@dataclass
+class Figures:
+    n: int
+    processes: int
+    start_s: float = 0.0
+    rss_mb: float = 0.0
+    connections: int = 0
+    monitored: int = 0
+    first_tick_ms: float = 0.0
+    tick_p50_ms: float = 0.0
+    tick_p99_ms: float = 0.0
+    reaction_p99_ms: float = 0.0
+    false_losses: int = 0
+    unsure: int = 0
+
+
+async def reaction(module: Module, endpoint0: str, last: int, trials: int) -> list[float]:
+    """ms from Dev0's Error set until Dev<last>.S0 is seen Stopping."""
+    out = []
+    skill = module.skills[f"Dev{last}.S0"]
+    async with Client(endpoint0, timeout=30) as raw:
+        dev_ns = await raw.get_namespace_index(device_uri("Dev0"))
+        dev0 = raw.get_node(ua.NodeId("Dev0.Methods", dev_ns))
+        set_error = raw.get_node(ua.NodeId("Dev0.Methods.SetError", dev_ns))
+        for _ in range(trials):
+            tree = ReactiveSequence("Guarded", [module.condition("Dev0.NoError"), module.skill(f"Dev{last}.S0",
+                                                                                            Duration=60.0)])
+            run = asyncio.create_task(module.run(tree, timeout=120, trace=False))
+            async with asyncio.timeout(30):
+                while skill.state is not State.EXECUTE:
+                    await asyncio.sleep(0.005)
+            seen = asyncio.get_running_loop().create_future()
+
+            def on_change(change: object, seen: asyncio.Future[float] = seen) -> None:
+                if (getattr(change, "key", "") == f"Dev{last}.S0" and getattr(change, "value", None) is State.STOPPING
+                        and not seen.done()):
+                    seen.set_result(time.perf_counter())
+
+            off = module.monitor.listen(on_change)
+            t0 = time.perf_counter()
+            await dev0.call_method(set_error, ua.Variant(True, ua.VariantType.Boolean))
+            out.append((await asyncio.wait_for(seen, 30) - t0) * 1000)
+            off()
+            await run
+            await dev0.call_method(set_error, ua.Variant(False, ua.VariantType.Boolean))
+            async with asyncio.timeout(30):
+                while module.conditions["Dev0.NoError"].value is not True:
+                    await asyncio.sleep(0.005)
+    return out
+
+
+def watch_links(module: Module, figures: Figures) -> None:
+    def on_state(_conn: object, state: LinkState) -> None:
+        if state is LinkState.LOST:
+            figures.false_losses += 1
+        elif state is LinkState.UNSURE:
+            figures.unsure += 1
+
+    for conn in module.connections.values():
+        conn.on_state(on_state)
+
+
+async def measure(n: int, processes: int, *, run_s: float, trials: int, busy_s: float) -> Figures:
+    figures = Figures(n, processes)
+    with tempfile.TemporaryDirectory() as tmp:
+        cell = Cell(n, processes)
+        try:
+            await cell.up(Path(tmp))
+            figures.start_s = cell.start_s
+            async with Module.connect(cell.endpoints, connect_timeout=120) as module:
+                figures.connections = len(module.connections)
+                figures.monitored = sum(len(c._watched) for c in module.connections.values())
+                watch_links(module, figures)
+                leaves = [module.skill(f"Dev{d}.S{s}", Duration=run_s) for d in range(n) for s in range(10)]
+                result = await module.run(Parallel("All", leaves, success_threshold=-1, failure_threshold=1),
+                                          timeout=run_s + 120, trace=False)
+                if not result.ok:
+                    raise RuntimeError(f"N={n}: {result}")
+                ticks = [t * 1000 for t in result.tick_durations]
+                figures.first_tick_ms = ticks[0]
+                figures.tick_p50_ms, figures.tick_p99_ms = pct(ticks[1:], 50), pct(ticks[1:], 99)
+                figures.rss_mb = cell.rss_mb()
+                figures.reaction_p99_ms = pct(await reaction(module, cell.endpoints[0], n - 1, trials), 99)
+                if busy_s:
+                    figures.false_losses = figures.unsure = 0
+                    await beside_busy_loops(module, n, busy_s)
+        finally:
+            await cell.down()
+    return figures
+
+
+async def beside_busy_loops(module: Module, n: int, seconds: float) -> None:
+    """Every device keeps running short skills for ``seconds`` beside two busy-looping processes."""
+    busy = [await asyncio.create_subprocess_exec(sys.executable, "-c", "while True: pass") for _ in range(2)]
+    try:
+        leaves = [Repeat(module.skill(f"Dev{d}.S1", Duration=0.2), -1) for d in range(n)]
+        await module.run(Parallel("Busy", leaves, success_threshold=-1, failure_threshold=1), timeout=seconds,
+                         trace=False)
+    finally:
+        for p in busy:
+            with contextlib.suppress(ProcessLookupError):
+                p.kill()
+            await p.wait()
+
+
+async def main(quick: bool) -> None:
+    logging.basicConfig(level=logging.ERROR)
+    logging.getLogger("asyncua").setLevel(logging.CRITICAL)
+    big = 3 if quick else 100
+    plan = [(1, 1), (3 if quick else 10, 1), (big, 1), (big, 2)]
+    plan = list(dict.fromkeys(plan))
+    measured = {}
+    for n, processes in plan:
+        measured[(n, processes)] = await measure(
+            n, processes, run_s=1.0 if quick else 5.0, trials=3 if quick else 30,
+            busy_s=(2.0 if quick else 60.0) if (n, processes) == (big, 1) else 0.0)
+    one = measured[(1, 1)]
+    top = measured[(big, 1)]
+    suffix = f"_n{big}"
+    n1 = "the N = 1 cell, same run"
+    figures = [
+        figure(f"scale_rss_mb_per_device{suffix}", (top.rss_mb - one.rss_mb) / (big - 1), "MB",
+               baseline=one.rss_mb, baseline_name=f"{n1} (its whole RSS)", digits=3),
+        figure(f"scale_start_s{suffix}", top.start_s, "s", baseline=one.start_s, baseline_name=n1, digits=3),
+        figure(f"scale_tick_p99_ms{suffix}", top.tick_p99_ms, "ms", baseline=one.tick_p99_ms, baseline_name=n1,
+               digits=3),
+        figure(f"scale_reaction_p99_ms{suffix}", top.reaction_p99_ms, "ms", baseline=one.reaction_p99_ms,
+               baseline_name=n1, digits=3),
+        figure("scale_false_losses", top.false_losses, "devices", digits=0),
+    ]
+    print(f"scale: generated cells of N devices x 10 skills, serve --shared; python {platform.python_version()}, "
+          f"{os.cpu_count()} cpus" + (" (quick run: not a measurement)" if quick else ""))
+    print(f"  {'N':>4} {'procs':>5} {'conns':>5} {'items':>6} {'start s':>8} {'rss MB':>8} {'1st tick ms':>11} "
+          f"{'tick p50':>9} {'tick p99':>9} {'react p99':>9} {'unsure':>6} {'lost':>5}")
+    for f in measured.values():
+        print(f"  {f.n:>4} {f.processes:>5} {f.connections:>5} {f.monitored:>6} {f.start_s:>8.2f} {f.rss_mb:>8.1f} "
+              f"{f.first_tick_ms:>11.1f} {f.tick_p50_ms:>9.2f} {f.tick_p99_ms:>9.2f} {f.reaction_p99_ms:>9.2f} "
+              f"{f.unsure:>6} {f.false_losses:>5}")
+    print(f"  false losses: N = {big} running short skills for {2.0 if quick else 60.0:g} s beside two busy loops")
+    print_figures(figures)
+    emit("scale", figures)
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a small run (smoke test)")
+    asyncio.run(main(parser.parse_args().quick))
