@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 from pydantic import Field
 
@@ -61,6 +61,8 @@ class RobotArm(SimulatedDriver):
 
     sim_spec = ArmSim
     sim: ArmSim
+    requires: ClassVar[Mapping[str, str]] = {"JointPositions": "Double", "TcpPosition": "Double", "TcpX": "Double", "TcpY": "Double", "TcpZ": "Double",
+                "Moving": "Boolean", "HomeError": "Double", "JointsError": "Double"}
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:
