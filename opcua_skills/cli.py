@@ -140,10 +140,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
 
 def cmd_cell_up(args: argparse.Namespace) -> int:
-    """Serve every device of a cell, each on its own server, without running a task; write the
-    endpoints file that ``cell run``, ``plan``, ``run``, ``browse`` and ``dashboard`` read."""
+    """Serve every device of a cell without running a task - each on its own server, or
+    ``--shared`` on one server, or over ``--processes N`` processes of one shared server each -
+    and write the endpoints file that ``cell run``, ``plan``, ``run``, ``browse`` and
+    ``dashboard`` read (a device on a shared server has that server's endpoint)."""
     from .client.endpoints import endpoints_file_owner, write_endpoints_file
-    from .server import DeviceServer
+    from .server import DeviceServer, ServerHost
 
     cell, specs = checked_cell(args.cell)
     endpoints_file = Path(args.endpoints_file or f"{cell.cell}.endpoints")
@@ -151,30 +153,87 @@ def cmd_cell_up(args: argparse.Namespace) -> int:
     if owner is not None:
         raise UsageError(f"{endpoints_file} belongs to a running `cell up` (pid {owner}): stop it, or give "
                          "--endpoints-file")
+    if args.processes < 1 or args.processes > len(specs):
+        raise UsageError(f"--processes {args.processes}: between 1 and the cell's {len(specs)} devices")
+    shared = args.shared or args.processes > 1
+    per = -(-len(specs) // args.processes)
+    groups = [list(range(i, min(i + per, len(specs)))) for i in range(0, len(specs), per)] if shared else []
     hosts = [args.host or entry.host for entry in cell.devices]
     ports = [0 if args.free_ports else entry.port for entry in cell.devices]
-    ensure_ports_free(zip(hosts, ports, strict=True))
+    ensure_ports_free((hosts[g[0]], ports[g[0]]) for g in groups) if shared else ensure_ports_free(
+        zip(hosts, ports, strict=True))
+    base = Path(args.cell).resolve().parent
 
     async def main(stop: asyncio.Event) -> int:
-        devices = [DeviceServer(spec, host=host, port=port, security=server_security(args, cell.secure or spec.secure))
-                   for spec, host, port in zip(specs, hosts, ports, strict=True)]
+        own = groups[0] if shared else list(range(len(specs)))
+        host = (ServerHost(cell.cell, hosts[own[0]], ports[own[0]], server_security(args, cell.secure))
+                if shared else None)
+        devices = [DeviceServer(specs[i], host=hosts[i], port=ports[i], shared=host,
+                                security=server_security(args, cell.secure or specs[i].secure)) for i in own]
+        others = []
         try:
+            for g in groups[1:]:
+                others.append(await _serve_shared([str(base / cell.devices[i].file) for i in g], hosts[g[0]],
+                                                  ports[g[0]], args))
             for d in devices:
                 await d.start()
+            if host is not None:
+                await host.start()
+            for d in devices:
                 print(describe_device(d), flush=True)
-            write_endpoints_file(endpoints_file, cell.cell, [d.endpoint for d in devices])
+            endpoints = {d.name: d.endpoint for d in devices}
+            for _proc, served in others:
+                endpoints.update(served)
+            write_endpoints_file(endpoints_file, cell.cell, list(dict.fromkeys(endpoints[s.device] for s in specs)))
             print(f"cell {cell.cell} up; endpoints in {endpoints_file} (for cell run, plan, run, browse and "
                   f"dashboard: --endpoints-file {endpoints_file}); Ctrl-C stops", flush=True)
             await stop.wait()
         finally:
             for d in reversed(devices):
                 await d.stop()
+            if host is not None:
+                await host.stop()
+            for proc, _served in others:
+                await _stop_process(proc)
             if endpoints_file_owner(endpoints_file) == os.getpid():
                 endpoints_file.unlink()
         print("stopped", flush=True)
         return 0
 
     return asyncio.run(run_until_signalled(main))
+
+
+async def _serve_shared(files: list[str], host: str, port: int,
+                        args: argparse.Namespace) -> tuple[asyncio.subprocess.Process, dict[str, str]]:
+    """``serve FILES --shared`` as a child process; returns it and its devices' endpoints once it serves."""
+    cmd = [sys.executable, "-m", "opcua_skills.cli", "serve", *files, "--shared", "--host", host, "--port", str(port)]
+    if args.secure:
+        cmd.append("--secure")
+    if args.state_dir:
+        cmd += ["--state-dir", str(args.state_dir)]
+    proc = await asyncio.create_subprocess_exec(*cmd, stdout=asyncio.subprocess.PIPE)
+    assert proc.stdout is not None
+    served: dict[str, str] = {}
+    while True:
+        line = (await proc.stdout.readline()).decode()
+        if not line:
+            raise UsageError(f"serving {', '.join(Path(f).name for f in files)} failed (exit {await proc.wait()})")
+        sys.stdout.write(line)
+        name, sep, endpoint = line.rstrip("\n").partition(" at ")
+        if sep and not line.startswith(" "):
+            served[name] = endpoint
+        if line.startswith("serving"):
+            return proc, served
+
+
+async def _stop_process(proc: asyncio.subprocess.Process) -> None:
+    if proc.returncode is None:
+        proc.terminate()
+    try:
+        await asyncio.wait_for(proc.wait(), 30)
+    except TimeoutError:
+        proc.kill()
+        await proc.wait()
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -469,6 +528,10 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument("--free-ports", action="store_true", help="let the OS choose the ports")
     up.add_argument("--endpoints-file", metavar="FILE", help="write the endpoints here (default <Cell>.endpoints "
                     "in the current folder; removed on stop)")
+    up.add_argument("--shared", action="store_true", help="every device on one server (the first device's "
+                    "port): one address space, one connection for the orchestrator")
+    up.add_argument("--processes", type=int, default=1, metavar="N", help="spread the devices over N processes, "
+                    "one shared server each, on the ports of each group's first device (default 1)")
     add_server_args(up)
     up.set_defaults(fn=cmd_cell_up)
     run = cell_sub.add_parser("run", help="run a cell's task on devices served elsewhere")
