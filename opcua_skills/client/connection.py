@@ -142,7 +142,7 @@ class Connection:
         request_timeout: float = 2.0,
         probe_interval: float = 0.5,
         late_after: float = 1.0,
-        loss_window: float = 10.0,
+        loss_window: float = 30.0,
         answer_timeout: float = 60.0,
         backoff: float = 0.1,
         max_backoff: float = 2.0,
