@@ -69,6 +69,18 @@ async def wait_for_state(endpoint: str, state: State, timeout: float = 20.0) -> 
                 await asyncio.sleep(0.02)
 
 
+async def moving(folder: Path, served: Served, *extra: str, **values: float) -> Orchestrator:
+    """An orchestrator running MOVE, once the move is in Execute."""
+    orchestrator = Orchestrator(folder, served.endpoint, MOVE, *extra, **values)
+    await orchestrator.start()
+    await wait_for_state(served.endpoint, State.EXECUTE)
+    return orchestrator
+
+
+def last_results(served: Served) -> dict[str, float]:
+    return [e for e in served.journal() if e.get("to") == "Completed"][-1]["results"]
+
+
 def starts(served: Served) -> int:
     return sum(1 for t in transitions(served.journal(), "Move") if t[2] == "Starting")
 
@@ -77,9 +89,7 @@ async def test_device_killed_mid_move_and_restarted_at_once_the_task_continues(t
     served = Served(DEVICES / "station.yaml", tmp_path)
     await served.start()
     try:
-        orchestrator = Orchestrator(tmp_path, served.endpoint, MOVE, "--grace", "10", target=42.0, duration=3.0)
-        await orchestrator.start()
-        await wait_for_state(served.endpoint, State.EXECUTE)
+        orchestrator = await moving(tmp_path, served, "--grace", "10", target=42.0, duration=3.0)
         served.kill()
         await served.wait_dead()
         await served.start()  # at once: back after its start-up time (1.1-1.4 s on an idle machine)
@@ -92,17 +102,14 @@ async def test_device_killed_mid_move_and_restarted_at_once_the_task_continues(t
     restarted = [e for e in served.journal() if e.get("event") == "restarted"]
     assert [(e["skill"], e["state"]) for e in restarted] == [("Move", "Execute")]
     assert starts(served) == 2, transitions(served.journal(), "Move")
-    completed = [e for e in served.journal() if e.get("to") == "Completed"]
-    assert completed[-1]["results"] == {"Reached": 42.0}
+    assert last_results(served) == {"Reached": 42.0}
 
 
 async def test_device_that_does_not_come_back_fails_the_task_in_one_line_after_the_grace(tmp_path: Path) -> None:
     served = Served(DEVICES / "station.yaml", tmp_path)
     await served.start()
     try:
-        orchestrator = Orchestrator(tmp_path, served.endpoint, MOVE, "--grace", "1.5", target=42.0, duration=5.0)
-        await orchestrator.start()
-        await wait_for_state(served.endpoint, State.EXECUTE)
+        orchestrator = await moving(tmp_path, served, "--grace", "1.5", target=42.0, duration=5.0)
         served.kill()
         t_kill = time.monotonic()
         code, out, err = await orchestrator.finish()
@@ -120,9 +127,7 @@ async def test_orchestrator_killed_mid_move_and_started_again_adopts_the_move(tm
     served = Served(DEVICES / "station.yaml", tmp_path)
     await served.start()
     try:
-        first = Orchestrator(tmp_path, served.endpoint, MOVE, target=17.0, duration=3.0)
-        await first.start()
-        await wait_for_state(served.endpoint, State.EXECUTE)
+        first = await moving(tmp_path, served, target=17.0, duration=3.0)
         await first.kill()
         second = Orchestrator(tmp_path, served.endpoint, MOVE, target=17.0, duration=3.0)
         await second.start()
@@ -132,17 +137,14 @@ async def test_orchestrator_killed_mid_move_and_started_again_adopts_the_move(tm
     assert code == 0, (out, err)
     assert "refused" not in out
     assert starts(served) == 1, transitions(served.journal(), "Move")
-    completed = [e for e in served.journal() if e.get("to") == "Completed"]
-    assert completed[-1]["results"] == {"Reached": 17.0}
+    assert last_results(served) == {"Reached": 17.0}
 
 
 async def test_restarted_orchestrator_halts_and_resets_a_skill_its_goals_do_not_need(tmp_path: Path) -> None:
     served = Served(DEVICES / "station.yaml", tmp_path)
     await served.start()
     try:
-        first = Orchestrator(tmp_path, served.endpoint, MOVE, target=17.0, duration=30.0)
-        await first.start()
-        await wait_for_state(served.endpoint, State.EXECUTE)
+        first = await moving(tmp_path, served, target=17.0, duration=30.0)
         await first.kill()
         second = Orchestrator(tmp_path, served.endpoint, NO_ERROR)
         await second.start()
