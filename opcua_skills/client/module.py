@@ -101,9 +101,19 @@ class Module:
         except BaseException:
             await self.close()
             raise
+        self._order_by(endpoints)
         if self.discovery and self.follow_discovery:
             self._follower = asyncio.create_task(self._follow(self.discovery, self.follow_discovery),
                                                  name=f"{self.name}: follow discovery")
+
+    def _order_by(self, endpoints: Sequence[str]) -> None:
+        """Devices, skills and conditions in the order of their endpoints (the cell file's order),
+        not in the order their servers happened to answer."""
+        rank = {ep: i for i, ep in enumerate(endpoints)}
+        devices = sorted(self.devices.values(), key=lambda d: rank.get(d.endpoint, len(rank)))
+        self.devices = {d.name: d for d in devices}
+        self.skills = {s.qualified_name: s for d in devices for s in d.skills.values()}
+        self.conditions = {c.qualified_name: c for d in devices for c in d.conditions.values()}
 
     async def _follow(self, url: str, period: float) -> None:
         """Ask the discovery server every ``period`` seconds and add the servers that appeared."""

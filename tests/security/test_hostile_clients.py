@@ -438,7 +438,8 @@ async def test_a_long_browse_does_not_stall_other_clients(rig: Cell) -> None:
     median, slowest = sorted(during)[len(during) // 2], max(during)
     print(f"good read: {quiet * 1e3:.2f} ms quiet; during the browse median {median * 1e3:.2f} ms, "
           f"slowest {slowest * 1e3:.2f} ms ({len(during)} reads); the answer encodes in {encoding * 1e3:.1f} ms")
-    assert median < RATIO_BOUND * quiet + SLACK_S, "a good client's reads queued behind the long browse"
+    # a read that arrives mid-slice waits for that slice (slice_s of the browse's work) to end
+    assert median < RATIO_BOUND * quiet + 4 * LIMITS.slice_s, "a good client's reads queued behind the long browse"
     # before slicing, 250 such nodes held the loop for about 0.65 s at once; the answer's encoding is
     # the one piece left, and a loaded machine may stretch it
     assert slowest < 10 * encoding + 0.1, "the browse held the loop much longer than encoding its answer"
