@@ -2,7 +2,9 @@
 
 - ``DiscoveryServer`` is an asyncua Server that answers RegisterServer and FindServers (asyncua
   servers do both), with the device servers' transport limits, sessions and quotas (it alone takes
-  registrations); ``opcua-skills discovery`` runs one.
+  registrations); ``opcua-skills discovery`` runs one. It forgets a server whose registration was
+  not renewed within ``expiry`` seconds (default 90: three missed renewals of 30 s; OPC UA Part 12
+  servers re-register periodically), so an entry does not outlive its server.
 - ``register_forever(device, url)`` registers a running DeviceServer with it and renews the
   registration every ``period`` seconds until cancelled (then unregisters, best effort); an LDS
   that is not up yet is retried.
@@ -15,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import time
 from typing import Any
 
 from asyncua import Client, Server, ua
@@ -30,12 +33,14 @@ LDS_URI = "urn:opcua-skills:discovery"
 class DiscoveryServer:
     """An LDS on ``opc.tcp://host:port/`` (port 0: a free one). Async context manager."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 0) -> None:
+    def __init__(self, host: str = "127.0.0.1", port: int = 0, expiry: float = 90.0) -> None:
         from ..server.host import free_port
 
         self.host = host
         self.port = port or free_port(host)
+        self.expiry = expiry
         self.server = Server()
+        self._renewed: dict[str, float] = {}  # application URI -> monotonic time of its last registration
 
     @property
     def endpoint(self) -> str:
@@ -58,13 +63,40 @@ class DiscoveryServer:
         sessions = SessionPolicy(DEFAULT_LIMITS, Authorizer())
         sessions.accept_registrations = True
         bind_sessions(self.server, sessions)
+        self._expire_registrations()
         await self.server.start()
+
+    def _expire_registrations(self) -> None:
+        iserver = self.server.iserver
+        register, find = iserver.register_server, iserver.find_servers
+
+        def registered(server: Any, conf: Any = None) -> None:
+            self._renewed[server.ServerUri] = time.monotonic()
+            register(server, conf)
+
+        def fresh(*args: Any, **kw: Any) -> list[ua.ApplicationDescription]:
+            self.forget_stale()
+            return find(*args, **kw)
+
+        iserver.register_server = registered  # type: ignore[method-assign]
+        iserver.find_servers = fresh  # type: ignore[method-assign]
+
+    def forget_stale(self) -> list[str]:
+        """Drop the servers that did not renew within ``expiry`` s; returns their URIs."""
+        now = time.monotonic()
+        stale = [uri for uri, t in self._renewed.items() if now - t > self.expiry]
+        for uri in stale:
+            del self._renewed[uri]
+            self.server.iserver._known_servers.pop(uri, None)
+            log.info("forgot %s: no renewal within %g s", uri, self.expiry)
+        return stale
 
     async def stop(self) -> None:
         await self.server.stop()
 
     def registered(self) -> list[str]:
-        """Application URIs registered here."""
+        """Application URIs registered here (and renewed in time)."""
+        self.forget_stale()
         return [uri for uri in self.server.iserver._known_servers if uri != LDS_URI]
 
     async def __aenter__(self) -> DiscoveryServer:
