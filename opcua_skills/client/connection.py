@@ -315,7 +315,7 @@ class Connection:
         except TimeoutError:
             raise TimeoutError(f"no answer from {self.name} to a call within {self.answer_timeout:g} s") from None
         except (OSError, ConnectionError) as exc:
-            raise ConnectionLost(f"lost connection to {self.name} during a call: {exc or type(exc).__name__}") from None
+            raise self._transport_failed("a call", exc) from None
         result = results[0]
         result.StatusCode.check()
         return [v.Value for v in result.OutputArguments or []]
@@ -337,8 +337,10 @@ class Connection:
                 params.NodesToRead.append(rv)
             try:
                 results += await client.uaclient.read(params)
-            except (OSError, TimeoutError, ConnectionError) as exc:
-                raise ConnectionLost(f"lost connection to {self.name} during a read: {exc}") from None
+            except TimeoutError:
+                raise TimeoutError(f"no answer from {self.name} to a read within {self.answer_timeout:g} s") from None
+            except (OSError, ConnectionError) as exc:
+                raise self._transport_failed("a read", exc) from None
         out = []
         for dv in results:
             good = dv.StatusCode is None or dv.StatusCode.is_good()
@@ -356,9 +358,18 @@ class Connection:
         params.NodesToWrite.append(wv)
         try:
             results = await client.uaclient.write(params)
-        except (OSError, TimeoutError, ConnectionError) as exc:
-            raise ConnectionLost(f"lost connection to {self.name} during a write: {exc}") from None
+        except TimeoutError:
+            raise TimeoutError(f"no answer from {self.name} to a write within {self.answer_timeout:g} s") from None
+        except (OSError, ConnectionError) as exc:
+            raise self._transport_failed("a write", exc) from None
         results[0].check()
+
+    def _transport_failed(self, what: str, exc: BaseException) -> ConnectionLost:
+        """A request failed because the socket did: the link is lost now (not when asyncua's
+        supervisor gets to it), so that whoever sees the error also sees the loss."""
+        reason = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        self._lost(reason)
+        return ConnectionLost(f"lost connection to {self.name} during {what}: {reason}")
 
     # -- internals ---------------------------------------------------------------------------
 
