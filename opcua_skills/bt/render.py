@@ -104,7 +104,8 @@ def render_dot(tree: Node, name: str = "BT") -> str:
 
 
 def snapshot(tree: Node) -> dict[str, Any]:
-    """A JSON-serialisable dict: name, type, kind, status, halting, failure_reason, children."""
+    """A JSON-serialisable dict: name, type, kind, status, halting, failure_reason, children
+    (and ``waiting_for`` of a node waiting for a person, ``ports``, ``halt_timed_out``)."""
 
     def snap(n: Node) -> dict[str, Any]:
         d: dict[str, Any] = {
@@ -115,6 +116,9 @@ def snapshot(tree: Node) -> dict[str, Any]:
             "halting": n.is_halting,
             "failure_reason": n.failure_reason,
         }
+        waiting = getattr(n, "waiting_for", "")
+        if waiting:
+            d["waiting_for"] = waiting
         if n.last_halt_timed_out:
             d["halt_timed_out"] = n.last_halt_reason
         if n.remap:

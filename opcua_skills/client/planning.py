@@ -64,6 +64,16 @@ class ModuleFactory:
         params.update(desc.remap)
         return self.module.skill(desc.key, **params)
 
+    def awaited(self, predicate: str) -> str | None:
+        """What only a person can do for ``predicate`` (the planner waits for it): no skill
+        achieves it (the planner asks only then) and a connected device that publishes it has
+        methods of its own, buttons for a person. The condition's description, else its name."""
+        for c in sorted(self.module.conditions.values(), key=lambda c: c.qualified_name):
+            dev = self.module.devices.get(c.device)
+            if c.predicate == predicate and dev is not None and dev.connection.connected and dev.methods:
+                return c.description or c.qualified_name
+        return None
+
     def condition(self, predicate: str) -> Node:
         names = sorted(c.qualified_name for c in self.module.conditions.values()
                        if c.predicate == predicate and c.connection is not None and c.connection.connected)

@@ -19,7 +19,8 @@ state:
   LastTrip:      {type: String, description: Why the last trip happened}
 conditions:
   SafetyOk:         {predicate: safety.ok, expr: "not EmergencyStop and Acknowledged"}
-  EStopReleased:    {predicate: safety.estop_released, expr: "not EmergencyStop"}
+  EStopReleased:    {predicate: safety.estop_released, expr: "not EmergencyStop",
+                     description: release the emergency stop}
 capabilities:
   SafetyRecovery: {realized_by: [Acknowledge]}
 skills:

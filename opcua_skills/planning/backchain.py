@@ -56,6 +56,9 @@ Rules beyond the expansion:
   stop never reorders the goals) the sibling's subtree is moved to the left of the condition
   it undoes, without starting the condition's achievers. Predicates in ``protected`` are
   never overtaken; two subtrees that undo each other make the sequence fail with a reason.
+- **waiting for a person**: a condition that no skill achieves but that the factory's optional
+  ``awaited(predicate)`` names a person's action for (an emergency stop released) is not a
+  failure: its Refinement runs, ``waiting_for`` saying what it waits for, until it holds.
 - **re-planning**: when the library's version changes, the root checks every expanded
   condition; if the achievers of one differ now (a skill removed, added or changed), the old
   tree is halted (waiting for slow halts, reporting RUNNING meanwhile) and replaced by a fresh
@@ -148,7 +151,8 @@ class Refinement(ReactiveFallback):
     it was expanded with (None: not expanded, or not expandable here).
     """
 
-    __slots__ = ("predicate", "depth", "chain", "expanded", "achievers", "blocked", "active_at", "_ctx", "_cond_ok")
+    __slots__ = ("predicate", "depth", "chain", "expanded", "achievers", "blocked", "awaited", "waiting_for",
+                 "active_at", "_ctx", "_cond_ok")
 
     def __init__(self, predicate: str, ctx: PlanContext, depth: int = 0, path: tuple[str, ...] = ()) -> None:
         super().__init__(predicate, [ctx.factory.condition(predicate)])
@@ -158,6 +162,8 @@ class Refinement(ReactiveFallback):
         self.expanded = False
         self.achievers: tuple[SkillDescription, ...] | None = None
         self.blocked = ""  # why it cannot be expanded ("" when it can)
+        self.awaited = ""  # what only a person can do to make it true (the factory's ``awaited``)
+        self.waiting_for = ""  # ``awaited`` while this node runs waiting for it, else ""
         self.active_at = -1  # the parent's tick number when one of its skills was last active
         self._ctx = ctx
         self._cond_ok = False
@@ -187,7 +193,10 @@ class Refinement(ReactiveFallback):
         achievers = ctx.library.achievers(self.predicate)
         self.achievers = achievers
         if not achievers:
-            self.blocked = f"no skill achieves {self.predicate}"
+            awaited = getattr(ctx.factory, "awaited", None)
+            person = awaited(self.predicate) if awaited is not None else None
+            self.awaited = person or ""
+            self.blocked = "" if person else f"no skill achieves {self.predicate}"
             return
         sub_path = self.chain + (self.predicate,)
         for desc in achievers:
@@ -200,6 +209,7 @@ class Refinement(ReactiveFallback):
     def update(self) -> Status:
         cond = self.children[0]
         s = cond.tick()
+        self.waiting_for = ""
         was_ok = self._cond_ok
         self._cond_ok = s is SUCCESS
         if s is SUCCESS:
@@ -229,6 +239,10 @@ class Refinement(ReactiveFallback):
             self._cond_ok = True  # achieved: a later flip to false counts as undone
             self.failure_reason = ""
             return self.finish(SUCCESS)
+        if self.awaited:
+            self.waiting_for = self.awaited
+            self.failure_reason = ""
+            return RUNNING
         self.failure_reason = self.blocked or reason or f"{self.predicate} is false"
         return self.done(FAILURE)
 
