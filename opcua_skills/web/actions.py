@@ -25,7 +25,7 @@ from ..client.browse import DeviceHandle
 from ..client.connection import ConnectionLost
 from ..client.module import Module
 from .feed import Feed
-from .observer import is_panel
+from .rights import is_panel
 
 __all__ = ["SKILL_COMMANDS", "ActionRefused", "Actions"]
 
@@ -66,7 +66,7 @@ class Actions:
         self.module = module
         self.feed = feed
 
-    def _device(self, name: str) -> DeviceHandle:
+    def device(self, name: str) -> DeviceHandle:
         dev = self.module.devices.get(name)
         if dev is None:
             raise ActionRefused(f"no device {name!r}", http=404)
@@ -94,7 +94,7 @@ class Actions:
 
     async def answer(self, user: str, device: str, value: Any) -> None:
         """Answer the panel's waiting request with ``value``: write Entry, call Confirm()."""
-        dev = self._device(device)
+        dev = self.device(device)
         if not is_panel(dev):
             raise ActionRefused(f"{device} is not an operator panel", http=404)
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
@@ -113,7 +113,7 @@ class Actions:
 
     async def call(self, user: str, device: str, method: str, args: list[Any] | None = None) -> list[Any]:
         """Call a device method with plain arguments; returns its outputs."""
-        dev = self._device(device)
+        dev = self.device(device)
         if method not in dev.methods:
             raise ActionRefused(f"{device} has no method {method!r}", http=404)
         args = list(args or [])

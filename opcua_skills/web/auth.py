@@ -3,8 +3,9 @@
 Secure mode checks name and password with a verifier - ``verify(name, password) -> Role | None``,
 as ``opcua_skills.security.users.UserStore`` does with the cell's users file, the same users and
 roles as the OPC UA servers - and gives a random session token, sent as an HttpOnly,
-SameSite=Strict cookie, that expires after ``idle_s`` seconds without a request. An Observer
-sees; an Operator (and above: the ``COMMAND`` permission) acts.
+SameSite=Strict cookie, that expires after ``idle_s`` seconds without a request. Anyone
+logged in may press the emergency stop; an Operator (the ``COMMAND`` permission) answers,
+commands skills, releases and acknowledges; an Engineer calls any device method.
 """
 
 from __future__ import annotations
@@ -38,8 +39,17 @@ class Session:
 
     @property
     def can_act(self) -> bool:
-        """Operator and above: skill commands, device methods, answers."""
+        """Operator and above: answers, skill commands, release and acknowledge."""
         return allows(self.role, Permission.COMMAND)
+
+    @property
+    def can_engineer(self) -> bool:
+        """Engineer and above: every device method (e.g. a fault injection)."""
+        return allows(self.role, Permission.CONFIGURE)
+
+    def may(self, role: Role) -> bool:
+        """True when this session's role is ``role`` or above (anyone logged in: Observer)."""
+        return int(self.role) >= int(role)
 
 
 LOCAL = Session("local", Role.ADMIN)

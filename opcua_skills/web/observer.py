@@ -25,19 +25,13 @@ from typing import Any
 
 from ..bt.core import FAILURE, IDLE, Action, Node
 from ..bt.render import snapshot
-from ..client.browse import DeviceHandle, SkillHandle
+from ..client.browse import SkillHandle
 from ..client.module import Module
 from ..client.monitor import Change
 from .feed import Feed
+from .rights import is_panel, method_role
 
-__all__ = ["ModuleObserver", "is_panel"]
-
-PANEL_STATE = ("Waiting", "Request", "Entry")
-
-
-def is_panel(device: DeviceHandle) -> bool:
-    """An operator panel: it asks (Request, Waiting) and takes an answer (Entry + Confirm)."""
-    return all(v in device.state for v in PANEL_STATE) and "Confirm" in device.methods
+__all__ = ["ModuleObserver"]
 
 
 class ModuleObserver:
@@ -109,14 +103,18 @@ class ModuleObserver:
             self.feed.add("state", name, repr(value) if isinstance(value, str) else str(value))
 
     def devices_json(self) -> list[dict[str, Any]]:
-        """Every device as JSON (browse's to_json, current values) plus connection and panel."""
+        """Every device as JSON (browse's to_json, current values) plus connection and panel,
+        in a fixed order: the module's endpoints as given (a cell file's order), then by name."""
         if self.module is None:
             return []
+        order = {ep: i for i, ep in enumerate(self.module.endpoints)}
+        devices = sorted(self.module.devices.values(), key=lambda d: (order.get(d.endpoint, len(order)), d.name))
         out = []
-        for dev in self.module.devices.values():
+        for dev in devices:
             d = dev.to_json()
             d["connected"] = dev.connection.connected
-            d["methods"] = [{"name": m.name, "inputs": m.inputs} for m in dev.methods.values()]
+            d["methods"] = [{"name": m.name, "inputs": m.inputs, "role": method_role(dev, m.name).name.lower()}
+                            for m in dev.methods.values()]
             values = dev.connection.values
             for sj, skill in zip(d["skills"], dev.skills.values(), strict=True):
                 sj["failure_reason"] = str(values.get(skill.nodes.failure_reason) or "").strip()

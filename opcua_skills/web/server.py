@@ -9,13 +9,16 @@
 
 HTTP API (JSON; the page in ``static/`` uses nothing else):
 
-- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``log``, coalesced (see feed.py)
-- ``GET /api/state``   the current ``devices``, ``tree`` and ``log`` at once
-- ``GET /api/session`` ``{secure, user, role, can_act}``; ``POST /api/login`` ``{name, password}``;
-  ``POST /api/logout``
+- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``alarms``, ``log``, coalesced
+  (see feed.py)
+- ``GET /api/state``   the current ``devices``, ``tree``, ``alarms`` and ``log`` at once
+- ``GET /api/session`` ``{secure, user, role, can_stop, can_act, can_engineer}``;
+  ``POST /api/login`` ``{name, password}``; ``POST /api/logout``
 - ``POST /api/answer`` ``{device, value}``; ``POST /api/call`` ``{device, method, args}``;
-  ``POST /api/skill`` ``{skill, command}`` - 403 for an Observer, 409 with ``{error, status}``
-  when the server refuses
+  ``POST /api/skill`` ``{skill, command}``; ``POST /api/alarm`` ``{id}`` (acknowledge) - 403
+  below the role the action needs (``rights.method_role``: anyone logged in stops, an
+  Operator answers, commands, releases and acknowledges, an Engineer calls other methods), 409
+  with ``{error, status}`` when the server refuses
 
 Binds 127.0.0.1 unless ``allow_remote=True``; on loopback, requests naming another Host are
 refused (DNS rebinding). POSTs must be JSON and, when the browser says where they come from
@@ -36,10 +39,13 @@ from aiohttp import web
 
 from ..bt.core import Node
 from ..client.module import Module
+from ..security.roles import Role
 from .actions import ActionRefused, Actions
+from .alarms import AlarmList, StateAlarmSource
 from .auth import COOKIE, Session, Sessions, Verifier
 from .feed import Feed
 from .observer import ModuleObserver
+from .rights import method_role
 
 __all__ = ["Dashboard", "is_loopback"]
 
@@ -81,6 +87,9 @@ class Dashboard:
         self.feed = Feed(min_interval=min_interval)
         self.observer = ModuleObserver(module, self.feed, sample_s=sample_s)
         self.actions = Actions(module, self.feed) if module is not None else None
+        self.alarms = AlarmList(lambda: self.feed.touch("alarms"))
+        self._alarm_source = StateAlarmSource(module, self.alarms) if module is not None else None
+        self._alarms_off: Any = None
         self.sessions = Sessions(users, idle_s=session_idle_s)
         self._runner: web.AppRunner | None = None
         self._streams: set[asyncio.Task[Any]] = set()
@@ -106,6 +115,8 @@ class Dashboard:
         app.router.add_post("/api/answer", self._answer)
         app.router.add_post("/api/call", self._call)
         app.router.add_post("/api/skill", self._skill)
+        app.router.add_post("/api/alarm", self._alarm)
+        self.feed.topic("alarms", self.alarms.to_json)
         self.feed.topic("session", lambda: {"secure": self.sessions.secure, "title": self.title})
         self._runner = web.AppRunner(app, access_log=None, handle_signals=False)
         await self._runner.setup()
@@ -115,6 +126,8 @@ class Dashboard:
         if sockets:
             self.port = sockets[0].getsockname()[1]
         self.observer.start()
+        if self._alarm_source is not None:
+            self._alarms_off = self._alarm_source.start()
         mode = "secure (login)" if self.sessions.secure else "open"
         self.feed.add("info", "dashboard", f"serving at {self.url} ({mode} mode)")
         return self
@@ -125,6 +138,9 @@ class Dashboard:
         for task in list(self._streams):
             task.cancel()
         await self.observer.stop()
+        if self._alarms_off is not None:
+            self._alarms_off()
+            self._alarms_off = None
         if self._runner is not None:
             await self._runner.cleanup()
             self._runner = None
@@ -170,12 +186,14 @@ class Dashboard:
             raise web.HTTPUnauthorized(text=json.dumps({"error": "log in first"}), content_type="application/json")
         return session
 
-    def _actor(self, request: web.Request) -> Session:
+    def _actor(self, request: web.Request, role: Role = Role.OPERATOR, what: str = "act") -> Session:
+        """The session, if its role is ``role`` or above; else 403 (logged as a refusal)."""
         session = self._viewer(request)
-        if not session.can_act:
-            self.feed.add("refusal", "dashboard", f"{session.user} ({session.role.label}) may not act", session.user)
+        if not session.may(role):
+            self.feed.add("refusal", "dashboard", f"{session.user} ({session.role.label}) may not {what}",
+                          session.user)
             raise web.HTTPForbidden(text=json.dumps({"error": f"{session.user} is an {session.role.label}: "
-                                                              "seeing only, no actions"}),
+                                                              f"{what} needs an {role.label}"}),
                                     content_type="application/json")
         return session
 
@@ -212,7 +230,8 @@ class Dashboard:
         s = self._who(request)
         return web.json_response({"secure": self.sessions.secure, "title": self.title,
                                   "user": s.user if s else None, "role": s.role.name if s else None,
-                                  "can_act": bool(s and s.can_act)})
+                                  "can_stop": s is not None, "can_act": bool(s and s.can_act),
+                                  "can_engineer": bool(s and s.can_engineer)})
 
     async def _login(self, request: web.Request) -> web.Response:
         if not self.sessions.secure:
@@ -283,15 +302,34 @@ class Dashboard:
             return self._refused(exc)
         return web.json_response({"ok": True})
 
+    async def _alarm(self, request: web.Request) -> web.Response:
+        who = self._actor(request, Role.OPERATOR, "acknowledge an alarm")
+        body = await self._body(request)
+        alarm_id = body.get("id")
+        if isinstance(alarm_id, bool) or not isinstance(alarm_id, int):
+            return web.json_response({"error": "id must be an alarm's number"}, status=400)
+        try:
+            alarm = self.alarms.acknowledge(alarm_id, who.user)
+        except KeyError as exc:
+            return web.json_response({"error": str(exc.args[0])}, status=404)
+        self.feed.add("action", alarm.source, f"alarm acknowledged: {alarm.text}", who.user)
+        return web.json_response({"ok": True})
+
     async def _call(self, request: web.Request) -> web.Response:
-        who = self._actor(request)
+        self._viewer(request)
         actions = self._need_module()
         body = await self._body(request)
         args = body.get("args") or []
         if not isinstance(args, list):
             return web.json_response({"error": "args must be a list"}, status=400)
+        device, method = str(body.get("device", "")), str(body.get("method", ""))
         try:
-            out = await actions.call(who.user, str(body.get("device", "")), str(body.get("method", "")), args)
+            role = method_role(actions.device(device), method)
+        except ActionRefused as exc:
+            return self._refused(exc)
+        who = self._actor(request, role, f"call {device}.{method}")
+        try:
+            out = await actions.call(who.user, device, method, args)
         except ActionRefused as exc:
             return self._refused(exc)
         return web.json_response({"ok": True, "outputs": json.loads(json.dumps(out, default=str))})

@@ -34,14 +34,16 @@ def users(tmp_path_factory: pytest.TempPathFactory) -> UserStore:
     store = UserStore(tmp_path_factory.mktemp("users") / "users.json")
     store.add("olga", "observer-pw", Role.OBSERVER)
     store.add("otto", "operator-pw", Role.OPERATOR)
+    store.add("erin", "engineer-pw", Role.ENGINEER)
     return store
 
 
 @pytest_asyncio.fixture(loop_scope="module", scope="module")
 async def module(devices_dir: Path) -> AsyncIterator[Module]:
     async with DeviceServer(load_device(devices_dir / "station.yaml")) as station, \
-            DeviceServer(load_device(devices_dir / "hmi.yaml")) as hmi:
-        async with Module.connect([station.endpoint, hmi.endpoint], name="TestCell") as m:
+            DeviceServer(load_device(devices_dir / "hmi.yaml")) as hmi, \
+            DeviceServer(load_device(devices_dir / "safety.yaml")) as safety:
+        async with Module.connect([station.endpoint, hmi.endpoint, safety.endpoint], name="TestCell") as m:
             yield m
 
 
@@ -80,11 +82,11 @@ async def test_open_mode_serves_the_page_the_state_and_the_stream(open_dash: Das
                 assert r.status == 200 and len(await r.read()) > 1000
         async with http.get(open_dash.url + "api/session") as r:
             assert await r.json() == {"secure": False, "title": "TestCell", "user": "local", "role": "ADMIN",
-                                      "can_act": True}
+                                      "can_stop": True, "can_act": True, "can_engineer": True}
         async with http.get(open_dash.url + "api/state") as r:
             state = await r.json()
         names = [d["device"] for d in state["devices"]]
-        assert names == ["Station", "HMI"]
+        assert names == ["Station", "HMI", "Safety"]  # the order the endpoints were given
         hmi = state["devices"][1]
         assert hmi["panel"] == {"waiting": False, "request": "", "unit": "m", "range": [0.0, 1.0], "entry": 0.0}
         move = next(s for s in state["devices"][0]["skills"] if s["name"] == "Move")
@@ -182,7 +184,8 @@ async def test_secure_mode_observer_sees_operator_acts_sessions_expire(secure_da
             cookie = r.headers["Set-Cookie"]
         assert "HttpOnly" in cookie and "SameSite=Strict" in cookie and "Path=/" in cookie
         async with olga.get(url + "api/state") as r:
-            assert r.status == 200 and len((await r.json())["devices"]) == 2
+            body = await r.json()
+            assert r.status == 200 and [d["device"] for d in body["devices"]] == ["Station", "HMI", "Safety"]
         for path, body in (("api/call", call), ("api/answer", {"device": "HMI", "value": 0.5}),
                            ("api/skill", {"skill": "Station.Move", "command": "Reset"})):
             status, answer = await post(olga, url + path, body)
@@ -191,14 +194,66 @@ async def test_secure_mode_observer_sees_operator_acts_sessions_expire(secure_da
     async with aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as otto:
         status, body = await post(otto, url + "api/login", {"name": "otto", "password": "operator-pw"})
         assert status == 200 and body == {"user": "otto", "role": "OPERATOR", "can_act": True}
-        status, body = await post(otto, url + "api/call", call)
+        status, body = await post(otto, url + "api/call", call)  # a device method: an Engineer's
+        assert status == 403 and "needs an Engineer" in body["error"]
+    async with aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as erin:
+        status, body = await post(erin, url + "api/login", {"name": "erin", "password": "engineer-pw"})
+        assert status == 200
+        status, body = await post(erin, url + "api/call", call)
         assert status == 200, body
         await asyncio.sleep(1.2)  # idle longer than session_idle_s
-        status, body = await post(otto, url + "api/call", call)
+        status, body = await post(erin, url + "api/call", call)
         assert status == 401
     texts = [(e.kind, e.text, e.user) for e in secure_dash.feed.log]
-    assert ("action", "SetError(False)", "otto") in texts
+    assert ("action", "SetError(False)", "erin") in texts
     assert any(k == "refusal" and "olga (Observer) may not act" in t for k, t, _u in texts)
+    assert any(k == "refusal" and "otto (Operator) may not call Station.SetError" in t for k, t, _u in texts)
+
+
+async def login(http: aiohttp.ClientSession, url: str, name: str, password: str) -> None:
+    status, body = await post(http, url + "api/login", {"name": name, "password": password})
+    assert status == 200, body
+
+
+async def test_anyone_stops_an_operator_releases_and_the_alarm_latches_until_acknowledged(
+        secure_dash: Dashboard) -> None:
+    url = secure_dash.url
+    assert secure_dash.module is not None
+    safety = secure_dash.module.devices["Safety"]
+    async with aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as olga, \
+            aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as otto:
+        await login(olga, url, "olga", "observer-pw")
+        await login(otto, url, "otto", "operator-pw")
+        async with olga.get(url + "api/session") as r:
+            assert await r.json() == {"secure": True, "title": "TestCell", "user": "olga", "role": "OBSERVER",
+                                      "can_stop": True, "can_act": False, "can_engineer": False}
+        status, body = await post(olga, url + "api/call", {"device": "Safety", "method": "TriggerEmergencyStop"})
+        assert status == 200, body  # anyone logged in may stop
+        async with asyncio.timeout(5):
+            while not secure_dash.alarms.alarms:
+                await asyncio.sleep(0.02)
+        alarm = secure_dash.alarms.alarms[-1]
+        assert alarm.source == "Safety" and alarm.active and "emergency stop pressed on Safety" in alarm.text
+        status, body = await post(olga, url + "api/call", {"device": "Safety", "method": "ReleaseEmergencyStop"})
+        assert status == 403 and "needs an Operator" in body["error"]
+        assert safety.state["EmergencyStop"].current is True
+        status, body = await post(olga, url + "api/alarm", {"id": alarm.id})
+        assert status == 403
+        for method in ("ReleaseEmergencyStop", "AcknowledgeSafety"):
+            status, body = await post(otto, url + "api/call", {"device": "Safety", "method": method})
+            assert status == 200, (method, body)
+        async with asyncio.timeout(5):
+            while alarm.active:
+                await asyncio.sleep(0.02)
+        async with otto.get(url + "api/state") as r:  # cleared, but latched until acknowledged
+            listed = (await r.json())["alarms"][0]
+        assert listed["id"] == alarm.id and listed["active"] is False and listed["acknowledged_at"] is None
+        for bad in ({"id": "1"}, {"id": 10_000}):
+            status, _ = await post(otto, url + "api/alarm", bad)
+            assert status in (400, 404)
+        status, body = await post(otto, url + "api/alarm", {"id": alarm.id})
+        assert status == 200, body
+        assert alarm.acknowledged_by == "otto" and alarm.acknowledged_at is not None
 
 
 async def test_a_fast_topic_is_coalesced_and_the_latest_value_always_arrives() -> None:

@@ -4,8 +4,9 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const S = { session: null, devices: [], canAct: false, stream: null, treeKey: "", treeEls: [], deviceKeys: new Map() };
-window.dashboard = { treeUpdates: 0, deviceUpdates: 0, logEntries: 0 };  // for tests and the benchmark
+const S = { session: null, devices: [], canAct: false, rank: 0, stream: null, treeKey: "", treeEls: [], deviceKeys: new Map(),
+  tree: null, alarms: [], open: new Map(), pictureKey: "" };
+window.dashboard = { treeUpdates: 0, deviceUpdates: 0, logEntries: 0, pictureFrames: 0 };  // for tests and the benchmark  // for tests and the benchmark
 
 function el(tag, attrs, ...children) {
   const e = document.createElement(tag);
@@ -60,21 +61,44 @@ async function act(path, body, what) {
 
 // -- session and login ----------------------------------------------------------------------
 
+const RANK = { OBSERVER: 1, OPERATOR: 2, ENGINEER: 3, ADMIN: 4 };
+
 function setSession(s) {
   S.session = s;
   S.canAct = Boolean(s.can_act);
+  S.rank = s.user ? RANK[s.role] || 0 : 0;
   $("title").textContent = s.title || "opcua-skills";
   document.title = `${s.title || "opcua-skills"} – dashboard`;
   $("who").textContent = s.secure ? (s.user ? `${s.user} (${(s.role || "").toLowerCase()})` : "") : "open mode (local)";
   $("logout").hidden = !(s.secure && s.user);
+  setView(localStorage.getItem(viewKey()) || (S.rank >= RANK.ENGINEER ? "engineering" : "operator"));
   applyRights();
 }
 
+// -- the two views, kept per user in the browser --------------------------------------------
+
+function viewKey() { return `opcua-skills.view.${S.session && S.session.user || ""}`; }
+
+function setView(view) {
+  document.body.dataset.view = view;
+  $("view").textContent = view === "operator" ? "engineering view" : "operator view";
+}
+
+$("view").addEventListener("click", () => {
+  const view = document.body.dataset.view === "operator" ? "engineering" : "operator";
+  localStorage.setItem(viewKey(), view);
+  setView(view);
+});
+
+// A button's data-role is the lowest role that may press it (the server says so for device
+// methods, and checks again); data-blocked says the state does not allow it now.
 function applyRights() {
   document.body.dataset.canAct = S.canAct ? "yes" : "no";
-  for (const b of document.querySelectorAll("button[data-method], button[data-command], button[data-form-method], #req-confirm, #req-cancel")) {
-    b.disabled = !S.canAct;
-    b.title = S.canAct ? "" : "observers see only";
+  for (const b of document.querySelectorAll("button[data-role]")) {
+    const need = RANK[(b.dataset.role || "operator").toUpperCase()] || RANK.OPERATOR;
+    const may = S.rank >= need;
+    b.disabled = !may || b.dataset.blocked === "yes";
+    b.title = may ? (b.dataset.why || "") : `needs an ${b.dataset.role}`;
   }
 }
 
@@ -136,23 +160,61 @@ function connect() {
     renderTree(JSON.parse(e.data));
     window.dashboard.treeUpdates++;
   });
+  es.addEventListener("alarms", (e) => renderAlarms(JSON.parse(e.data)));
   es.addEventListener("log", (e) => renderLog(JSON.parse(e.data)));
   es.addEventListener("expired", () => { es.close(); S.stream = null; showLogin("your session has expired; log in again"); });
 }
 
 // -- the tree -------------------------------------------------------------------------------
+// Shown status: red (FAILURE) only for the failure that ended the task; a false condition
+// under a running step is "BLOCKED" (amber: what the step is working on), under a finished
+// one "FALSE" (neutral); whatever hangs under an idle or finished-and-left node is "IDLE".
 
-const MARKS = { SUCCESS: "✓", FAILURE: "✗", RUNNING: "~", IDLE: " " };
+const MARKS = { SUCCESS: "✓", FAILURE: "✗", RUNNING: "~", IDLE: " ", BLOCKED: "…", FALSE: "·", WAITING: "‖" };
+const WRAPPERS = { Run: "steps", Guarded: "while keeping", Inv: "keeping" };
 
 function flatten(root) {
   const out = [];
-  const walk = (n, parent, depth) => {
-    const item = { n, parent, depth };
+  const walk = (n, parent, depth, key) => {
+    const item = { n, parent, depth, key };
     out.push(item);
-    for (const c of n.children || []) walk(c, item, depth + 1);
+    (n.children || []).forEach((c, i) => walk(c, item, depth + 1, `${key}/${i}:${c.name}`));
   };
-  if (root) walk(root, null, 0);
+  if (root) walk(root, null, 0, root.name);
   return out;
+}
+
+function shownStatus(item) {
+  const n = item.n, p = item.parent;
+  if (p && p.shown === "IDLE") return "IDLE";
+  if (n.waiting_for && n.status === "RUNNING") return "WAITING";
+  if (n.status === "FAILURE") {
+    if (!p || p.shown === "FAILURE") return "FAILURE";
+    return p.shown === "RUNNING" || p.shown === "WAITING" ? "BLOCKED" : "FALSE";
+  }
+  if (n.status === "SKIPPED") return "IDLE";
+  if (p && p.shown === "SUCCESS" && n.status === "IDLE") return "IDLE";
+  return n.status;
+}
+
+function labels() {  // names a person reads: skills' and conditions' descriptions
+  const skills = new Map(), preds = new Map();
+  for (const d of S.devices) {
+    for (const s of d.skills) skills.set(`${d.device}.${s.name}`, s.description || "");
+    for (const c of d.conditions) if (c.predicate && !preds.get(c.predicate)) preds.set(c.predicate, c.description || "");
+  }
+  return { skills, preds };
+}
+
+function nodeLabel(n, L) {
+  if (n.waiting_for) return `waiting for: ${n.waiting_for}`;
+  if (n.type === "Refinement") return `ensure ${L.preds.get(n.name) || n.name}`;
+  const dot = n.name.lastIndexOf(".");
+  const tail = n.name.slice(dot + 1);
+  if (WRAPPERS[tail] && L.skills.has(n.name.slice(0, dot))) return WRAPPERS[tail];
+  if (L.skills.has(n.name)) return L.skills.get(n.name) || n.name;
+  if (L.preds.has(n.name) && !(n.children || []).length) return `${L.preds.get(n.name) || n.name}?`;
+  return n.name;
 }
 
 function buildTree(items) {
@@ -163,13 +225,14 @@ function buildTree(items) {
   const top = el("ul");
   box.append(top);
   for (const item of items) {
-    const row = el("div", { class: "node" },
-      el("span", { class: "mark" }), el("span", { class: "name" }), el("span", { class: "type" }),
+    const hasKids = (item.n.children || []).length > 0;
+    const row = el("div", { class: "node", "data-key": item.key },
+      el("button", { type: "button", class: "fold", hidden: !hasKids, "aria-label": "collapse or expand" }),
+      el("span", { class: "mark" }), el("span", { class: "name" }), el("span", { class: "internal" }),
       el("span", { class: "reason" }));
     const li = el("li", {}, row);
-    const parentList = item.parent ? lists.get(item.parent) : top;
-    parentList.append(li);
-    if ((item.n.children || []).length) {
+    (item.parent ? lists.get(item.parent) : top).append(li);
+    if (hasKids) {
       const ul = el("ul");
       li.append(ul);
       lists.set(item, ul);
@@ -179,29 +242,94 @@ function buildTree(items) {
 }
 
 function renderTree(t) {
+  S.tree = t;
   $("tree-name").textContent = t.name ? `– ${t.name}` : "";
   const ts = $("tree-status");
-  ts.textContent = t.status ? `task ${t.status.toLowerCase()}` : "no task";
+  ts.hidden = !t.status;
+  ts.textContent = t.status ? `task ${t.status.toLowerCase()}` : "";
   ts.className = "badge " + ({ SUCCESS: "ok", FAILURE: "bad", RUNNING: "run" }[t.status] || "");
-  if (!t.root) { $("tree").innerHTML = '<p class="muted">no tree running yet</p>'; S.treeKey = ""; return; }
+  renderNow();
+  if (!t.root) { $("tree").innerHTML = '<p class="muted">no task</p>'; S.treeKey = ""; return; }
   const items = flatten(t.root);
   const key = items.map((i) => `${i.depth}:${i.n.name}:${i.n.type}`).join("|");
   if (key !== S.treeKey) { buildTree(items); S.treeKey = key; }
+  const L = labels();
   items.forEach((item, i) => {
     const n = item.n;
-    item.path = n.status === "RUNNING" && (item.parent === null || item.parent.path);
+    item.shown = shownStatus(item);
+    item.path = ["RUNNING", "WAITING"].includes(item.shown) && (item.parent === null || item.parent.path);
     const row = S.treeEls[i];
-    const [mark, name, type, reason] = row.children;
+    const [fold, mark, name, internal, reason] = row.children;
     row.dataset.status = n.status;
+    row.dataset.shown = item.shown;
     row.classList.toggle("path", Boolean(item.path));
     row.classList.toggle("halting", Boolean(n.halting));
-    mark.textContent = n.halting ? "h" : MARKS[n.status];
-    name.textContent = n.name;
-    const kind = n.type === n.name || !(n.children || []).length && ["Action", "Condition"].includes(n.kind) ? "" : n.type;
-    type.textContent = kind;
-    const why = n.status === "FAILURE" && n.failure_reason ? `– ${n.failure_reason}` : (n.halt_timed_out ? `!! ${n.halt_timed_out}` : "");
-    if (reason.textContent !== why) reason.textContent = why;
+    setText(mark, n.halting ? "h" : MARKS[item.shown] || " ");
+    setText(name, nodeLabel(n, L));
+    const plain = nodeLabel(n, L) !== n.name;
+    setText(internal, plain ? n.name : "");
+    row.title = `${n.name} (${n.type}${n.kind && n.kind !== n.type ? ", " + n.kind : ""})`;
+    const why = item.shown === "FAILURE" && n.failure_reason ? `– ${n.failure_reason}` : (n.halt_timed_out ? `!! ${n.halt_timed_out}` : "");
+    setText(reason, why);
+    const ul = row.parentElement.querySelector(":scope > ul");
+    if (ul) {  // open: the person's choice, else the running or failed path and the root
+      const open = S.open.has(item.key) ? S.open.get(item.key)
+        : item.parent === null || item.path || item.shown === "FAILURE";
+      ul.hidden = !open;
+      setText(fold, open ? "▾" : "▸");
+    }
   });
+}
+
+$("tree").addEventListener("click", (ev) => {
+  const fold = ev.target.closest("button.fold");
+  if (!fold) return;
+  const row = fold.parentElement;
+  const ul = row.parentElement.querySelector(":scope > ul");
+  S.open.set(row.dataset.key, ul.hidden);
+  if (S.tree) renderTree(S.tree);
+});
+
+$("tree-all").addEventListener("click", () => {
+  const open = $("tree-all").textContent === "expand all";
+  for (const row of S.treeEls) S.open.set(row.dataset.key, open);
+  $("tree-all").textContent = open ? "collapse all" : "expand all";
+  if (S.tree) renderTree(S.tree);
+});
+
+// "now: ..." - what the task does this moment, in a person's words
+function renderNow() {
+  const t = S.tree, now = $("now");
+  let text = "no task", cls = "now muted";
+  if (t && t.root) {
+    const items = flatten(t.root);
+    const waiting = items.find((i) => i.n.waiting_for && i.n.status === "RUNNING");
+    const panel = S.devices.find((d) => d.panel && d.panel.waiting);
+    const running = items.filter((i) => i.n.status === "RUNNING" && !(i.n.children || []).length);
+    if (t.status === "SUCCESS") { text = `done: the task succeeded at ${clock(t.changed_at)}`; cls = "now ok"; }
+    else if (t.status === "FAILURE") { text = `failed at ${clock(t.changed_at)}: ${t.root.failure_reason || "see the tree"}`; cls = "now bad"; }
+    else if (waiting) { text = `now: waiting for: ${waiting.n.waiting_for}`; cls = "now wait"; }
+    else if (panel) { text = `now: waiting for the operator: ${panel.panel.request || "a value"}`; cls = "now wait"; }
+    else if (running.length) { text = "now: " + running.map((i) => doing(i.n)).join("; "); cls = "now run"; }
+    else if (t.status === "RUNNING") { text = "now: checking"; cls = "now run"; }
+    else if (t.status === "IDLE") text = "task not started";
+  }
+  setText(now, text);
+  now.className = cls;
+}
+
+function doing(n) {
+  const L = labels();
+  const dot = n.name.lastIndexOf(".");
+  const dev = S.devices.find((d) => d.device === n.name.slice(0, dot));
+  const skill = dev && dev.skills.find((s) => s.name === n.name.slice(dot + 1));
+  if (!skill) return nodeLabel(n, L);
+  const params = skill.parameters.map((p) => `${p.name} ${fmt(p.value)}${p.unit ? " " + p.unit : ""}`).join(", ");
+  return `${skill.description || n.name} (${n.name}${params ? ": " + params : ""})`;
+}
+
+function clock(t) {
+  return t ? new Date(t * 1000).toLocaleTimeString([], { hour12: false }) : "";
 }
 
 // -- devices and skills ---------------------------------------------------------------------
@@ -238,14 +366,14 @@ function buildDevice(d) {
   if (plain.length) {
     const box = el("div", { class: "methods" });
     for (const m of plain) {
-      box.append(el("button", { type: "button", "data-method": m.name, "data-device": d.device, text: m.name }));
+      box.append(el("button", { type: "button", "data-method": m.name, "data-device": d.device, "data-role": m.role, text: m.name }));
     }
     card.append(box);
   }
   for (const m of d.methods.filter((x) => x.inputs && x.inputs.length)) {  // e.g. Axis.Block(Blocked)
     const form = el("form", { class: "methods method-form", "data-device": d.device, "data-form-method": m.name });
     for (const name of m.inputs) form.append(el("input", { name, placeholder: name, size: 8, "aria-label": name }));
-    form.append(el("button", { type: "submit", "data-form-method": m.name, text: m.name }));
+    form.append(el("button", { type: "submit", "data-form-method": m.name, "data-role": m.role, text: m.name }));
     card.append(form);
   }
   for (const s of d.skills) {
@@ -254,7 +382,7 @@ function buildDevice(d) {
     refs["k:" + s.name] = badge;
     const head = el("div", { class: "head" }, el("span", { class: "name", text: s.name, title: s.description || "" }), badge);
     for (const cmd of ["Reset", "Halt"]) {
-      head.append(el("button", { type: "button", "data-command": cmd, "data-skill": q, text: cmd }));
+      head.append(el("button", { type: "button", "data-command": cmd, "data-skill": q, "data-role": "operator", text: cmd }));
     }
     const detail = el("div", { class: "detail" });
     for (const p of s.parameters) {
@@ -323,8 +451,10 @@ function renderDevices(devices) {
       for (const kind of ["pre", "inv", "post"]) {
         for (const c of s[kind]) condText(r[`q:${s.name}.${kind}.${c.name}`], `${kind} ${c.name}`, c.value);
       }
+      const failed = ["Stopped", "Aborted"].includes(s.state);  // red only while it matters
       const why = [s.failure_reason && `failure: ${s.failure_reason}`, s.last_refusal && `last refusal: ${s.last_refusal}`];
       setText(r["w:" + s.name], why.filter(Boolean).join(" · "));
+      r["w:" + s.name].classList.toggle("bad", failed && Boolean(s.failure_reason));
     }
   }
   for (const [name, entry] of S.deviceKeys) {
@@ -332,6 +462,8 @@ function renderDevices(devices) {
   }
   renderSafety(devices);
   renderRequest(devices);
+  renderPicture(devices);
+  renderNow();
 }
 
 function renderSafety(devices) {
@@ -342,10 +474,125 @@ function renderSafety(devices) {
   badge.hidden = false;
   const value = (name) => (safety.state.find((v) => v.name === name) || {}).value;
   const ok = (safety.conditions.find((c) => c.name === "SafetyOk") || {}).value;
-  const text = value("EmergencyStop") ? "EMERGENCY STOP pressed" : value("Acknowledged") === false ? "released – acknowledge" : ok === false ? "safety not ok" : "safety ok";
+  const pressed = value("EmergencyStop") === true, unacked = value("Acknowledged") === false;
+  const text = pressed ? "EMERGENCY STOP pressed" : unacked ? "released – acknowledge" : ok === false ? "safety not ok" : "safety ok";
   setText(badge, text);
-  badge.className = "badge " + (value("EmergencyStop") || ok === false ? "bad" : "ok");
+  badge.className = "badge " + (pressed || ok === false ? "bad" : "ok");
   for (const id of ["estop", "release", "ack"]) $(id).dataset.device = safety.device;
+  $("release").dataset.blocked = pressed ? "no" : "yes";
+  $("release").dataset.why = pressed ? "" : "the emergency stop is not pressed";
+  $("ack").dataset.blocked = !pressed && unacked ? "no" : "yes";
+  $("ack").dataset.why = pressed ? "release the emergency stop first" : unacked ? "" : "nothing to acknowledge";
+  applyRights();
+}
+
+// -- alarms: latched until acknowledged ------------------------------------------------------
+
+function renderAlarms(alarms) {
+  S.alarms = alarms;
+  const open = alarms.filter((a) => a.acknowledged_at === null);
+  const banner = $("alarm-banner");
+  banner.hidden = open.length === 0;
+  if (open.length) {
+    const a = open[0];
+    setText($("alarm-text"), a.text);
+    setText($("alarm-time"), `${clock(a.t)}${a.active ? "" : " (cleared)"}`);
+    setText($("alarm-more"), open.length > 1 ? `+${open.length - 1} more` : "");
+    $("alarm-ack").dataset.alarm = String(a.id);
+    banner.classList.toggle("cleared", !a.active);
+  }
+  const body = $("alarms").tBodies[0];
+  body.textContent = "";
+  if (!alarms.length) body.append(el("tr", {}, el("td", { class: "muted", text: "no alarms" })));
+  for (const a of alarms) {
+    const state = a.acknowledged_at !== null ? `acknowledged by ${a.acknowledged_by} ${clock(a.acknowledged_at)}`
+      : a.active ? "active" : "cleared, not acknowledged";
+    body.append(el("tr", { class: a.acknowledged_at !== null ? "done" : a.active ? "active" : "cleared", "data-alarm": a.id },
+      el("td", { text: clock(a.t) }), el("td", { text: a.source }), el("td", { text: a.text }), el("td", { text: state })));
+  }
+  applyRights();
+}
+
+$("alarm-ack").addEventListener("click", () => {
+  act("/api/alarm", { id: Number($("alarm-ack").dataset.alarm) }, "alarm acknowledged").catch(() => {});
+});
+
+// -- the picture: a schematic of the cell from the published state --------------------------
+// Every device one row: a scalar with a unit is a gauge (its range, else the widest range of
+// the device's parameters in that unit, else what has been seen), an angle array (unit rad) a
+// planar chain of its joints.
+
+const SCALE = new Map();
+
+function renderPicture(devices) {
+  const rows = [];
+  for (const d of devices) {
+    const parts = [], units = new Map();
+    for (const s of d.skills) {
+      for (const p of s.parameters) {
+        if (!p.unit || !p.range) continue;
+        const u = units.get(p.unit);
+        units.set(p.unit, u ? [Math.min(u[0], p.range[0]), Math.max(u[1], p.range[1])] : [...p.range]);
+      }
+    }
+    for (const v of d.state) {
+      v.scale = v.range || units.get(v.unit);
+      if (typeof v.value === "number" && v.unit) parts.push({ kind: "gauge", v });
+      else if (Array.isArray(v.value) && v.unit === "rad" && v.value.every((x) => typeof x === "number")) parts.push({ kind: "chain", v });
+    }
+    if (parts.length) rows.push({ d, parts });
+  }
+  const key = JSON.stringify(rows.map((r) => [r.d.device, r.parts.map((p) => p.v.value)]));
+  if (key === S.pictureKey) return;
+  S.pictureKey = key;
+  window.dashboard.pictureFrames++;
+  const W = 420, rowH = 22, chainH = 110;
+  let y = 4;
+  const svgNS = "http://www.w3.org/2000/svg";
+  const svg = document.createElementNS(svgNS, "svg");
+  const add = (parent, tag, attrs, text) => {
+    const e = document.createElementNS(svgNS, tag);
+    for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+    if (text !== undefined) e.textContent = text;
+    parent.append(e);
+    return e;
+  };
+  for (const r of rows) {
+    add(svg, "text", { x: 2, y: y + 14, class: "dev" }, r.d.device);
+    y += rowH;
+    for (const p of r.parts) {
+      const v = p.v;
+      if (p.kind === "gauge") {
+        const k = `${r.d.device}.${v.name}`;
+        const seen = SCALE.get(k) || [0, 0];
+        seen[0] = Math.min(seen[0], v.value);
+        seen[1] = Math.max(seen[1], v.value);
+        SCALE.set(k, seen);
+        const [lo, hi] = v.scale || seen;
+        const f = hi > lo ? Math.min(1, Math.max(0, (v.value - lo) / (hi - lo))) : 0;
+        add(svg, "text", { x: 12, y: y + 12, class: "var" }, v.name);
+        add(svg, "rect", { x: 120, y: y + 4, width: 200, height: 10, rx: 3, class: "track" });
+        add(svg, "rect", { x: 120 + 200 * f - 3, y: y, width: 6, height: 18, rx: 2, class: "carriage", "data-var": `${r.d.device}.${v.name}` });
+        add(svg, "text", { x: 328, y: y + 12, class: "val" }, `${fmt(v.value)} ${v.unit}`);
+        y += rowH;
+      } else {
+        const n = v.value.length, len = (chainH - 10) / Math.max(n, 1);
+        let x0 = 200, y0 = y + chainH - 4, a = -Math.PI / 2;
+        const pts = [[x0, y0]];
+        v.value.forEach((q) => { a += q; x0 += len * Math.cos(a); y0 += len * Math.sin(a); pts.push([x0, y0]); });
+        add(svg, "text", { x: 12, y: y + 12, class: "var" }, v.name);
+        add(svg, "line", { x1: 150, y1: y + chainH - 4, x2: 250, y2: y + chainH - 4, class: "floor" });
+        add(svg, "polyline", { points: pts.map((pt) => pt.map((c) => c.toFixed(1)).join(",")).join(" "), class: "chain",
+          "data-var": `${r.d.device}.${v.name}` });
+        for (const pt of pts) add(svg, "circle", { cx: pt[0].toFixed(1), cy: pt[1].toFixed(1), r: 3, class: "joint" });
+        y += chainH;
+      }
+    }
+  }
+  svg.setAttribute("viewBox", `0 0 ${W} ${y + 4}`);
+  svg.setAttribute("role", "img");
+  svg.setAttribute("aria-label", "schematic of the cell from the devices' published state");
+  $("picture").replaceChildren(svg);
 }
 
 function renderRequest(devices) {
