@@ -110,14 +110,18 @@ class StateAlarmSource:
                 self._moving[device] = change.key
             elif change.value is not None and change.value.label != "Stopping":
                 self._moving.pop(device, None)
-                if self._stop is not None and self._stop[2].get(device) == change.key:
-                    alarm, source, stopped = self._stop  # it came to rest: say where
-                    alarm.text = self._stop_text(source, stopped)
-                    self.alarms.changed()
             return
-        if change.kind != "state" or not isinstance(change.value, bool):
+        if change.kind != "state":
             return
         device, _, var = change.key.partition(".")
+        if self._stop is not None and self._stop[0].active and device in self._stop[2] and device not in self._moving:
+            alarm, source, stopped = self._stop  # a stopped device comes to rest: say where
+            text = self._stop_text(source, stopped)
+            if text != alarm.text:
+                alarm.text = text
+                self.alarms.changed()
+        if not isinstance(change.value, bool):
+            return
         dev = self.module.devices.get(device)
         if dev is None or var not in ("EmergencyStop", "Error"):
             return

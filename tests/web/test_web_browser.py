@@ -94,6 +94,9 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     await page.wait_for_selector('.node.path[data-status="RUNNING"] >> text=HMI.GetAxisPosition', timeout=5_000)
     assert await skill_state(page, "HMI.GetAxisPosition") == "Execute"
     updates_before = await page.evaluate("window.dashboard.treeUpdates")
+    chain = '#picture polyline[data-var="Robot.JointPositions"]'
+    arm_before = await page.get_attribute(chain, "points")
+    frames_before = await page.evaluate("window.dashboard.pictureFrames")
 
     # out of range: the HMI server refuses, the page says why, the request keeps waiting
     await page.fill("#req-value", "1.5")
@@ -112,6 +115,17 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
                                  timeout=40_000)
     assert await page.evaluate("window.dashboard.treeUpdates") > updates_before + 5
+    # the picture followed the published joints; a finished run shows no red, says it is done
+    assert await page.get_attribute(chain, "points") != arm_before
+    assert await page.evaluate("window.dashboard.pictureFrames") >= frames_before + 5
+    assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0
+    assert (await page.text_content("#now") or "").startswith("done: the task succeeded")
+    # the drive fault latched an alarm: cleared by the Reset, kept until acknowledged on the banner
+    assert "Axis fault" in (await page.text_content("#alarm-text") or "")
+    assert "(cleared)" in (await page.text_content("#alarm-time") or "")
+    await page.click("#alarm-ack")
+    await page.wait_for_selector("#alarm-banner", state="hidden", timeout=5_000)
+    assert "acknowledged by local" in await page.inner_text("#alarms")
     assert abs(await read_state(dashboard, "Axis", "Position") - 0.45) <= 0.001
     await page.wait_for_function("document.querySelector('[data-device=Axis] td[data-var=Position]')"
                                  ".textContent.startsWith('0.45')", timeout=5_000)
@@ -130,54 +144,93 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert summary.faults_injected == 1 and summary.faults_recovered == 1  # halfway to the operator's answer
 
 
-async def test_emergency_stop_button_stops_the_running_move(page: Any, tmp_path: Path, artifacts: Path) -> None:
-    """In secure mode end to end: secure OPC UA servers, the page's login against their users file."""
+async def login(page: Any, name: str, password: str) -> None:
+    if await page.is_visible("#logout"):
+        await page.click("#logout")
+    await page.wait_for_selector("#login", state="visible", timeout=5_000)
+    await page.fill("#login-name", name)
+    await page.fill("#login-password", password)
+    await page.click("#login-form button[type=submit]")
+    await page.wait_for_function(f"document.getElementById('who').textContent.startsWith('{name} (')", timeout=10_000)
+
+
+async def test_after_estop_release_the_same_task_resumes_and_ends_at_the_operators_target(
+        page: Any, browser: Any, tmp_path: Path, artifacts: Path) -> None:
+    """In secure mode end to end (secure OPC UA servers, the page's login against their users
+    file): an Observer, on a page of her own, presses E-STOP during the move and may not
+    release; the Operator releases; the task waits for that, acknowledges, moves on to the
+    operator's target and succeeds."""
     users = UserStore(SecurityConfig().users_path)
     users.add("otto", "operator-pw", Role.OPERATOR)
+    users.add("olga", "observer-pw", Role.OBSERVER)
     run = DemoRun(tmp_path, fault=False, secure=True)
     run.web.users = users
     dashboard = await run.dashboard()
+    observer_context = await browser.new_context(viewport={"width": 1366, "height": 768}, bypass_csp=True)
+    observer = await observer_context.new_page()
+    await observer.goto(dashboard.url)
+    await login(observer, "olga", "observer-pw")
     await page.goto(dashboard.url)
-    await page.wait_for_selector("#login", state="visible", timeout=5_000)
-    await page.fill("#login-name", "otto")
-    await page.fill("#login-password", "operator-pw")
-    await page.click("#login-form button[type=submit]")
+    await login(page, "otto", "operator-pw")
+    assert await page.get_attribute("body", "data-view") == "operator"  # an operator's first view
     await page.wait_for_selector("#request", state="visible", timeout=20_000)
+    assert await observer.is_disabled("#req-confirm")
     await page.fill("#req-value", "0.9")
     await page.click("#req-confirm")
-    await page.wait_for_function("document.querySelector('[data-skill-state=\"Axis.MoveAbsolute\"]')"
-                                 ".textContent === 'Execute'", timeout=15_000)
-    await page.click("#estop")
-    await page.wait_for_function("['Stopping', 'Stopped', 'Resetting', 'Idle'].includes(document.querySelector("
-                                 "'[data-skill-state=\"Axis.MoveAbsolute\"]').textContent)", timeout=5_000)
-    await page.wait_for_function("document.getElementById('safety-state').textContent.includes('EMERGENCY STOP')",
-                                 timeout=5_000)
+    await observer.wait_for_function("document.getElementById('now').textContent.includes('Axis.MoveAbsolute')",
+                                     timeout=15_000)
+    assert await observer.is_disabled("#release") and await observer.is_disabled("#ack")
+    await observer.click("#estop")  # an Observer may stop
+    await observer.wait_for_function("document.getElementById('safety-state').textContent.includes('EMERGENCY STOP')",
+                                     timeout=5_000)
     assert await read_state(dashboard, "Safety", "EmergencyStop") is True
-    await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'FAILURE'",
-                                 timeout=10_000)
+    # the latched alarm says what, where and when; the task waits instead of failing
+    await observer.wait_for_selector("#alarm-banner", state="visible", timeout=5_000)
+    banner = await observer.text_content("#alarm-text") or ""
+    assert "emergency stop pressed on Safety" in banner and "Axis.MoveAbsolute stopped at" in banner
+    assert await observer.is_disabled("#alarm-ack")  # an Observer does not acknowledge
+    assert await observer.is_disabled("#release")  # her role, though the state would allow it
+    await page.wait_for_function("document.getElementById('now').textContent"
+                                 ".includes('waiting for: release the emergency stop')", timeout=10_000)
+    await page.wait_for_selector('.node[data-shown="WAITING"]', timeout=5_000)
+    assert await page.evaluate("document.querySelector('#tree .node').dataset.status") == "RUNNING"
     stopped_at = await read_state(dashboard, "Axis", "Position")
     assert stopped_at < 0.89, f"the axis went on to {stopped_at}"
-    log = await page.inner_text("#log")
-    assert "TriggerEmergencyStop()\totto" in log  # attributed to the person logged in
-    assert "Execute → Stopping" in log
-    await page.screenshot(path=str(artifacts / "dashboard-estop.png"), full_page=True)
+    await page.wait_for_function(f"document.getElementById('alarm-text').textContent.includes('{stopped_at:.4g} m')",
+                                 timeout=5_000)  # where it came to rest
+    await observer.screenshot(path=str(artifacts / "dashboard-estop.png"))
+    await observer_context.close()
 
-    # release and acknowledge from the page: the safety base is ok again
+    # the Operator releases: the task goes on by itself, from where it stopped
+    assert await page.is_disabled("#ack")  # only once released
+    await page.wait_for_selector("#release:not([disabled])", timeout=5_000)
     await page.click("#release")
-    await page.wait_for_function("document.getElementById('safety-state').textContent.includes('acknowledge')",
-                                 timeout=5_000)
-    await page.click("#ack")
-    await page.wait_for_function("document.getElementById('safety-state').textContent === 'safety ok'",
-                                 timeout=5_000)
+    await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
+                                 timeout=40_000)
+    assert abs(await read_state(dashboard, "Axis", "Position") - 0.9) <= 0.001
     assert await read_state(dashboard, "Safety", "Acknowledged") is True
+    assert await page.is_disabled("#release") and await page.is_disabled("#ack")
+    assert (await page.text_content("#now") or "").startswith("done: the task succeeded")
+    assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0  # no red after success
+    # the alarm stays (cleared) until the Operator acknowledges it on the banner
+    assert await page.is_visible("#alarm-banner")
+    await page.click("#alarm-ack")
+    await page.wait_for_selector("#alarm-banner", state="hidden", timeout=5_000)
+    assert "acknowledged by otto" in (await page.inner_text("#alarms"))
+    await page.click("#view")  # the engineering view has the log
+    log = await page.inner_text("#log")
+    assert "TriggerEmergencyStop()\tolga" in log and "ReleaseEmergencyStop()\totto" in log
+    assert "olga (Observer) may not" not in log  # the page never offered her what she may not do
     summary = await run.finish()
-    assert summary.outcome == "FAILURE" and "safety" in summary.failure_reason.lower()
+    assert summary.ok, summary.text()
+    assert abs(float(summary.final["axis position"].split()[0]) - 0.9) <= 0.001
 
 
-async def test_secure_mode_login_observer_sees_operator_acts(page: Any, station: DeviceServer, tmp_path: Path) -> None:
+async def test_secure_mode_roles_and_a_view_kept_per_user(page: Any, station: DeviceServer, tmp_path: Path) -> None:
     users = UserStore(tmp_path / "users.json")
     users.add("olga", "observer-pw", Role.OBSERVER)
     users.add("otto", "operator-pw", Role.OPERATOR)
+    users.add("erin", "engineer-pw", Role.ENGINEER)
     async with Module.connect([station.endpoint], name="SecureCell") as module, \
             Dashboard(module, port=0, users=users) as dashboard:
         await page.goto(dashboard.url)
@@ -187,21 +240,18 @@ async def test_secure_mode_login_observer_sees_operator_acts(page: Any, station:
         await page.fill("#login-password", "wrong")
         await page.click("#login-form button[type=submit]")
         await page.wait_for_function("document.getElementById('login-error').textContent.includes('wrong')")
-        await page.fill("#login-password", "observer-pw")
-        await page.click("#login-form button[type=submit]")
-        await page.wait_for_selector("#devices .device", timeout=5_000)
+        await login(page, "olga", "observer-pw")
         assert await page.text_content("#who") == "olga (observer)"
+        await page.click("#view")  # to the engineering view, kept for olga
+        await page.wait_for_selector("#devices .device", timeout=5_000)
         assert await page.is_disabled('button[data-command="Reset"][data-skill="Station.Move"]')
         # the server refuses an observer's action even when the page is bypassed
         status = await page.evaluate("""fetch('/api/skill', {method: 'POST', headers: {'Content-Type':
             'application/json'}, body: JSON.stringify({skill: 'Station.Move', command: 'Reset'})}).then(r => r.status)""")
         assert status == 403
-        await page.click("#logout")
-        await page.wait_for_selector("#login", state="visible", timeout=5_000)
-        await page.fill("#login-name", "otto")
-        await page.fill("#login-password", "operator-pw")
-        await page.click("#login-form button[type=submit]")
-        await page.wait_for_function("document.getElementById('who').textContent === 'otto (operator)'")
+        await login(page, "otto", "operator-pw")
+        assert await page.get_attribute("body", "data-view") == "operator"  # otto's own view
+        await page.click("#view")
         button = 'button[data-command="Reset"][data-skill="Station.Move"]'
         await page.wait_for_selector(button + ":not([disabled])", timeout=5_000)
         await page.click(button)  # Reset in Idle: refused by the server, attributed to otto
@@ -209,6 +259,9 @@ async def test_secure_mode_login_observer_sees_operator_acts(page: Any, station:
         log = await page.inner_text("#log")
         assert "otto logged in as Operator" in log and "Reset refused: BadInvalidState" in log
         assert "olga (Observer) may not act" in log
+        assert await page.is_disabled('button[type=submit][data-form-method="SetError"]')  # an Engineer's
+        await login(page, "erin", "engineer-pw")
+        assert await page.get_attribute("body", "data-view") == "engineering"
         # a device method with an input, from its form: Station.SetError(true)
         await page.fill('form[data-form-method="SetError"] input[name="Error"]', "true")
         await page.click('button[type=submit][data-form-method="SetError"]')
@@ -218,3 +271,8 @@ async def test_secure_mode_login_observer_sees_operator_acts(page: Any, station:
         await page.fill('form[data-form-method="SetError"] input[name="Error"]', "false")
         await page.click('button[type=submit][data-form-method="SetError"]')
         await page.wait_for_function("document.getElementById('log').innerText.includes('SetError(False)')")
+        await page.reload()  # the view is kept across a reload
+        await page.wait_for_function("document.getElementById('who').textContent === 'erin (engineer)'")
+        assert await page.get_attribute("body", "data-view") == "engineering"
+        await login(page, "olga", "observer-pw")
+        assert await page.get_attribute("body", "data-view") == "engineering"  # as olga left it
