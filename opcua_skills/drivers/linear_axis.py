@@ -25,7 +25,7 @@ Halting a skill is cancelling its task: the carriage decelerates to rest.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, ClassVar
 
 from pydantic import Field
 
@@ -66,6 +66,8 @@ class LinearAxis(SimulatedDriver):
 
     sim_spec = AxisSim
     sim: AxisSim
+    requires: ClassVar[Mapping[str, str]] = {"Position": "Double", "Velocity": "Double", "Command": "Double", "PoweredOn": "Boolean", "Homed": "Boolean",
+                "Moving": "Boolean", "Blocked": "Boolean", "Error": "Boolean", "ErrorCode": "UInt32", "ErrorText": "String"}
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:
