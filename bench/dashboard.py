@@ -16,6 +16,13 @@ page's stream handler stamps each tree message before parsing and rendering it):
 sampling and coalescing, SSE and the browser's event dispatch, without JSON parsing and the DOM.
 Changes that never reached the page (coalesced away between two pushes) are counted.
 
+The picture: the paper's cell served at real time (speed 1.0), the robot moving between two
+poses through Robot.MoveTo for the same number of seconds twice - once with nobody watching
+(the baseline), once with the dashboard and the page open. picture_fps: the schematic's
+redraws per second while the robot moves (target at least 5), picture_idle_fps: per second
+while nothing moves (target 0), picture_ms: the page's cost per redraw; realtime_factor: the
+robot's simulated seconds per wall second over each run (target: the spec's speed, 1.0).
+
 Prints a table, then as its LAST line one JSON object (README: Benchmarks).
 ``--quick`` is a small run (a smoke test, not a measurement).
 """
@@ -58,12 +65,12 @@ PAGE_PROBE = r"""
   const seen = () => {
     const t = now();
     if (!row || !row.isConnected) {
-      row = [...document.querySelectorAll("#tree .node")].find((r) => r.children[1].textContent === "Probe") || null;
+      row = [...document.querySelectorAll("#tree .node")].find((r) => r.querySelector(".name").textContent === "Probe") || null;
       if (!row) return;
     }
-    const key = row.dataset.status + "|" + row.children[3].textContent;
+    const key = row.dataset.status + "|" + row.dataset.reason;
     if (key === last) return;
-    const id = idOf(row.dataset.status, row.children[3].textContent, last);
+    const id = idOf(row.dataset.status, row.dataset.reason, last);
     last = key;
     if (id !== null) window.__ui.push([id, t, window.dashboard.treeArrivedAt]);
   };
@@ -178,6 +185,81 @@ async def measure(seconds: float) -> dict[str, Any]:
             "offset_err_ms": max(offset_before[1], offset_after[1]), "nodes": sum(1 for _ in tree.iterate())}
 
 
+POSES = ({"X": 0.45, "Y": 0.1, "Z": 0.55}, {"X": 0.35, "Y": -0.2, "Z": 0.45})
+
+
+async def robot_moves(seconds: float, page_for: Any = None) -> dict[str, float]:
+    """Serve the paper's cell at real time, move the robot for ``seconds``; ``page_for(url)``
+    (if given) opens the dashboard's page and returns it. Returns the robot clock's realtime
+    factor over the moves, and with a page its redraws (moving and idle) and their cost."""
+    from opcua_skills.bt import Sequence as Seq
+    from opcua_skills.client import Module
+    from opcua_skills.demo import CELL_FILE
+    from opcua_skills.model import load_cell
+    from opcua_skills.server import DeviceServer
+
+    _cell, specs = load_cell(CELL_FILE)
+    servers = [DeviceServer(spec) for spec in specs]
+    for server in servers:
+        await server.start()
+    robot = next(s for s in servers if s.name == "Robot")
+    out: dict[str, float] = {}
+    try:
+        async with Module.connect([s.endpoint for s in servers], name="PictureBench") as module:
+            dashboard = await Dashboard(module, port=0).start() if page_for is not None else None
+            try:
+                page = await page_for(dashboard.url) if dashboard is not None else None
+                if page is not None:
+                    await page.wait_for_selector('#picture polyline[data-var="Robot.JointPositions"]')
+                frames0 = await page.evaluate("window.dashboard.pictureFrames") if page is not None else 0
+                ms0 = await page.evaluate("window.dashboard.pictureMs || 0") if page is not None else 0.0
+                loop = asyncio.get_running_loop()
+                sim0, wall0, moves = robot.clock.now(), loop.time(), 0
+                while loop.time() - wall0 < seconds:
+                    pose = POSES[moves % 2]
+                    await module.run(Seq("Moves", [module.skill("Robot.MoveTo", **pose)]), timeout=60)
+                    moves += 1
+                wall = loop.time() - wall0
+                out["realtime_factor"] = (robot.clock.now() - sim0) / wall
+                out["moves"] = moves
+                if page is not None:
+                    frames = await page.evaluate("window.dashboard.pictureFrames") - frames0
+                    out["picture_fps"] = frames / wall
+                    out["picture_ms"] = (await page.evaluate("window.dashboard.pictureMs") - ms0) / max(frames, 1)
+                    await asyncio.sleep(0.5)
+                    idle0 = await page.evaluate("window.dashboard.pictureFrames")
+                    await asyncio.sleep(3.0)
+                    out["picture_idle_fps"] = (await page.evaluate("window.dashboard.pictureFrames") - idle0) / 3.0
+            finally:
+                if dashboard is not None:
+                    await dashboard.stop()
+    finally:
+        for server in reversed(servers):
+            await server.stop()
+    return out
+
+
+async def measure_picture(seconds: float) -> dict[str, Any]:
+    from playwright.async_api import async_playwright
+
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        raise SystemExit("error: no chromium on PATH (Debian: apt-get install -y chromium)")
+    baseline = await robot_moves(seconds)
+    async with async_playwright() as pw:
+        args = ["--disable-gpu", "--disable-dev-shm-usage"] + (["--no-sandbox"] if os.geteuid() == 0 else [])
+        browser = await pw.chromium.launch(executable_path=chromium, headless=True, args=args)
+
+        async def open_page(url: str) -> Any:
+            page = await (await browser.new_context(viewport={"width": 1366, "height": 768})).new_page()
+            await page.goto(url)
+            return page
+
+        watched = await robot_moves(seconds, open_page)
+        await browser.close()
+    return {"baseline": baseline, "watched": watched}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="a small run for the smoke test")
@@ -204,6 +286,22 @@ def main(argv: list[str] | None = None) -> int:
     figures = [
         figure("ui_update_p50_ms", pct(ui, 50), "ms", baseline=pct(sse, 50), baseline_name="raw SSE delivery"),
         figure("ui_update_p99_ms", pct(ui, 99), "ms", baseline=pct(sse, 99), baseline_name="raw SSE delivery"),
+    ]
+    pic = asyncio.run(measure_picture(4.0 if args.quick else 20.0))
+    base, watched = pic["baseline"], pic["watched"]
+    print(f"picture: the robot moving between two poses at real time, {watched['moves']:.0f} moves watched, "
+          f"{base['moves']:.0f} unwatched")
+    print(f"{'measure':40} {'watched':>10} {'baseline':>10}")
+    print(f"{'realtime_factor (target 1.0)':40} {watched['realtime_factor']:10.3f} {base['realtime_factor']:10.3f}")
+    print(f"{'picture redraws/s while moving (>= 5)':40} {watched['picture_fps']:10.1f}")
+    print(f"{'picture redraws/s while idle (0)':40} {watched['picture_idle_fps']:10.1f}")
+    print(f"{'picture cost per redraw (page, ms)':40} {watched['picture_ms']:10.2f}")
+    figures += [
+        figure("picture_fps", watched["picture_fps"], "1/s", baseline=5.0, baseline_name="target", better="higher"),
+        figure("picture_idle_fps", watched["picture_idle_fps"], "1/s", baseline=0.0, baseline_name="target"),
+        figure("picture_ms", watched["picture_ms"], "ms"),
+        figure("realtime_factor_watched", watched["realtime_factor"], "", baseline=base["realtime_factor"],
+               baseline_name="nobody watching", better="higher"),
     ]
     emit("dashboard", figures)
     return 0

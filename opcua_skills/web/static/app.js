@@ -262,6 +262,7 @@ function renderTree(t) {
     const [fold, mark, name, internal, reason] = row.children;
     row.dataset.status = n.status;
     row.dataset.shown = item.shown;
+    row.dataset.reason = n.failure_reason || "";
     row.classList.toggle("path", Boolean(item.path));
     row.classList.toggle("halting", Boolean(n.halting));
     setText(mark, n.halting ? "h" : MARKS[item.shown] || " ");
@@ -545,6 +546,7 @@ function renderPicture(devices) {
   const key = JSON.stringify(rows.map((r) => [r.d.device, r.parts.map((p) => p.v.value)]));
   if (key === S.pictureKey) return;
   S.pictureKey = key;
+  const t0 = performance.now();
   window.dashboard.pictureFrames++;
   const W = 420, rowH = 22, chainH = 110;
   let y = 4;
@@ -593,6 +595,7 @@ function renderPicture(devices) {
   svg.setAttribute("role", "img");
   svg.setAttribute("aria-label", "schematic of the cell from the devices' published state");
   $("picture").replaceChildren(svg);
+  window.dashboard.pictureMs = (window.dashboard.pictureMs || 0) + performance.now() - t0;
 }
 
 function renderRequest(devices) {
