@@ -188,7 +188,7 @@ async def measure(seconds: float) -> dict[str, Any]:
 POSES = ({"X": 0.45, "Y": 0.1, "Z": 0.55}, {"X": 0.35, "Y": -0.2, "Z": 0.45})
 
 
-async def robot_moves(seconds: float, page_for: Any = None) -> dict[str, float]:
+async def robot_moves(seconds: float, page_for: Any = None, idle_s: float = 3.0) -> dict[str, float]:
     """Serve the paper's cell at real time, move the robot for ``seconds``; ``page_for(url)``
     (if given) opens the dashboard's page and returns it. Returns the robot clock's realtime
     factor over the moves, and with a page its redraws (moving and idle) and their cost."""
@@ -228,8 +228,8 @@ async def robot_moves(seconds: float, page_for: Any = None) -> dict[str, float]:
                     out["picture_ms"] = (await page.evaluate("window.dashboard.pictureMs") - ms0) / max(frames, 1)
                     await asyncio.sleep(0.5)
                     idle0 = await page.evaluate("window.dashboard.pictureFrames")
-                    await asyncio.sleep(3.0)
-                    out["picture_idle_fps"] = (await page.evaluate("window.dashboard.pictureFrames") - idle0) / 3.0
+                    await asyncio.sleep(idle_s)
+                    out["picture_idle_fps"] = (await page.evaluate("window.dashboard.pictureFrames") - idle0) / idle_s
             finally:
                 if dashboard is not None:
                     await dashboard.stop()
@@ -239,7 +239,7 @@ async def robot_moves(seconds: float, page_for: Any = None) -> dict[str, float]:
     return out
 
 
-async def measure_picture(seconds: float) -> dict[str, Any]:
+async def measure_picture(seconds: float, idle_s: float) -> dict[str, Any]:
     from playwright.async_api import async_playwright
 
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -255,7 +255,7 @@ async def measure_picture(seconds: float) -> dict[str, Any]:
             await page.goto(url)
             return page
 
-        watched = await robot_moves(seconds, open_page)
+        watched = await robot_moves(seconds, open_page, idle_s)
         await browser.close()
     return {"baseline": baseline, "watched": watched}
 
@@ -287,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
         figure("ui_update_p50_ms", pct(ui, 50), "ms", baseline=pct(sse, 50), baseline_name="raw SSE delivery"),
         figure("ui_update_p99_ms", pct(ui, 99), "ms", baseline=pct(sse, 99), baseline_name="raw SSE delivery"),
     ]
-    pic = asyncio.run(measure_picture(4.0 if args.quick else 20.0))
+    pic = asyncio.run(measure_picture(2.0 if args.quick else 20.0, 1.0 if args.quick else 3.0))
     base, watched = pic["baseline"], pic["watched"]
     print(f"picture: the robot moving between two poses at real time, {watched['moves']:.0f} moves watched, "
           f"{base['moves']:.0f} unwatched")
