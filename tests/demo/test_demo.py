@@ -37,12 +37,14 @@ async def test_demo_runs_the_task_and_recovers_from_the_fault(tmp_path: Path, pl
     assert any("injecting a drive fault" in line for line in lines)
 
 
-async def test_emergency_stop_fails_safe(tmp_path: Path) -> None:
+async def test_emergency_stop_nobody_releases_stops_the_axis_and_the_task_waits(tmp_path: Path) -> None:
+    """Only a person releases an emergency stop: the task waits for that (the dashboard's
+    browser test releases it and the task finishes) until its timeout, here a short one."""
     lines: list[str] = []
     summary = await run_demo(DemoOptions(output=tmp_path, live=False, print=lines.append, fault=False,
-                                         emergency_stop_at=0.2))
+                                         emergency_stop_at=0.2, timeout=4.0))
     assert summary.outcome == "FAILURE"
-    assert "safety" in summary.failure_reason.lower()  # the safety goal failed, nothing else
+    assert "timed out" in summary.failure_reason  # waited, did not fail on its own
     stopped_at = float(summary.final["axis position"].split()[0])
     assert 0.2 <= stopped_at < 0.6  # stopped on the way, not at the target
     assert "Axis.MoveAbsolute" not in summary.skills_run
