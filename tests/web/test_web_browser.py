@@ -276,3 +276,16 @@ async def test_secure_mode_roles_and_a_view_kept_per_user(page: Any, station: De
         assert await page.get_attribute("body", "data-view") == "engineering"
         await login(page, "olga", "observer-pw")
         assert await page.get_attribute("body", "data-view") == "engineering"  # as olga left it
+
+
+async def test_a_task_that_timed_out_says_so_instead_of_idle(page: Any, tmp_path: Path) -> None:
+    run = DemoRun(tmp_path, fault=False, timeout=3.0)  # nobody answers the request
+    dashboard = await run.dashboard()
+    await page.goto(dashboard.url)
+    await page.wait_for_selector("#request", state="visible", timeout=20_000)
+    await page.wait_for_function("document.getElementById('now').textContent.includes('timed out after 3 s')",
+                                 timeout=30_000)
+    assert (await page.text_content("#now") or "").startswith("ended at ")
+    assert await page.get_attribute("#now", "class") == "now bad"
+    summary = await run.finish()
+    assert summary.outcome == "FAILURE" and "timed out" in summary.failure_reason

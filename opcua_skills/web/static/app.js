@@ -243,6 +243,7 @@ function buildTree(items) {
 
 function renderTree(t) {
   S.tree = t;
+  if (t.status === "RUNNING" && !S.ranAt) S.ranAt = t.changed_at;
   $("tree-name").textContent = t.name ? `– ${t.name}` : "";
   const ts = $("tree-status");
   ts.hidden = !t.status;
@@ -313,7 +314,9 @@ function renderNow() {
     else if (panel) { text = `now: waiting for the operator: ${panel.panel.request || "a value"}`; cls = "now wait"; }
     else if (running.length) { text = "now: " + running.map((i) => doing(i.n)).join("; "); cls = "now run"; }
     else if (t.status === "RUNNING") { text = "now: checking"; cls = "now run"; }
-    else if (t.status === "IDLE") text = "task not started";
+    else if (t.status === "IDLE" && S.ended && S.ended.t >= (S.ranAt || 0)) {  // halted, e.g. timed out
+      text = `ended at ${clock(S.ended.t)}: ${S.ended.text}`; cls = "now bad";
+    } else if (t.status === "IDLE") text = "task not started";
   }
   setText(now, text);
   now.className = cls;
@@ -665,6 +668,7 @@ document.addEventListener("submit", (ev) => {
 function renderLog(entries) {
   const body = $("log").tBodies[0];
   for (const e of entries) {
+    if (e.kind === "tree" && /^(FAILURE|interrupted)/.test(e.text)) { S.ended = e; renderNow(); }
     const t = new Date(e.t * 1000);
     const time = t.toLocaleTimeString([], { hour12: false }) + "." + String(t.getMilliseconds()).padStart(3, "0");
     body.prepend(el("tr", { class: e.kind }, el("td", { text: time }), el("td", { text: e.kind }),
