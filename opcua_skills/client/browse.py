@@ -163,7 +163,8 @@ class ConditionHandle:
         return None if v is None else bool(v)
 
     def to_json(self) -> dict[str, Any]:
-        return {"name": self.name, "expression": self.expression, "predicate": self.predicate, "value": self.value}
+        return {"name": self.name, "expression": self.expression, "predicate": self.predicate,
+                "description": self.description, "value": self.value}
 
 
 @dataclass(eq=False)

@@ -38,10 +38,11 @@ state:
   ErrorText:  {type: String}
 conditions:
   TargetSet:  {predicate: axis.target_set, expr: "Target >= 0", description: The target position has been given}
-  PoweredOn:  {predicate: axis.powered, expr: "PoweredOn"}
+  PoweredOn:  {predicate: axis.powered, expr: "PoweredOn", description: the axis is powered}
   PoweredOff: {predicate: axis.powered_off, expr: "not PoweredOn"}
-  NoError:    {predicate: axis.no_error, expr: "not Error"}
-  AtTarget:   {predicate: axis.at_target, expr: "abs(Position - Target) <= 0.001"}
+  NoError:    {predicate: axis.no_error, expr: "not Error", description: the axis has no fault}
+  AtTarget:   {predicate: axis.at_target, expr: "abs(Position - Target) <= 0.001",
+               description: the axis is at its target}
   AtHome:     {predicate: axis.at_home, expr: "Homed and abs(Position) <= 0.001"}
 capabilities:
   Positioning: {realized_by: [MoveAbsolute], description: Move the carriage to a position}

@@ -18,7 +18,7 @@ state:
   TripCount:     {type: UInt32}
   LastTrip:      {type: String, description: Why the last trip happened}
 conditions:
-  SafetyOk:         {predicate: safety.ok, expr: "not EmergencyStop and Acknowledged"}
+  SafetyOk:         {predicate: safety.ok, expr: "not EmergencyStop and Acknowledged", description: safety is ok}
   EStopReleased:    {predicate: safety.estop_released, expr: "not EmergencyStop",
                      description: release the emergency stop}
 capabilities:

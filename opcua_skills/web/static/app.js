@@ -208,7 +208,7 @@ function labels() {  // names a person reads: skills' and conditions' descriptio
 
 function nodeLabel(n, L) {
   if (n.waiting_for) return `waiting for: ${n.waiting_for}`;
-  if (n.type === "Refinement") return `ensure ${L.preds.get(n.name) || n.name}`;
+  if (n.type === "Refinement") return `ensure: ${L.preds.get(n.name) || n.name}`;
   const dot = n.name.lastIndexOf(".");
   const tail = n.name.slice(dot + 1);
   if (WRAPPERS[tail] && L.skills.has(n.name.slice(0, dot))) return WRAPPERS[tail];
