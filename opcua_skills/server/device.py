@@ -8,7 +8,8 @@
 
 The nodes are built by ``addressspace.py`` (every NodeId a stable string, ``<Device>.<path>``
 in ``urn:opcua-skills:<Device>``); this class binds the behaviour to them: one ``SkillRuntime``
-per skill, method handlers, write guards, authorization, events and the journal. State
+per skill (which knows the device only as its ``SkillHost``), method handlers, write guards,
+authorization, and the event generators and journal its skills use. State
 variables follow the driver; conditions are re-evaluated whenever a value they read changes and
 published as Boolean variables (under ``Conditions`` and mirrored under each skill). Several
 devices can share one ``ServerHost`` (one port, one namespace each).
@@ -37,14 +38,12 @@ from ..drivers.base import DeviceState, Driver, MethodRefused, SkillClock, WallC
 from ..model import DeviceSpec, ValueSpec
 from ..security.config import SecurityConfig
 from ..security.roles import Permission
-from ..security.server import current_caller
 from ..state import state_dir
-from ..statemachine import Command, State, Transition
+from ..statemachine import Command, Transition
 from .addressspace import build_address_space
 from .host import ServerHost
 from .journal import Journal
 from .skill import SkillRuntime
-from .typemodel import state_node_id
 
 __all__ = ["DeviceServer"]
 
@@ -84,8 +83,8 @@ class DeviceServer:
         self._owns_host = shared is None
         self.conditions = spec.compiled_conditions()
         self.condition_values: dict[str, bool] = {}
+        self.halt_timeout = float(spec.options.get("halt_timeout", 5.0))
         self.skills: dict[str, SkillRuntime] = {}
-        self.written_parameters: dict[str, set[str]] = {}
         self.last_refusal = ""
         self.idx = 0
         self.nodes = DeviceNodes(ua.NodeId(spec.device))  # where everything is, once built
@@ -97,8 +96,7 @@ class DeviceServer:
         self._dirty = asyncio.Event()
         self._publisher: asyncio.Task[None] | None = None
         self._unlisten: Any = None
-        self._events: list[Any] = []
-        self._transition_fields: dict[tuple[str, State, State], dict[str, tuple[Any, ua.VariantType]]] = {}
+        #: called with (skill, transition) after each transition is journalled and published
         self.transition_listeners: list[Any] = []
         if journal is True:
             journal = state_dir(spec.device) / "journal.jsonl"
@@ -135,10 +133,7 @@ class DeviceServer:
     async def stop(self) -> None:
         """Halt running skills, stop the driver and the server; safe to call twice."""
         for skill in self.skills.values():
-            if skill.state.is_active and skill.sm.allows(Command.STOP):
-                await skill.command(Command.STOP)
-        for skill in self.skills.values():
-            await skill.cancel()
+            await skill.stop()
         if self._unlisten is not None:
             self._unlisten()
             self._unlisten = None
@@ -182,10 +177,10 @@ class DeviceServer:
             server.link_method(server.get_node(nid), self._device_method(mname))
             host.authorizer.protect_call(nid, Permission.COMMAND)
         skill_type = server.get_node(ua.NodeId("SkillTransitionEventType", self.types_idx))
-        for emitter in ("server", *self.skills):
-            node = server.nodes.server if emitter == "server" else server.get_node(self.skills[emitter].nodes.root)
-            gen = await server.get_event_generator(skill_type, emitting_node=node)
-            self._events.append((emitter, gen))
+        from_server = await server.get_event_generator(skill_type, emitting_node=server.nodes.server)
+        for skill in self.skills.values():
+            own = await server.get_event_generator(skill_type, emitting_node=server.get_node(skill.nodes.root))
+            skill.event_generators += [from_server, own]
         for skill in self.skills.values():
             await skill.publish_initial()
 
@@ -250,7 +245,7 @@ class DeviceServer:
             try:
                 checked = check_variant(spec, value, name)
             except Refusal as refusal:
-                self.refused(None, refusal.reason)
+                self.refused(refusal.reason)
                 return refusal.status_code
             self.state.set(name, checked, checked=True)
             await self._flush()
@@ -261,11 +256,10 @@ class DeviceServer:
     def _parameter_write_guard(self, skill: SkillRuntime, pname: str) -> Any:
         async def guard(value: ua.Variant, user: User) -> ua.StatusCode:
             try:
-                checked = skill.check_parameter_write(pname, value)
+                checked = skill.accept_parameter_write(pname, value)
             except Refusal as refusal:
-                self.refused(skill, refusal.reason)
+                self.refused(refusal.reason, skill.nodes.last_refusal)
                 return refusal.status_code
-            self.written_parameters.setdefault(skill.name, set()).add(pname)
             self.state.set(f"{skill.name}.{pname}", checked)
             await self._flush()
             return ua.StatusCode(ua.StatusCodes.Good)
@@ -277,12 +271,13 @@ class DeviceServer:
             if isinstance(value.Value, list) or value.VariantType not in (
                     ua.VariantType.UInt32, ua.VariantType.Int32, ua.VariantType.UInt16, ua.VariantType.Int64,
                     ua.VariantType.UInt64):  # an array reached int() and answered BadInternalError
-                self.refused(skill, f"CommandOp takes a UInt32 command code, not {value.VariantType.name}")
+                self.refused(f"CommandOp takes a UInt32 command code, not {value.VariantType.name}",
+                             skill.nodes.last_refusal)
                 return ua.StatusCode(ua.StatusCodes.BadTypeMismatch)
             try:
                 command = Command(int(value.Value))
             except ValueError:
-                self.refused(skill, f"{value.Value} is not a command code")
+                self.refused(f"{value.Value} is not a command code", skill.nodes.last_refusal)
                 return ua.StatusCode(ua.StatusCodes.BadOutOfRange)
             status = await skill.command(command)
             if status.is_good():
@@ -355,89 +350,34 @@ class DeviceServer:
             self._published[nid] = value.Value
             await self.server.write_attribute_value(nid, ua.DataValue(value, SourceTimestamp=now))
 
-    async def latch_parameters(self, skill: SkillRuntime, params: Mapping[str, Any]) -> None:
+    async def write_executable(self, method: ua.NodeId, allowed: bool) -> None:
+        """Publish a method's Executable and UserExecutable."""
+        dv = ua.DataValue(ua.Variant(allowed, ua.VariantType.Boolean))
+        await self.server.write_attribute_value(method, dv, ua.AttributeIds.Executable)
+        await self.server.write_attribute_value(method, dv, ua.AttributeIds.UserExecutable)
+
+    async def latch(self, values: Mapping[str, Any]) -> None:
         """Start latched these parameter values: into the state (conditions) and ParameterSet."""
-        self.state.update({f"{skill.name}.{k}": v for k, v in params.items()})
+        self.state.update(values)
         await self._flush()
 
-    def refused(self, skill: SkillRuntime | None, reason: str) -> None:
+    def refused(self, reason: str, skill_refusal: ua.NodeId | None = None) -> None:
         """Record why a call or write was refused: the device's LastRefusal (and ``last_refusal``),
-        and the skill's own LastRefusal when a skill refused it."""
+        and ``skill_refusal`` (the skill's own LastRefusal) when a skill refused it."""
         self.last_refusal = reason
         assert self.nodes.last_refusal is not None
         self._refusals[self.nodes.last_refusal] = reason
-        if skill is not None:
-            self._refusals[skill.nodes.last_refusal] = reason
+        if skill_refusal is not None:
+            self._refusals[skill_refusal] = reason
         self._dirty.set()
 
     async def _refuse_method(self, reason: str, status: int) -> ua.StatusCode:
         """A device method's refusal: LastRefusal is readable when the caller gets the status."""
-        self.refused(None, reason)
+        self.refused(reason)
         await self._flush()
         return ua.StatusCode(status)
 
-    async def write_results(self, skill: SkillRuntime, results: Mapping[str, Any]) -> None:
-        writes = []
-        for name, value in results.items():
-            if name not in skill.spec.results:
-                raise Refusal(ua.StatusCodes.BadInvalidArgument, f"unknown result {name!r}")
-            writes.append((skill.nodes.results[name], skill.result_variant(name, value)))
-        skill.last_results = dict(results)
-        await self.write_many(writes, datetime.now(UTC))
-
-    def journal_transition(self, skill: SkillRuntime, transition: Transition) -> None:
-        """Journal a transition (called before it is published, so no client sees it first)."""
-        if self.journal is None:
-            return
-        extra: dict[str, Any] = {}
-        target = transition.target.label
-        if transition.cause == Command.START.label:
-            extra["parameters"] = skill.parameter_values()
-        caller = current_caller()
-        if caller is not None:
-            extra["user"] = caller  # who commanded it (a client's user name, or "anonymous")
-        if transition.target.is_final:
-            extra["result"] = skill.result
-            extra["failure_reason"] = skill.failure_reason
-            if target == "Completed" and skill.last_results:
-                extra["results"] = skill.last_results
-        self.journal.transition(skill.name, transition.source.label, target, transition.cause, **extra)
-
-    def _event_fields(self, skill: SkillRuntime, transition: Transition) -> dict[str, tuple[Any, ua.VariantType]]:
-        """A transition's SkillTransitionEventType fields but IntermediateResult, made once per transition."""
-        key = (skill.name, transition.source, transition.target)
-        fields = self._transition_fields.get(key)
-        if fields is None:
-            types = self.types_idx
-            fields = self._transition_fields[key] = {
-                "FromState": (ua.LocalizedText(transition.source.label), ua.VariantType.LocalizedText),
-                "FromState/Id": (state_node_id(types, transition.source), ua.VariantType.NodeId),
-                "ToState": (ua.LocalizedText(transition.target.label), ua.VariantType.LocalizedText),
-                "ToState/Id": (state_node_id(types, transition.target), ua.VariantType.NodeId),
-                "Transition": (ua.LocalizedText(transition.name), ua.VariantType.LocalizedText),
-                "Transition/Id": (skill.transition_node(transition), ua.VariantType.NodeId),
-                "FromStateCur": (int(transition.source), ua.VariantType.UInt32),
-                "ToStateCur": (int(transition.target), ua.VariantType.UInt32),
-                "SkillName": (skill.name, ua.VariantType.String),
-            }
-        return fields
-
-    async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
-        """Fire SkillTransitionEventType from the skill and the Server object."""
-        fields = self._event_fields(skill, transition)
-        message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
-        for emitter, gen in self._events:
-            if emitter not in ("server", skill.name):
-                continue
-            ev = gen.event
-            ev.SourceNode = skill.nodes.root
-            ev.SourceName = f"{self.name}.{skill.name}"
-            ev.Message = message
-            ev.Severity = 100
-            for key, (value, vtype) in fields.items():
-                ev.add_property(key, value, vtype)
-            ev.add_property("IntermediateResult", skill.result, ua.VariantType.String)
-            await gen.trigger()
+    def transition_done(self, skill: SkillRuntime, transition: Transition) -> None:
         for listener in self.transition_listeners:
             listener(skill, transition)
 

@@ -6,6 +6,10 @@ a refused call returns its status and changes nothing. ``Start`` returns at once
 runs ``skill_bt(pre, inv, post, F_skill)`` as a task, ticked when a value its conditions read
 changes (``values_changed``, from the device), when F_skill finishes, or when a command
 (Halt, Hold, Unhold) arrives - never by a timer.
+
+A skill knows its device only as a :class:`SkillHost` (the device's state, driver and clock, its
+journal, and where to publish); every transition is journalled, published and announced by
+the skill itself, in that order.
 """
 
 from __future__ import annotations
@@ -15,16 +19,18 @@ import contextlib
 import logging
 from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from asyncua import ua
+from asyncua.server.event_generator import EventGenerator
 
 from ..bt.core import AsyncAction, Condition, Node, Status
 from ..bt.skill import skill_bt
 from ..codec import BAD_CONDITION_NOT_SATISFIED, Refusal, SkillNodes, check_variant, variant
 from ..conditions import CompiledExpression
-from ..drivers.base import SkillContext, SkillFailure
+from ..drivers.base import DeviceState, Driver, SkillClock, SkillContext, SkillFailure
 from ..model import SkillSpec
+from ..security.server import current_caller
 from ..statemachine import (
     METHOD_COMMANDS,
     Command,
@@ -34,12 +40,10 @@ from ..statemachine import (
     Transition,
     command_enable,
 )
+from .journal import Journal
 from .typemodel import state_node_id, transition_node_id
 
-if TYPE_CHECKING:
-    from .device import DeviceServer
-
-__all__ = ["SkillRuntime"]
+__all__ = ["SkillHost", "SkillRuntime"]
 
 log = logging.getLogger(__name__)
 
@@ -56,11 +60,48 @@ PART10_TRANSITION_NUMBERS = {
 }
 
 
+class SkillHost(Protocol):
+    """What a skill needs of its device (``DeviceServer`` implements it)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def state(self) -> DeviceState: ...
+    @property
+    def driver(self) -> Driver: ...
+    @property
+    def clock(self) -> SkillClock: ...
+    @property
+    def conditions(self) -> Mapping[str, CompiledExpression]: ...
+    @property
+    def journal(self) -> Journal | None: ...
+    @property
+    def types_idx(self) -> int: ...
+    @property
+    def halt_timeout(self) -> float:
+        """How long a halted F_skill may take to confirm."""
+
+    async def write_many(self, writes: list[tuple[ua.NodeId, ua.Variant]], now: datetime) -> None:
+        """Publish values that changed since they were last written."""
+
+    async def write_executable(self, method: ua.NodeId, allowed: bool) -> None:
+        """Publish whether a method can be called now."""
+
+    async def latch(self, values: Mapping[str, Any]) -> None:
+        """Set device values (``<Skill>.<Parameter>`` keys) and publish them before returning."""
+
+    def refused(self, reason: str, skill_refusal: ua.NodeId | None) -> None:
+        """Record a refusal in the device's LastRefusal (and in ``skill_refusal``, a skill's own)."""
+
+    def transition_done(self, skill: SkillRuntime, transition: Transition) -> None:
+        """A transition was journalled and published (for the device's listeners)."""
+
+
 class SkillRuntime:
     """A skill's behaviour on its device; methods and CommandOp writes land here."""
 
-    def __init__(self, device: DeviceServer, name: str, spec: SkillSpec, nodes: SkillNodes) -> None:
-        self.device = device
+    def __init__(self, host: SkillHost, name: str, spec: SkillSpec, nodes: SkillNodes) -> None:
+        self.host = host
         self.name = name
         self.spec = spec
         self.nodes = nodes
@@ -68,18 +109,22 @@ class SkillRuntime:
         self.result = "None"
         self.failure_reason = ""
         self.last_results: dict[str, Any] = {}
-        self.halt_timeout = float(device.spec.options.get("halt_timeout", 5.0))
+        self.halt_timeout = host.halt_timeout
+        #: SkillTransitionEventType generators: the skill's own and the Server object's
+        self.event_generators: list[EventGenerator] = []
+        self._written: set[str] = set()  # parameters a client wrote (a required one counts as given)
         self._lock = asyncio.Lock()
         self._task: asyncio.Task[None] | None = None
         self._ctx: SkillContext | None = None
         self._wake = asyncio.Event()
         self._stop_cause: str | None = None
-        self._conditions: dict[str, CompiledExpression] = device.conditions
+        self._conditions = host.conditions
         #: the device values this skill's conditions read: only their changes wake its tree
         self.reads: frozenset[str] = frozenset().union(
             *(self._conditions[c].names for c in (*spec.pre, *spec.inv, *spec.post)))
         self._executable: dict[str, bool] = {}
         self._state_variants: dict[State, list[tuple[ua.NodeId, ua.Variant]]] = {}
+        self._event_fields: dict[Transition, list[tuple[str, Any, ua.VariantType]]] = {}
 
     # -- state -------------------------------------------------------------------------------
 
@@ -88,7 +133,7 @@ class SkillRuntime:
         return self.sm.state
 
     def parameter_values(self) -> dict[str, Any]:
-        values = self.device.state.values
+        values = self.host.state.values
         return {p: values[f"{self.name}.{p}"] for p in self.spec.parameters}
 
     def values_changed(self, names: frozenset[str]) -> None:
@@ -96,8 +141,10 @@ class SkillRuntime:
         if self._task is not None and not names.isdisjoint(self.reads):
             self._wake.set()
 
-    async def cancel(self) -> None:
-        """Cancel the skill's task (the device is stopping) and wait for it."""
+    async def stop(self) -> None:
+        """The device is stopping: halt the skill if it runs, then cancel its task and wait for it."""
+        if self.state.is_active and self.sm.allows(Command.STOP):
+            await self.command(Command.STOP)
         task = self._task
         if task is not None and not task.done():
             task.cancel()
@@ -148,8 +195,8 @@ class SkillRuntime:
     def _refuse(self, status: int, reason: str) -> ua.StatusCode:
         """Answer a refused call: the status for the caller, the reason in LastRefusal."""
         code = ua.StatusCode(status)
-        log.info("%s.%s: refused (%s): %s", self.device.name, self.name, code.name, reason)
-        self.device.refused(self, f"{code.name}: {reason}")
+        log.info("%s.%s: refused (%s): %s", self.host.name, self.name, code.name, reason)
+        self.host.refused(f"{code.name}: {reason}", self.nodes.last_refusal)
         return code
 
     def resolve_arguments(self, args: list[ua.Variant]) -> dict[str, Any]:
@@ -170,12 +217,8 @@ class SkillRuntime:
                 raise Refusal(ua.StatusCodes.BadInvalidArgument, f"parameter {name} is required")
         return values
 
-    @property
-    def _written(self) -> set[str]:
-        return self.device.written_parameters.setdefault(self.name, set())
-
     def _env(self, params: Mapping[str, Any]) -> dict[str, Any]:
-        env = dict(self.device.state.values)
+        env = dict(self.host.state.values)
         env.update({f"{self.name}.{k}": v for k, v in params.items()})
         return env
 
@@ -194,7 +237,7 @@ class SkillRuntime:
             failed = self._holds(self.spec.pre, env)
             if failed is not None:
                 raise Refusal(BAD_CONDITION_NOT_SATISFIED, f"precondition {failed} is false")
-        await self.device.latch_parameters(self, params)
+        await self.host.latch({f"{self.name}.{k}": v for k, v in params.items()})
         self.result, self.failure_reason = "None", ""
         await self._move(self.sm.command(Command.START))
         if already:
@@ -204,8 +247,8 @@ class SkillRuntime:
             await self._move(self.sm.complete())  # Completed
             return
         self._stop_cause = None
-        self._ctx = SkillContext(self.name, params, self.device.state, self.device.clock)
-        self._task = asyncio.create_task(self._execute(self._ctx), name=f"{self.device.name}.{self.name}")
+        self._ctx = SkillContext(self.name, params, self.host.state, self.host.clock)
+        self._task = asyncio.create_task(self._execute(self._ctx), name=f"{self.host.name}.{self.name}")
 
     async def _stop(self, command: Command) -> None:
         await self._move(self.sm.command(command))
@@ -222,12 +265,12 @@ class SkillRuntime:
 
     def _condition_node(self, cname: str) -> Node:
         expr = self._conditions[cname]
-        values = self.device.state.values
+        values = self.host.state.values
         return Condition(lambda: expr.truth(values), name=cname)
 
     def build_tree(self, ctx: SkillContext) -> tuple[Node, Callable[[], dict[str, Any]]]:
         """The skill's operational model: ``skill_bt(C_pre, C_inv, C_post, F_skill)``."""
-        fn = self.device.driver.skill_function(self.name)
+        fn = self.host.driver.skill_function(self.name)
         outcome: dict[str, Any] = {}
 
         async def f_skill() -> bool:
@@ -273,7 +316,7 @@ class SkillRuntime:
                 self._wake.clear()
                 await self._wake.wait()
         except Exception as exc:  # a bug in a driver must not leave the skill running
-            log.exception("%s.%s: execution failed", self.device.name, self.name)
+            log.exception("%s.%s: execution failed", self.host.name, self.name)
             async with self._lock:
                 if self.sm.state in (State.STARTING, State.EXECUTE, State.UNHOLDING, State.COMPLETING):
                     self.result, self.failure_reason = "Failure", f"internal error: {exc}"
@@ -300,9 +343,9 @@ class SkillRuntime:
             await self._move(self.sm.complete())  # Completing
             results = outcome.get("results")
             if results is None:  # halted by its postcondition: ask the driver
-                results = self.device.driver.final_results(self.name, ctx) or {}
+                results = self.host.driver.final_results(self.name, ctx) or {}
             try:
-                await self.device.write_results(self, results)
+                await self._write_results(results)
             except Refusal as bad:
                 self.result, self.failure_reason = "Failure", f"driver returned a bad result: {bad.reason}"
                 await self._move(self.sm.fail())
@@ -320,9 +363,64 @@ class SkillRuntime:
     # -- publishing --------------------------------------------------------------------------
 
     async def _move(self, transition: Transition) -> None:
-        self.device.journal_transition(self, transition)
+        """Journal the transition, then publish it, then announce it (its events, the listeners)."""
+        self._journal(transition)
         await self._write_state(transition)
-        await self.device.transition_happened(self, transition)
+        await self._fire_event(transition)
+        self.host.transition_done(self, transition)
+
+    def _journal(self, transition: Transition) -> None:
+        """The transition's journal line, written (and at a terminal state synced) before it is published."""
+        journal = self.host.journal
+        if journal is None:
+            return
+        extra: dict[str, Any] = {}
+        target = transition.target.label
+        if transition.cause == Command.START.label:
+            extra["parameters"] = self.parameter_values()
+        caller = current_caller()
+        if caller is not None:
+            extra["user"] = caller  # who commanded it (a client's user name, or "anonymous")
+        if transition.target.is_final:
+            extra["result"] = self.result
+            extra["failure_reason"] = self.failure_reason
+            if target == "Completed" and self.last_results:
+                extra["results"] = self.last_results
+        journal.transition(self.name, transition.source.label, target, transition.cause, **extra)
+
+    def _transition_event_fields(self, transition: Transition) -> list[tuple[str, Any, ua.VariantType]]:
+        """A transition's SkillTransitionEventType fields but IntermediateResult, made once per transition."""
+        fields = self._event_fields.get(transition)
+        if fields is None:
+            types = self.host.types_idx
+            source, target = transition.source, transition.target
+            fields = self._event_fields[transition] = [
+                ("FromState", ua.LocalizedText(source.label), ua.VariantType.LocalizedText),
+                ("FromState/Id", state_node_id(types, source), ua.VariantType.NodeId),
+                ("ToState", ua.LocalizedText(target.label), ua.VariantType.LocalizedText),
+                ("ToState/Id", state_node_id(types, target), ua.VariantType.NodeId),
+                ("Transition", ua.LocalizedText(transition.name), ua.VariantType.LocalizedText),
+                ("Transition/Id", transition_node_id(types, source, target), ua.VariantType.NodeId),
+                ("FromStateCur", int(source), ua.VariantType.UInt32),
+                ("ToStateCur", int(target), ua.VariantType.UInt32),
+                ("SkillName", self.name, ua.VariantType.String),
+            ]
+        return fields
+
+    async def _fire_event(self, transition: Transition) -> None:
+        """Fire SkillTransitionEventType from the skill and the Server object."""
+        fields = self._transition_event_fields(transition)
+        message = ua.LocalizedText(f"{self.host.name}.{self.name}: {transition.name}")
+        for gen in self.event_generators:
+            ev = gen.event
+            ev.SourceNode = self.nodes.root
+            ev.SourceName = f"{self.host.name}.{self.name}"
+            ev.Message = message
+            ev.Severity = 100
+            for key, value, vtype in fields:
+                ev.add_property(key, value, vtype)
+            ev.add_property("IntermediateResult", self.result, ua.VariantType.String)
+            await gen.trigger()
 
     def _state_writes(self, state: State) -> list[tuple[ua.NodeId, ua.Variant]]:
         """The writes that publish ``state`` (harmonized, MTP, CommandEn), made once per state."""
@@ -332,7 +430,7 @@ class SkillRuntime:
             writes = self._state_variants[state] = [
                 (n.command_en, ua.Variant(command_enable(state), ua.VariantType.UInt32)),
                 (n.exec_state, ua.Variant(ua.LocalizedText(state.label), ua.VariantType.LocalizedText)),
-                (n.exec_state_id, ua.Variant(state_node_id(self.device.types_idx, state), ua.VariantType.NodeId)),
+                (n.exec_state_id, ua.Variant(state_node_id(self.host.types_idx, state), ua.VariantType.NodeId)),
                 (n.exec_state_number, ua.Variant(int(state), ua.VariantType.UInt32)),
                 (n.state_cur, ua.Variant(int(state), ua.VariantType.UInt32)),
             ]
@@ -367,7 +465,7 @@ class SkillRuntime:
                 (n.last_transition_number, ua.Variant(number, ua.VariantType.UInt32)),
                 (n.last_transition_time, ua.Variant(now, ua.VariantType.DateTime)),
             ]
-        await self.device.write_many(writes, now)
+        await self.host.write_many(writes, now)
         await self._write_executable()
 
     async def _write_executable(self) -> None:
@@ -376,24 +474,28 @@ class SkillRuntime:
             if self._executable.get(method) is allowed:
                 continue
             self._executable[method] = allowed
-            nid = self.nodes.methods[method]
-            dv = ua.DataValue(ua.Variant(allowed, ua.VariantType.Boolean))
-            await self.device.server.write_attribute_value(nid, dv, ua.AttributeIds.Executable)
-            await self.device.server.write_attribute_value(nid, dv, ua.AttributeIds.UserExecutable)
+            await self.host.write_executable(self.nodes.methods[method], allowed)
 
-    def transition_node(self, transition: Transition) -> ua.NodeId:
-        return transition_node_id(self.device.types_idx, transition.source, transition.target)
-
-    def check_parameter_write(self, name: str, value: ua.Variant) -> Any:
-        """A client writes ParameterSet/<name>: return the checked value or raise Refusal."""
+    def accept_parameter_write(self, name: str, value: ua.Variant) -> Any:
+        """A client writes ParameterSet/<name>: return the checked value (now written) or raise Refusal."""
         if self.state.is_active:
             raise Refusal(ua.StatusCodes.BadInvalidState,
                           f"{self.name}.{name} cannot be written while the skill is {self.state.label}")
-        return check_variant(self.spec.parameters[name], value, f"{self.name}.{name}")
+        checked = check_variant(self.spec.parameters[name], value, f"{self.name}.{name}")
+        self._written.add(name)
+        return checked
 
-    def result_variant(self, name: str, value: Any) -> ua.Variant:
-        spec = self.spec.results[name]
-        return variant(spec, check_variant(spec, variant(spec, value), f"{self.name} result {name}"))
+    async def _write_results(self, results: Mapping[str, Any]) -> None:
+        """Publish F_skill's results into FinalResultData; a result the skill does not declare is refused."""
+        writes = []
+        for name, value in results.items():
+            spec = self.spec.results.get(name)
+            if spec is None:
+                raise Refusal(ua.StatusCodes.BadInvalidArgument, f"unknown result {name!r}")
+            checked = check_variant(spec, variant(spec, value), f"{self.name} result {name}")
+            writes.append((self.nodes.results[name], variant(spec, checked)))
+        self.last_results = dict(results)
+        await self.host.write_many(writes, datetime.now(UTC))
 
 
 
