@@ -86,11 +86,13 @@ _FALSE = {"false", "0", "no", "off"}
 
 
 def convert(t: type, value: Any) -> Any:
-    """Convert a literal (typically a string from XML) to ``t``; ValueError if it cannot be."""
+    """Convert a literal (typically a string from XML) to ``t``; ValueError if it cannot be.
+
+    None is "not set" for a port of any type (an optional port's default) and passes unchanged."""
     if not isinstance(value, str) or t is str or t is object:
         if not _value_ok(t, value):
             raise ValueError(f"{value!r} is not a {type_name(t)}")
-        return float(value) if t is float else value
+        return float(value) if t is float and value is not None else value
     text = value.strip()
     if t is bool:
         low = text.lower()

@@ -26,7 +26,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-import math
 import time
 from collections.abc import Callable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -92,7 +91,7 @@ class RemoteSkill(Action):
         args = []
         for pname, spec in h.spec.parameters.items():
             v = self.get_input(pname)
-            if is_unset(spec, v) or (isinstance(v, float) and math.isnan(v)):
+            if is_unset(spec, v):
                 args.append(ua.Variant())
             else:
                 args.append(ua.Variant(v, VARIANT_TYPES[spec.type], is_array=spec.length is not None))
@@ -236,8 +235,7 @@ def remote_skill_class(handle: SkillHandle, live: SkillLive) -> type[RemoteSkill
     for pname, spec in handle.spec.parameters.items():
         desc = spec.description + (f" [{spec.unit}]" if spec.unit else "")
         t = python_type(spec.type) if spec.length is None else list
-        # bt's converter takes no None for a float port, so a float port's "not set" is NaN there
-        ports.append(InputPort(pname, t, math.nan if t is float else None, desc))
+        ports.append(InputPort(pname, t, None, desc))
     for rname, result in handle.spec.results.items():
         if rname not in handle.spec.parameters:
             ports.append(OutputPort(rname, python_type(result.type) if result.length is None else list,

@@ -73,6 +73,17 @@ def test_unknown_port_is_rejected_at_construction() -> None:
         Move("m", remap={"Speed": "1"})
 
 
+def test_optional_float_port_defaults_to_none_not_a_float() -> None:
+    class Tune(Action):
+        ports = (InputPort("Gain", float, None),)
+
+        def on_start(self) -> Status:
+            return Status.SUCCESS
+
+    assert Tune("t").setup().get_input("Gain") is None
+    assert Tune("t", remap={"Gain": "{g}"}).setup(Blackboard({"g": None})).get_input("Gain") is None
+
+
 def test_literal_that_does_not_convert_is_rejected_at_build() -> None:
     with pytest.raises(BlackboardError, match="port 'Target'"):
         Move("m", remap={"Target": "fast"}).setup()

@@ -30,6 +30,7 @@ skills:
       Id:     {type: Int32, min: 0, max: 99, default: -1, unset: -1}
       Prompt: {type: String, required: true}
       Weights: {type: Float, length: 2, default: [0.5, 1.5]}
+      Gain:   {type: Double, default: 2.0}
     post: [Known]
     results: {Answer: {type: Double, unit: mm}}
 methods:
@@ -91,3 +92,19 @@ async def test_unset_value_from_a_port_keeps_the_parameterset_value(panel: Devic
         result = await module.run(Sequence("T", [module.skill("Panel.Ask", Id=-1, Prompt="which?")]), timeout=10)
         assert result.ok, result
         assert panel.skills["Ask"].parameter_values()["Id"] == 7
+
+
+async def test_float_port_not_set_is_none_and_keeps_the_parameterset_value(panel: DeviceServer) -> None:
+    """"Not set" is None end to end, for a float parameter too (no NaN stands in for it)."""
+    from opcua_skills.bt import Sequence
+
+    async with Module.connect([panel.endpoint]) as module:
+        ask = module.devices["Panel"].skills["Ask"]
+        await module.connections[panel.endpoint].write(ask.nodes.parameters["Gain"],
+                                                       ua.Variant(3.5, ua.VariantType.Double))
+        leaf = module.skill("Panel.Ask", Id=3, Prompt="which?")
+        leaf.setup()
+        assert leaf.get_input("Gain") is None
+        result = await module.run(Sequence("T", [leaf]), timeout=10)
+        assert result.ok, result
+        assert panel.skills["Ask"].parameter_values()["Gain"] == 3.5
