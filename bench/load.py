@@ -10,7 +10,7 @@ alternate on the same servers: *baseline* (no other client) and *load* (a second
 ``--clients`` asyncua clients, default 50, each subscribed to every variable of the loaded
 devices, default the axis). Side by side in the same run, ``--rounds`` times.
 
-Figures (DESIGN section 11):
+Figures (README: Benchmarks):
 - ``load_tick_p99_ms``: the orchestrator's tick duration p99 under load; baseline: the same
   ticks in the baseline phases.
 - ``load_failed_skills``: skill runs that failed (a RemoteSkill leaf FAILURE in the trace, a task
@@ -46,8 +46,9 @@ from report import emit, figure, print_figures  # bench/report.py
 from secure import measure_secure_call  # bench/secure.py
 
 from opcua_skills.client import Module  # noqa: E402
+from opcua_skills.client.cell import write_task_parameters  # noqa: E402
 from opcua_skills.client.remote import RemoteSkill  # noqa: E402
-from opcua_skills.demo import CELL_FILE, paper_tree, write_task_parameters  # noqa: E402
+from opcua_skills.demo import CELL_FILE, paper_tree  # noqa: E402
 from opcua_skills.model import load_cell  # noqa: E402
 from opcua_skills.server.journal import Journal, read_journal  # noqa: E402
 
