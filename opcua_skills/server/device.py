@@ -133,7 +133,9 @@ class DeviceServer:
     async def stop(self) -> None:
         """Halt running skills, stop the driver and the server; safe to call twice."""
         for skill in self.skills.values():
-            await skill.stop()
+            await skill.halt()
+        for skill in self.skills.values():
+            await skill.cancel()
         if self._unlisten is not None:
             self._unlisten()
             self._unlisten = None

@@ -141,10 +141,13 @@ class SkillRuntime:
         if self._task is not None and not names.isdisjoint(self.reads):
             self._wake.set()
 
-    async def stop(self) -> None:
-        """The device is stopping: halt the skill if it runs, then cancel its task and wait for it."""
+    async def halt(self) -> None:
+        """The device is stopping: Stop the skill if it runs (``cancel`` follows)."""
         if self.state.is_active and self.sm.allows(Command.STOP):
             await self.command(Command.STOP)
+
+    async def cancel(self) -> None:
+        """Cancel the skill's task (the device is stopping) and wait for it."""
         task = self._task
         if task is not None and not task.done():
             task.cancel()
@@ -294,6 +297,12 @@ class SkillRuntime:
         return tree, lambda: outcome
 
     async def _execute(self, ctx: SkillContext) -> None:
+        """Tick the skill's tree until it ends, under the skill's lock, only when woken.
+
+        Not ``bt.Runner``: a Runner also ticks every ``period``, outside any lock, and knows no
+        Held (a tree kept RUNNING but not ticked); a halt here publishes Stopping/Aborting first
+        and waits for the confirmation until a deadline (the halt timeout is checked when polled).
+        """
         tree, outcome = self.build_tree(ctx)
         install_wake(tree, self._wake.set)
         try:
