@@ -100,6 +100,10 @@ class CellRunOptions:
     """Serve the live tree to Groot2 on this port and the next (0: ports the OS picks)."""
     btlog: Path | None = None
     """Also record the run as a BehaviorTree.CPP ``.btlog`` file for Groot2's replay."""
+    grace: float = 0.0
+    """Wait this long for a device that drops out before the task fails (``Module.run``)."""
+    adopt: bool = False
+    """Adopt the skills an earlier run left running, or halt them (``Module.run``)."""
 
 
 @dataclass
@@ -520,7 +524,7 @@ async def _run(module: Module, tree: Node, blackboard: Blackboard, o: CellRunOpt
                ) -> tuple[RunResult | None, list[str]]:
     """The run's result, or None and the halted skills when ``o.stop`` was set first."""
     run = asyncio.ensure_future(module.run(
-        tree, blackboard=blackboard, timeout=o.timeout, groot2=o.groot2, btlog=o.btlog,
+        tree, blackboard=blackboard, timeout=o.timeout, groot2=o.groot2, btlog=o.btlog, grace=o.grace, adopt=o.adopt,
         on_groot2=lambda port: o.say(f"Groot2 can attach: 127.0.0.1, server port {port}, publisher port {port + 1}")))
     if o.stop is None:
         return await run, []

@@ -155,9 +155,11 @@ def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | N
              timeout: float | None = None, blackboard: dict[str, Any] | None = None,
              goals: Sequence[str] = (), dataflow: Sequence[str] = (),
              security: SecurityConfig | None = None, operator_value: float | None = None,
-             output: str | None = None, groot2: int | None = None, btlog: Path | None = None) -> int:
+             output: str | None = None, groot2: int | None = None, btlog: Path | None = None,
+             grace: float = 0.0) -> int:
     """Run a BT.CPP XML tree naming remote skills, or plan one from ``goals`` (backchaining at
-    run time); prints the live tree and the outcome; Ctrl-C halts the tree (exit 130)."""
+    run time); prints the live tree and the outcome; Ctrl-C halts the tree (exit 130).
+    ``grace``: see ``Module.run``; skills left running by an earlier run are adopted or halted."""
     from ..bt.blackboard import Blackboard
     from ..bt.render import render_text
     from ..bt.xml import XMLTreeError, load_xml
@@ -187,7 +189,8 @@ def run_main(tree_file: str | None, endpoints: Sequence[str], discovery: str | N
             options = CellRunOptions(operator_value=operator_value, interactive=operator_value is None
                                      and sys.stdin.isatty(), timeout=timeout, live=live, stop=stop,
                                      output=Path(output) if output else None, stem="run-tree",
-                                     status_lines=lambda _m: [], groot2=groot2, btlog=btlog)
+                                     status_lines=lambda _m: [], groot2=groot2, btlog=btlog, grace=grace,
+                                     adopt=True)
             outcome = await run_tree(module, tree, bb, options)
             sys.stdout.write(render_text(tree, ascii=not sys.stdout.isatty()))
             print(outcome.text())

@@ -22,6 +22,7 @@ import asyncio
 import contextlib
 import logging
 import os
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
@@ -70,6 +71,8 @@ class Module:
         self._topology: list[Callable[[], None]] = []
         self.follow_discovery = follow_discovery
         self._follower: asyncio.Task[None] | None = None
+        #: monotonic time each lost connection was lost (removed when it is back)
+        self.lost_at: dict[Connection, float] = {}
 
     @classmethod
     def connect(cls, endpoints: Iterable[str] | str = (), **kw: Any) -> Module:
@@ -101,9 +104,19 @@ class Module:
         except BaseException:
             await self.close()
             raise
+        self._order_by(endpoints)
         if self.discovery and self.follow_discovery:
             self._follower = asyncio.create_task(self._follow(self.discovery, self.follow_discovery),
                                                  name=f"{self.name}: follow discovery")
+
+    def _order_by(self, endpoints: Sequence[str]) -> None:
+        """Devices, skills and conditions in the order of their endpoints (the cell file's order),
+        not in the order their servers happened to answer."""
+        rank = {ep: i for i, ep in enumerate(endpoints)}
+        devices = sorted(self.devices.values(), key=lambda d: rank.get(d.endpoint, len(rank)))
+        self.devices = {d.name: d for d in devices}
+        self.skills = {s.qualified_name: s for d in devices for s in d.skills.values()}
+        self.conditions = {c.qualified_name: c for d in devices for c in d.conditions.values()}
 
     async def _follow(self, url: str, period: float) -> None:
         """Ask the discovery server every ``period`` seconds and add the servers that appeared."""
@@ -179,9 +192,30 @@ class Module:
 
     def _changed(self, change: Change) -> None:
         if change.kind == "link" and change.value in (LinkState.LOST, LinkState.CONNECTED):
+            if change.value is LinkState.LOST:
+                self.lost_at.setdefault(change.connection, time.monotonic())
+            else:
+                self.lost_at.pop(change.connection, None)
             self._topology_changed()
         for loop in self._loops:
             loop.wake()
+
+    def waiting(self, grace: float) -> dict[Connection, float]:
+        """The lost connections lost less than ``grace`` s ago, with the seconds left."""
+        now = time.monotonic()
+        return {c: grace - (now - t) for c, t in self.lost_at.items() if now - t < grace}
+
+    def gone(self) -> list[Connection]:
+        """The connections lost now (however long ago)."""
+        return [c for c in self.lost_at if not c.connected]
+
+    def device_names(self, conn: Connection) -> str:
+        """The devices a connection serves, as a person reads them (``Axis``, ``A, B``)."""
+        return ", ".join(sorted(d.name for d in self.devices.values() if d.connection is conn)) or conn.name
+
+    def running_nodes(self) -> list[Node]:
+        """Every node of every tree the module runs now."""
+        return [n for loop in self._loops for n in loop.tree.iterate()]
 
     def wake(self) -> None:
         """Wake every running tree."""
@@ -240,15 +274,23 @@ class Module:
     async def run(self, tree: Node, *, blackboard: Blackboard | Mapping[str, Any] | None = None,
                   timeout: float | None = None, period: float = 0.1, trace: bool = True,
                   groot2: int | None = None, btlog: str | os.PathLike[str] | None = None,
-                  on_groot2: Callable[[int], None] | None = None) -> RunResult:
+                  on_groot2: Callable[[int], None] | None = None, grace: float = 0.0,
+                  adopt: bool = False) -> RunResult:
         """Tick ``tree`` until it finishes; returns status, failure reason, trace and timing.
 
         ``groot2``: serve the live tree to Groot2 (BehaviorTree.CPP's publisher protocol) on that
         port and the next (0: ports the OS picks; ``on_groot2(port)`` is told which).
         ``btlog``: also record the run as a BehaviorTree.CPP ``.btlog`` file for Groot2's replay.
+        ``grace`` > 0: a device that drops out is waited for that long before the task fails;
+        ``adopt``: skills left running that no leaf follows are halted and reset
+        (:class:`~opcua_skills.client.ridethrough.RideThrough`).
         Cancelling the call halts the tree (waiting for remote halts) before it re-raises.
         """
         bb = blackboard if isinstance(blackboard, Blackboard) or blackboard is None else Blackboard(blackboard)
+        if grace > 0 or adopt:
+            from .ridethrough import RideThrough
+
+            tree = RideThrough(self, tree, grace, adopt)
         async with contextlib.AsyncExitStack() as stack:
             watchers: list[Callable[[Node], None]] = []
             if groot2 is not None:

@@ -18,8 +18,9 @@ state:
   TripCount:     {type: UInt32}
   LastTrip:      {type: String, description: Why the last trip happened}
 conditions:
-  SafetyOk:         {predicate: safety.ok, expr: "not EmergencyStop and Acknowledged"}
-  EStopReleased:    {predicate: safety.estop_released, expr: "not EmergencyStop"}
+  SafetyOk:         {predicate: safety.ok, expr: "not EmergencyStop and Acknowledged", description: safety is ok}
+  EStopReleased:    {predicate: safety.estop_released, expr: "not EmergencyStop",
+                     description: release the emergency stop}
 alarms:
   EmergencyStop: {when: "EmergencyStop", type: TripAlarm, severity: 1000, message: Emergency stop pressed}
 capabilities:

@@ -8,7 +8,8 @@
 
 The nodes are built by ``addressspace.py`` (every NodeId a stable string, ``<Device>.<path>``
 in ``urn:opcua-skills:<Device>``); this class binds the behaviour to them: one ``SkillRuntime``
-per skill, method handlers, write guards, authorization, events and the journal. State
+per skill (which knows the device only as its ``SkillHost``), method handlers, write guards,
+authorization, and the event generators and journal its skills use. State
 variables follow the driver; conditions are re-evaluated whenever a value they read changes and
 published as Boolean variables (under ``Conditions`` and mirrored under each skill). Several
 devices can share one ``ServerHost`` (one port, one namespace each).
@@ -39,9 +40,8 @@ from ..drivers.base import DeviceState, Driver, MethodRefused, SkillClock, WallC
 from ..model import DeviceSpec, ValueSpec
 from ..security.config import SecurityConfig
 from ..security.roles import Permission
-from ..security.server import current_caller
 from ..state import state_dir
-from ..statemachine import Command, State, Transition
+from ..statemachine import Command, Transition
 from .addressspace import build_address_space
 from .alarms import DeviceAlarms
 from .eventhistory import serve_journal_history
@@ -49,7 +49,6 @@ from .host import ServerHost
 from .journal import Journal
 from .machinery import MachineryItemState, present_as_machine
 from .skill import SkillRuntime
-from .typemodel import state_node_id
 
 __all__ = ["DeviceServer"]
 
@@ -89,8 +88,8 @@ class DeviceServer:
         self._owns_host = shared is None
         self.conditions = spec.compiled_conditions()
         self.condition_values: dict[str, bool] = {}
+        self.halt_timeout = float(spec.options.get("halt_timeout", 5.0))
         self.skills: dict[str, SkillRuntime] = {}
-        self.written_parameters: dict[str, set[str]] = {}
         self.last_refusal = ""
         self.idx = 0
         self.nodes = DeviceNodes(ua.NodeId(spec.device))  # where everything is, once built
@@ -102,8 +101,7 @@ class DeviceServer:
         self._dirty = asyncio.Event()
         self._publisher: asyncio.Task[None] | None = None
         self._unlisten: Any = None
-        self._events: dict[str, Any] = {}  # skill name -> its transition event generator
-        self._transition_fields: dict[tuple[str, State, State], dict[str, tuple[Any, ua.VariantType]]] = {}
+        #: called with (skill, transition) after each transition is journalled and published
         self.transition_listeners: list[Any] = []
         if journal is True:
             journal = state_dir(spec.device) / "journal.jsonl"
@@ -142,8 +140,7 @@ class DeviceServer:
     async def stop(self) -> None:
         """Halt running skills, stop the driver and the server; safe to call twice."""
         for skill in self.skills.values():
-            if skill.state.is_active and skill.sm.allows(Command.STOP):
-                await skill.command(Command.STOP)
+            await skill.halt()
         for skill in self.skills.values():
             await skill.cancel()
         if self._unlisten is not None:
@@ -191,10 +188,12 @@ class DeviceServer:
             server.link_method(server.get_node(nid), self._device_method(mname))
             host.authorizer.protect_call(nid, Permission.COMMAND)
         skill_type = server.get_node(ua.NodeId("SkillTransitionEventType", self.types_idx))
-        for sname, skill in self.skills.items():
-            node = server.get_node(skill.nodes.root)
-            self._events[sname] = await server.get_event_generator(skill_type, emitting_node=node)
-            await server.nodes.server.add_reference(node.nodeid, ua.ObjectIds.HasNotifier)
+        from_server = await server.get_event_generator(skill_type, emitting_node=server.nodes.server)
+        for skill in self.skills.values():
+            own = await server.get_event_generator(skill_type, emitting_node=server.get_node(skill.nodes.root))
+            skill.event_generators += [own]
+            skill.also_reported_by = [from_server.event.emitting_node]
+            await server.nodes.server.add_reference(skill.nodes.root, ua.ObjectIds.HasNotifier)
         await server.set_build_info(_PRODUCT_URI, "opcua-skills", "opcua-skills device server", _version(), _version(),
                                     _build_date())
         for skill in self.skills.values():
@@ -260,8 +259,7 @@ class DeviceServer:
             try:
                 checked = check_variant(spec, value, name)
             except Refusal as refusal:
-                self.refused(None, refusal)
-                return refusal.status_code
+                return self.refused(refusal)
             self.state.set(name, checked, checked=True)
             await self._flush()
             return ua.StatusCode(ua.StatusCodes.Good)
@@ -271,11 +269,9 @@ class DeviceServer:
     def _parameter_write_guard(self, skill: SkillRuntime, pname: str) -> Any:
         async def guard(value: ua.Variant, user: User) -> ua.StatusCode:
             try:
-                checked = skill.check_parameter_write(pname, value)
+                checked = skill.accept_parameter_write(pname, value)
             except Refusal as refusal:
-                self.refused(skill, refusal)
-                return refusal.status_code
-            self.written_parameters.setdefault(skill.name, set()).add(pname)
+                return self.refused(refusal, skill.nodes.last_refusal)
             self.state.set(f"{skill.name}.{pname}", checked)
             await self._flush()
             return ua.StatusCode(ua.StatusCodes.Good)
@@ -287,12 +283,14 @@ class DeviceServer:
             if isinstance(value.Value, list) or value.VariantType not in (
                     ua.VariantType.UInt32, ua.VariantType.Int32, ua.VariantType.UInt16, ua.VariantType.Int64,
                     ua.VariantType.UInt64):  # an array reached int() and answered BadInternalError
-                return self.refused(skill, Refusal(ua.StatusCodes.BadTypeMismatch,
-                                                   f"CommandOp takes a UInt32 command code, not {value.VariantType.name}"))
+                return self.refused(Refusal(ua.StatusCodes.BadTypeMismatch,
+                                            f"CommandOp takes a UInt32 command code, not {value.VariantType.name}"),
+                                    skill.nodes.last_refusal)
             try:
                 command = Command(int(value.Value))
             except ValueError:
-                return self.refused(skill, Refusal(ua.StatusCodes.BadOutOfRange, f"{value.Value} is not a command code"))
+                return self.refused(Refusal(ua.StatusCodes.BadOutOfRange, f"{value.Value} is not a command code"),
+                                    skill.nodes.last_refusal)
             status = await skill.command(command)
             if status.is_good():
                 await self.server.write_attribute_value(
@@ -314,6 +312,8 @@ class DeviceServer:
             await self._dirty.wait()
             self._dirty.clear()
             await self._flush()
+            if self.machinery_state is not None:
+                await self.machinery_state.follow()
 
     async def _flush(self) -> None:
         """Publish changed values and the conditions that read them."""
@@ -331,8 +331,6 @@ class DeviceServer:
         await self.write_many(writes, now)
         if names:
             await self.alarms.update(self.state.values, names)
-            if self.machinery_state is not None:
-                await self.machinery_state.follow()
         refusals, self._refusals = self._refusals, {}
         await self.write_many([(n, ua.Variant(r, ua.VariantType.String)) for n, r in refusals.items()], now)
 
@@ -368,96 +366,37 @@ class DeviceServer:
             self._published[nid] = value.Value
             await self.server.write_attribute_value(nid, ua.DataValue(value, SourceTimestamp=now))
 
-    async def latch_parameters(self, skill: SkillRuntime, params: Mapping[str, Any]) -> None:
+    async def write_executable(self, method: ua.NodeId, allowed: bool) -> None:
+        """Publish a method's Executable and UserExecutable."""
+        dv = ua.DataValue(ua.Variant(allowed, ua.VariantType.Boolean))
+        await self.server.write_attribute_value(method, dv, ua.AttributeIds.Executable)
+        await self.server.write_attribute_value(method, dv, ua.AttributeIds.UserExecutable)
+
+    async def latch(self, values: Mapping[str, Any]) -> None:
         """Start latched these parameter values: into the state (conditions) and ParameterSet."""
-        self.state.update({f"{skill.name}.{k}": v for k, v in params.items()})
+        self.state.update(values)
         await self._flush()
 
-    def refused(self, skill: SkillRuntime | None, refusal: Refusal) -> ua.StatusCode:
+    def refused(self, refusal: Refusal, skill_refusal: ua.NodeId | None = None) -> ua.StatusCode:
         """Record why a call or write was refused, as ``<StatusCode>: <reason>``: the device's
-        LastRefusal (and ``last_refusal``), and the skill's own LastRefusal when a skill refused it.
-        Returns the refusal's status for the caller."""
+        LastRefusal (and ``last_refusal``), and ``skill_refusal`` (the skill's own LastRefusal) when
+        a skill refused it. Returns the refusal's status for the caller."""
         text = self.last_refusal = f"{refusal.status_code.name}: {refusal.reason}"
         assert self.nodes.last_refusal is not None
         self._refusals[self.nodes.last_refusal] = text
-        if skill is not None:
-            self._refusals[skill.nodes.last_refusal] = text
+        if skill_refusal is not None:
+            self._refusals[skill_refusal] = text
         self._dirty.set()
         return refusal.status_code
 
     async def _refuse_method(self, refusal: Refusal) -> ua.StatusCode:
         """A device method's refusal: LastRefusal is readable when the caller gets the status."""
-        status = self.refused(None, refusal)
+        status = self.refused(refusal)
         await self._flush()
         return status
 
-    async def write_results(self, skill: SkillRuntime, results: Mapping[str, Any]) -> None:
-        writes = []
-        for name, value in results.items():
-            if name not in skill.spec.results:
-                raise Refusal(ua.StatusCodes.BadInvalidArgument, f"unknown result {name!r}")
-            writes.append((skill.nodes.results[name], skill.result_variant(name, value)))
-        skill.last_results = dict(results)
-        await self.write_many(writes, datetime.now(UTC))
-
-    def journal_transition(self, skill: SkillRuntime, transition: Transition) -> None:
-        """Journal a transition (called before it is published, so no client sees it first)."""
-        if self.journal is None:
-            return
-        extra: dict[str, Any] = {}
-        target = transition.target.label
-        if transition.cause == Command.START.label:
-            extra["parameters"] = skill.parameter_values()
-        caller = current_caller()
-        if caller is not None:
-            extra["user"] = caller  # who commanded it (a client's user name, or "anonymous")
-        if transition.target.is_final:
-            extra["result"] = skill.result
-            extra["failure_reason"] = skill.failure_reason
-            if target == "Completed" and skill.last_results:
-                extra["results"] = skill.last_results
-        self.journal.transition(skill.name, transition.source.label, target, transition.cause, **extra)
-
-    def _event_fields(self, skill: SkillRuntime, transition: Transition) -> dict[str, tuple[Any, ua.VariantType]]:
-        """A transition's SkillTransitionEventType fields but IntermediateResult, made once per transition."""
-        key = (skill.name, transition.source, transition.target)
-        fields = self._transition_fields.get(key)
-        if fields is None:
-            types = self.types_idx
-            fields = self._transition_fields[key] = {
-                "FromState": (ua.LocalizedText(transition.source.label), ua.VariantType.LocalizedText),
-                "FromState/Id": (state_node_id(types, transition.source), ua.VariantType.NodeId),
-                "ToState": (ua.LocalizedText(transition.target.label), ua.VariantType.LocalizedText),
-                "ToState/Id": (state_node_id(types, transition.target), ua.VariantType.NodeId),
-                "Transition": (ua.LocalizedText(transition.name), ua.VariantType.LocalizedText),
-                "Transition/Id": (skill.transition_node(transition), ua.VariantType.NodeId),
-                "FromStateCur": (int(transition.source), ua.VariantType.UInt32),
-                "ToStateCur": (int(transition.target), ua.VariantType.UInt32),
-                "SkillName": (skill.name, ua.VariantType.String),
-            }
-        return fields
-
-    async def transition_happened(self, skill: SkillRuntime, transition: Transition) -> None:
-        """Fire one SkillTransitionEventType, reported by the skill and by the Server object above it:
-        one occurrence, so both notifiers deliver the same EventId and Time."""
-        fields = self._event_fields(skill, transition)
-        gen = self._events[skill.name]
-        ev = gen.event
-        ev.SourceNode = skill.nodes.root
-        ev.SourceName = f"{self.name}.{skill.name}"
-        ev.Message = ua.LocalizedText(f"{self.name}.{skill.name}: {transition.name}")
-        ev.Severity = 100
-        for key, (value, vtype) in fields.items():
-            ev.add_property(key, value, vtype)
-        ev.add_property("IntermediateResult", skill.result, ua.VariantType.String)
-        await gen.trigger()
-        ev.emitting_node = self.server.nodes.server.nodeid
-        try:
-            await gen.isession.subscription_service.trigger_event(ev)
-        finally:
-            ev.emitting_node = skill.nodes.root
-        if self.machinery_state is not None:
-            await self.machinery_state.follow()
+    def transition_done(self, skill: SkillRuntime, transition: Transition) -> None:
+        self._dirty.set()  # the publish loop brings MachineryItemState up to date
         for listener in self.transition_listeners:
             listener(skill, transition)
 

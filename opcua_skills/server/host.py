@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import socket
 from collections.abc import Awaitable, Callable
+from dataclasses import replace
 from typing import Any
 
 from asyncua import Server, ua
@@ -25,6 +26,7 @@ from ..security.config import SecurityConfig
 from ..security.server import Authorizer, acting_as, secure_server
 from .channels import bind_sessions
 from .limits import DEFAULT_LIMITS, ServerLimits, apply_limits
+from .refcache import cache_reference_subtypes
 from .sessions import AnonymousUsers, SessionPolicy
 from .typemodel import load_type_model
 
@@ -91,6 +93,7 @@ class ServerHost:
         if not self.port:
             self.port = free_port(self.host)
         await self.server.init()
+        cache_reference_subtypes(self.server)
         apply_limits(self.server, self.limits)
         self.server.set_endpoint(self.endpoint)
         self.server.set_server_name(f"opcua-skills {self.name}")
@@ -139,6 +142,9 @@ class ServerHost:
 
     async def start(self) -> None:
         await self.init()
+        if len(self.devices) > 1:  # the monitored-item quota is per device served, as if each had its own server
+            self.sessions.limits = replace(self.limits, max_monitored_items_per_session=(
+                self.limits.max_monitored_items_per_session * len(self.devices)))
         if not self._started:
             await self.server.start()
             self._started = True
