@@ -18,6 +18,8 @@ behaviour named on each line:
 - session and subscription caps are global (1000 each), so one client at the cap refuses everyone:
   ours are per connection and per user (``ServerLimits``), the global caps above every client at
   its quota; a session never activated is closed after ``activation_timeout_s``;
+- ConditionRefresh (a method, Part 9) refreshes any subscription id it is given: ours only the
+  caller's own (``BadSubscriptionIdInvalid``);
 - node management (AddNodes, DeleteNodes, AddReferences, DeleteReferences) is open to asyncua's
   Admin user: ours refuses it for everyone (``BadServiceUnsupported``);
 - no request has a bound on its operations: Read, Write, Browse, TranslateBrowsePathsToNodeIds, Call,
@@ -58,6 +60,8 @@ log = logging.getLogger(__name__)
 # 1001st (``InternalSession.max_connections``): several servers in one process would share that cap.
 # Our caps are per server and per client (``SessionPolicy``); the process-wide one is lifted.
 InternalSession.max_connections = 2**31
+
+_REFRESH = {ua.NodeId(ua.ObjectIds.ConditionType_ConditionRefresh), ua.NodeId(ua.ObjectIds.ConditionType_ConditionRefresh2)}
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -434,9 +438,18 @@ class SkillSession(InternalSession):
         return await super().history_read(params)
 
     async def call(self, params: list[ua.CallMethodRequest]) -> list[ua.CallMethodResult]:
-        """Each method checked against the caller's role before it runs (``security.server.Authorizer``)."""
+        """Each method checked against the caller's role before it runs (``security.server.Authorizer``);
+        ConditionRefresh only into the caller's own subscription (asyncua takes any id)."""
         self._check_operations(params)
-        return await self.policy.authorizer.call(self, params, super().call)
+        foreign = [r.MethodId in _REFRESH and not self._refreshes_own(r) for r in params]
+        allowed = [r for r, bad in zip(params, foreign, strict=True) if not bad]
+        done = iter(await self.policy.authorizer.call(self, allowed, super().call) if allowed else [])
+        return [ua.CallMethodResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadSubscriptionIdInvalid)) if bad
+                else next(done) for bad in foreign]
+
+    def _refreshes_own(self, request: ua.CallMethodRequest) -> bool:
+        args = request.InputArguments or []
+        return bool(args) and isinstance(args[0].Value, int) and self._owns(args[0].Value)
 
     # -- no model editing from the wire ------------------------------------------------------
 

@@ -110,6 +110,20 @@ async def test_the_alarm_is_raised_acknowledged_confirmed_and_cleared(
     assert lines[-3]["user"] == "anonymous" and lines[-3]["comment"] == "seen it"
 
 
+async def test_condition_refresh_into_another_clients_subscription_is_refused(
+        client: Client, station: DeviceServer) -> None:
+    """asyncua refreshed whatever subscription id it was given, so a client could make the server
+    push every retained alarm into another client's subscription."""
+    async with Client(station.endpoint) as other:
+        theirs = await other.create_subscription(100, Events())
+        condition_type = client.get_node(ua.NodeId(I.ConditionType))
+        with pytest.raises(ua.UaStatusCodeError) as info:
+            await condition_type.call_method(ua.NodeId(I.ConditionType_ConditionRefresh),
+                                             ua.Variant(theirs.subscription_id, ua.VariantType.UInt32))
+        assert info.value.code == ua.StatusCodes.BadSubscriptionIdInvalid
+        await theirs.delete()
+
+
 async def test_condition_refresh_resends_retained_alarms_between_start_and_end(
         client: Client, alarms: tuple[Events, Any]) -> None:
     events, sub = alarms
