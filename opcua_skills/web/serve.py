@@ -8,14 +8,13 @@ ended, for ``linger_s`` seconds (``math.inf``: until Ctrl-C or SIGTERM) or until
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import math
-import signal
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from ..client.module import Module
+from ..process import run_until_signalled
 from .auth import Verifier
 from .server import Dashboard
 
@@ -61,15 +60,9 @@ class WebOptions:
 
 async def wait_for_interrupt() -> None:
     """Return on SIGINT or SIGTERM (the handlers are removed afterwards)."""
-    loop = asyncio.get_running_loop()
-    stop = asyncio.Event()
-    installed = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
-            loop.add_signal_handler(sig, stop.set)
-            installed.append(sig)
-    try:
+
+    async def until(stop: asyncio.Event) -> int:
         await stop.wait()
-    finally:
-        for sig in installed:
-            loop.remove_signal_handler(sig)
+        return 0
+
+    await run_until_signalled(until)

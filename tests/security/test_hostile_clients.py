@@ -49,6 +49,19 @@ def code(info: pytest.ExceptionInfo[UaStatusCodeError]) -> int:
     return int(info.value.code)
 
 
+class Changes:
+    """A subscription handler that queues the values of its data changes."""
+
+    def __init__(self) -> None:
+        self.queue: asyncio.Queue[object] = asyncio.Queue()
+
+    def datachange_notification(self, _node: object, value: object, _data: object) -> None:
+        self.queue.put_nowait(value)
+
+    async def next(self) -> object:
+        return await asyncio.wait_for(self.queue.get(), 5)
+
+
 async def victim_still_served(victim: Client) -> None:
     """The victim's own session still reads, on its own connection."""
     ns = await station_ns(victim)
@@ -84,15 +97,10 @@ async def test_takeover_over_a_none_channel_is_refused_and_undone_nothing(rig: C
     user = "erik" if mode == "secure" else None
     async with rig.session(user) as victim:
         ns = await station_ns(victim)
-        changes: asyncio.Queue[object] = asyncio.Queue()
-
-        class Handler:
-            def datachange_notification(self, _node: object, value: object, _data: object) -> None:
-                changes.put_nowait(value)
-
-        sub = await victim.create_subscription(0, Handler())
+        changes = Changes()
+        sub = await victim.create_subscription(0, changes)
         await sub.subscribe_data_change(victim.get_node(node(ns, "Skills.Move.ParameterSet.Target")))
-        await asyncio.wait_for(changes.get(), 5)
+        await changes.next()
         served = rig.secure if mode == "secure" else rig.open
         attacker = await rig.channel(served)
         try:
@@ -114,7 +122,7 @@ async def test_takeover_over_a_none_channel_is_refused_and_undone_nothing(rig: C
         assert await target.read_value() != 55.0
         value = 7.0 if mode == "open" else 8.0
         await target.write_value(ua.Variant(value, ua.VariantType.Double))
-        while (seen := await asyncio.wait_for(changes.get(), 5)) != value:
+        while (seen := await changes.next()) != value:
             assert seen != 55.0
         await sub.delete()
 
@@ -210,16 +218,11 @@ async def test_subscription_services_on_another_sessions_ids_are_refused(rig: Ce
     """asyncua let any session transfer, pause, edit, delete and republish anyone's subscription."""
     async with rig.session("erik") as victim, rig.session("olga", app="intruder") as attacker:
         ns = await station_ns(victim)
-        changes: asyncio.Queue[object] = asyncio.Queue()
-
-        class Handler:
-            def datachange_notification(self, _node: object, value: object, _data: object) -> None:
-                changes.put_nowait(value)
-
-        sub = await victim.create_subscription(0, Handler())
+        changes = Changes()
+        sub = await victim.create_subscription(0, changes)
         target = victim.get_node(node(ns, "Skills.Move.ParameterSet.Target"))
         handle = await sub.subscribe_data_change(target)
-        await asyncio.wait_for(changes.get(), 5)
+        await changes.next()
         sid = sub.subscription_id
         item = ua.MonitoredItemCreateRequest()
         item.ItemToMonitor = ua.ReadValueId(NodeId=node(ns, "State.Position"), AttributeId=ua.AttributeIds.Value)
@@ -266,7 +269,7 @@ async def test_subscription_services_on_another_sessions_ids_are_refused(rig: Ce
         assert code(info) == S.BadNoSubscription
         # the victim's subscription still reports, item and publishing untouched
         await target.write_value(ua.Variant(31.0, ua.VariantType.Double))
-        while await asyncio.wait_for(changes.get(), 5) != 31.0:
+        while await changes.next() != 31.0:
             pass
         await sub.delete()
 
@@ -408,7 +411,7 @@ async def test_a_long_browse_does_not_stall_other_clients(rig: Cell) -> None:
 
     The attacker runs on its own thread and event loop, so that decoding its large answer does not
     stall the test's loop, and the good client's latency is the server's alone."""
-    heavy = ua.BrowseDescription(NodeId=ua.NodeId(ua.ObjectIds.Server), BrowseDirection=ua.BrowseDirection.Both,
+    heavy = ua.BrowseDescription(NodeId=ua.NodeId(ua.ObjectIds.BaseObjectType), BrowseDirection=ua.BrowseDirection.Both,
                                  ReferenceTypeId=ua.NodeId(ua.ObjectIds.References), IncludeSubtypes=True,
                                  ResultMask=63)
     browse = ua.BrowseRequest()
@@ -424,7 +427,7 @@ async def test_a_long_browse_does_not_stall_other_clients(rig: Cell) -> None:
     async with rig.session() as good:
         quiet = await latency(lambda: _read_state(good))
         long_browse = asyncio.ensure_future(asyncio.to_thread(asyncio.run, attack(LIMITS.max_nodes_per_browse)))
-        await asyncio.sleep(0.3)
+        await asyncio.sleep(0.1)
         during: list[float] = []
         while not long_browse.done():
             started = asyncio.get_running_loop().time()
@@ -435,6 +438,7 @@ async def test_a_long_browse_does_not_stall_other_clients(rig: Cell) -> None:
     started = time.perf_counter()
     struct_to_binary(answer)  # the one piece the server cannot slice: encoding its answer
     encoding = time.perf_counter() - started
+    assert len(during) >= 5, "the browse ended before the good client could read beside it: make it heavier"
     median, slowest = sorted(during)[len(during) // 2], max(during)
     print(f"good read: {quiet * 1e3:.2f} ms quiet; during the browse median {median * 1e3:.2f} ms, "
           f"slowest {slowest * 1e3:.2f} ms ({len(during)} reads); the answer encodes in {encoding * 1e3:.1f} ms")
