@@ -16,7 +16,7 @@ import logging
 from collections.abc import Awaitable, Callable, Iterator, Sequence
 from contextvars import ContextVar
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from asyncua import Server, ua
 from asyncua.crypto.permission_rules import ADMIN_TYPES, USER_TYPES, PermissionRuleset, User, UserRole
@@ -25,9 +25,6 @@ from .config import SECURE_POLICIES, SecurityConfig
 from .pki import TrustList, ensure_certificate
 from .roles import Permission, Role, allows
 from .users import UserStore
-
-if TYPE_CHECKING:
-    from ..server.sessions import SessionPolicy
 
 __all__ = ["SkillUser", "CallPermission", "Authorizer", "secure_server", "role_of", "acting_as", "current_caller"]
 
@@ -155,8 +152,9 @@ def _unknown(aspace: Any, request: ua.CallMethodRequest) -> int | None:
 
 
 async def secure_server(server: Server, name: str, application_uri: str, config: SecurityConfig,
-                        authorizer: Authorizer, sessions: SessionPolicy) -> None:
-    """Turn an initialised asyncua server into a secure one (before ``start()``).
+                        authorizer: Authorizer) -> TrustList:
+    """Turn an initialised asyncua server into a secure one (before ``start()``); returns the trust
+    list, which the sessions then require of every activation.
 
     Sessions are then activated only over a signed channel whose own certificate is trusted
     (``SkillSession.activate``): asyncua accepts a None secure channel for discovery even when no
@@ -170,5 +168,5 @@ async def secure_server(server: Server, name: str, application_uri: str, config:
     server.iserver.set_user_manager(_UserManager(UserStore(config.users_path)))
     trust = TrustList(config.trust_folder)
     server.set_certificate_validator(trust)
-    sessions.trust = trust
     authorizer.enforce = True
+    return trust

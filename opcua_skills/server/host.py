@@ -99,8 +99,8 @@ class ServerHost:
         self.server.set_server_name(f"opcua-skills {self.name}")
         await self.server.set_application_uri(self.application_uri)
         if self.security.secure:
-            await secure_server(self.server, self.name, self.application_uri, self.security, self.authorizer,
-                                self.sessions)
+            self.sessions.trust = await secure_server(self.server, self.name, self.application_uri,
+                                                      self.security, self.authorizer)
         else:
             self.server.set_security_policy([ua.SecurityPolicyType.NoSecurity])
             self.server.set_identity_tokens([ua.AnonymousIdentityToken])

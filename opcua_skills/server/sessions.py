@@ -38,7 +38,7 @@ import secrets
 import time
 from collections import Counter
 from collections.abc import Awaitable, Callable, Sequence
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 from asyncua import ua
 from asyncua.common.utils import ServiceError, create_nonce
@@ -50,7 +50,15 @@ from .limits import ServerLimits
 
 if TYPE_CHECKING:
     from ..security.pki import TrustList
-    from ..security.server import Authorizer
+
+Call = Callable[[list[ua.CallMethodRequest]], Awaitable[list[ua.CallMethodResult]]]
+
+
+class CallAuthorizer(Protocol):
+    """Runs the calls ``session``'s user may make through ``call`` (``security.server.Authorizer``)."""
+
+    async def call(self, session: Any, requests: list[ua.CallMethodRequest], call: Call
+                   ) -> list[ua.CallMethodResult]: ...
 
 __all__ = ["SessionPolicy", "SkillSession", "AnonymousUsers"]
 
@@ -82,7 +90,7 @@ class AnonymousUsers:
 class SessionPolicy:
     """What the sessions of one server share: its limits, its authorizer, its trust list and registry."""
 
-    def __init__(self, limits: ServerLimits, authorizer: Authorizer) -> None:
+    def __init__(self, limits: ServerLimits, authorizer: CallAuthorizer) -> None:
         self.limits = limits
         self.authorizer = authorizer
         self.trust: TrustList | None = None  # secure mode: activation over a trusted, signed channel only
