@@ -9,7 +9,7 @@
 import opcua from "node-opcua-client";
 
 const {
-  AttributeIds, BrowseDirection, ClientMonitoredItem, ClientSubscription, DataType, MessageSecurityMode,
+  AttributeIds, BrowseDirection, ClientSubscription, DataType, MessageSecurityMode,
   OPCUAClient, SecurityPolicy, TimestampsToReturn, Variant, constructEventFilter,
 } = opcua;
 
@@ -93,8 +93,7 @@ async function main() {
     await new Promise((resolve, reject) => { subscription.once("started", resolve); subscription.once("internal_error", reject); });
     const events = [];
     const waiters = [];
-    const item = await ClientMonitoredItem.create(subscription,
-      { nodeId: NS0_SERVER, attributeId: AttributeIds.EventNotifier },
+    const item = await subscription.monitor({ nodeId: NS0_SERVER, attributeId: AttributeIds.EventNotifier },
       { samplingInterval: 0, discardOldest: false, queueSize: 100, filter: constructEventFilter(FIELDS) },
       TimestampsToReturn.Both);
     item.on("changed", (fields) => {

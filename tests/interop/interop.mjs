@@ -12,7 +12,7 @@
 import opcua from "node-opcua-client";
 
 const {
-  AttributeIds, BrowseDirection, ClientMonitoredItem, ClientSubscription, DataType, MessageSecurityMode,
+  AttributeIds, BrowseDirection, ClientSubscription, DataType, MessageSecurityMode,
   OPCUAClient, SecurityPolicy, TimestampsToReturn, Variant, constructEventFilter,
 } = opcua;
 
@@ -161,15 +161,14 @@ async function main() {
     const execState = new Watch();
     const events = new Watch();
     const monitor = async (nodeId, watch, map) => {
-      const item = await ClientMonitoredItem.create(subscription, { nodeId, attributeId: AttributeIds.Value },
+      const item = await subscription.monitor({ nodeId, attributeId: AttributeIds.Value },
         { samplingInterval: 0, discardOldest: false, queueSize: 100 }, TimestampsToReturn.Both);
       item.on("changed", (dv) => watch.push(map(dv.value.value)));
       return item;
     };
     await monitor(n.stateCur, stateCur, (v) => v);
     await monitor(n.execState, execState, text);
-    const eventItem = await ClientMonitoredItem.create(subscription,
-      { nodeId: NS0_SERVER, attributeId: AttributeIds.EventNotifier },
+    const eventItem = await subscription.monitor({ nodeId: NS0_SERVER, attributeId: AttributeIds.EventNotifier },
       { samplingInterval: 0, discardOldest: false, queueSize: 1000, filter: constructEventFilter(EVENT_FIELDS) },
       TimestampsToReturn.Both);
     eventItem.on("changed", (fields) => {
