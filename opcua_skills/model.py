@@ -6,6 +6,7 @@ is started from it. ``DeviceSpec.json_schema()`` is what ``opcua-skills schema``
 
 from __future__ import annotations
 
+import importlib
 import math
 import re
 from collections.abc import Mapping
@@ -467,22 +468,35 @@ def device_from_data(data: Any, lines: Mapping[Path_, int], file: str) -> Device
 
 def _check_sim(spec: DeviceSpec, lines: Mapping[Path_, int], file: str) -> None:
     """The ``sim:`` block against its driver's ``sim_spec``: unknown keys and wrong types fail here."""
-    from .drivers.base import load_driver  # the file names its driver, which types its sim: block
-
     try:
-        driver = load_driver(spec.driver)
+        driver = import_driver(spec.driver)
     except ValueError:
         return  # an unknown driver is refused when the device is served
-    if driver.sim_spec is None:
+    sim_spec: type[BaseModel] | None = getattr(driver, "sim_spec", None)
+    if sim_spec is None:
         if spec.sim:
             raise SpecError(f"driver {spec.driver} takes no sim: options", file, _line_for(lines, ("sim",)))
         return
     try:
-        driver.sim_spec.model_validate(spec.sim)
+        sim_spec.model_validate(spec.sim)
     except ValidationError as exc:
         first = exc.errors()[0]
         loc = ("sim", *first["loc"])
         raise SpecError(_pydantic_reason({**first, "loc": loc}), file, _line_for(lines, loc)) from None
+
+
+def import_driver(name: str) -> Any:
+    """The object a device file's ``driver:`` names, imported: ``linear_axis`` ->
+    ``opcua_skills.drivers.linear_axis.DRIVER``, ``pkg.mod:Class`` for your own. ValueError if
+    the module is missing; ``drivers.base.load_driver`` also checks that it is a Driver."""
+    module_name, _, attr = name.partition(":")
+    if "." not in module_name:
+        module_name = f"opcua_skills.drivers.{module_name}"
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        raise ValueError(f"unknown driver {name!r} ({exc})") from None
+    return getattr(module, attr or "DRIVER", None)
 
 
 def load_cell(source: str | Path) -> tuple[CellSpec, list[DeviceSpec]]:

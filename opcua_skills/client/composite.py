@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..bt.blackboard import Blackboard
 from ..bt.core import Node
@@ -37,13 +37,11 @@ from ..model import ConditionSpec, DeviceSpec, ParameterSpec, ResultSpec, SkillS
 from ..security.config import SecurityConfig
 from ..server.device import DeviceServer
 from .monitor import Change
-
-if TYPE_CHECKING:
-    from .module import Module
+from .view import ModuleView
 
 __all__ = ["CompositeSkill", "ModuleSpec", "publish"]
 
-TreeFactory = Callable[["Module", Mapping[str, Any]], Node]
+TreeFactory = Callable[["ModuleView", Mapping[str, Any]], Node]
 Conditions = Sequence[str] | Mapping[str, str]
 
 
@@ -78,7 +76,7 @@ class ModuleSpec(DeviceSpec):
 class ModuleDriver(Driver):
     """Runs composite skills: one tree per Start, ticked by the module."""
 
-    def __init__(self, spec: DeviceSpec, state: DeviceState, module: Module, skills: Mapping[str, CompositeSkill]):
+    def __init__(self, spec: DeviceSpec, state: DeviceState, module: ModuleView, skills: Mapping[str, CompositeSkill]):
         super().__init__(spec, state)
         self.module = module
         self.composites = dict(skills)
@@ -110,7 +108,7 @@ class ModuleDriver(Driver):
         raise AttributeError(method)
 
 
-def _condition_items(conds: Conditions, module: Module) -> list[tuple[str, str, str | None]]:
+def _condition_items(conds: Conditions, module: ModuleView) -> list[tuple[str, str, str | None]]:
     """(condition name, expression, predicate) for each goal condition."""
     out: list[tuple[str, str, str | None]] = []
     if isinstance(conds, Mapping):
@@ -125,7 +123,7 @@ def _condition_items(conds: Conditions, module: Module) -> list[tuple[str, str, 
     return out
 
 
-async def publish(module: Module, skills: Sequence[CompositeSkill], *, host: str = "127.0.0.1",
+async def publish(module: ModuleView, skills: Sequence[CompositeSkill], *, host: str = "127.0.0.1",
                   port: int = 0, security: SecurityConfig | None = None) -> DeviceServer:
     """Start the module's server with these composite skills; returns the DeviceServer.
 

@@ -21,7 +21,7 @@ from typing import Any
 from ..bt.core import Node
 from ..contract import blackboard_key
 from ..planning import SkillDescription, SkillLibrary
-from .module import Module
+from .view import ModuleView
 
 __all__ = ["ModuleFactory", "describe", "module_library", "refresh_library"]
 
@@ -33,7 +33,7 @@ class ModuleFactory:
     (``Dev.Skill.Param``) through the blackboard; ``parameters`` fixes parameters by skill key.
     """
 
-    def __init__(self, module: Module, dataflow: Mapping[str, str] | None = None,
+    def __init__(self, module: ModuleView, dataflow: Mapping[str, str] | None = None,
                  parameters: Mapping[str, Mapping[str, Any]] | None = None) -> None:
         self.module = module
         self.dataflow = dict(dataflow or {})
@@ -93,7 +93,7 @@ def _unknown(predicate: str) -> Node:
     return node
 
 
-def describe(module: Module, factory: ModuleFactory) -> list[SkillDescription]:
+def describe(module: ModuleView, factory: ModuleFactory) -> list[SkillDescription]:
     """SkillDescriptions of the skills with a postcondition on the devices connected now."""
     out = []
     for key, handle in sorted(module.skills.items()):
@@ -108,7 +108,7 @@ def describe(module: Module, factory: ModuleFactory) -> list[SkillDescription]:
     return out
 
 
-def module_library(module: Module, factory: ModuleFactory, *, live: bool = True) -> SkillLibrary:
+def module_library(module: ModuleView, factory: ModuleFactory, *, live: bool = True) -> SkillLibrary:
     """A library of the module's skills. ``live``: kept in line with the module as devices
     appear (new endpoints, discovery) or disappear (lost connections), so that a running
     Planner re-plans and SkillLookup finds the newcomers; ``module.close()`` ends that."""
@@ -118,7 +118,7 @@ def module_library(module: Module, factory: ModuleFactory, *, live: bool = True)
     return library
 
 
-def refresh_library(library: SkillLibrary, module: Module, factory: ModuleFactory) -> None:
+def refresh_library(library: SkillLibrary, module: ModuleView, factory: ModuleFactory) -> None:
     """Bring the library in line with the module's current skills (re-planning follows)."""
     current = describe(module, factory)
     keep = {d.key for d in current}

@@ -33,7 +33,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterator, Mapping
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 from asyncua import ua
 
@@ -45,9 +45,7 @@ from ..contract import FINAL_STATES, State, is_unset, python_type
 from .browse import ConditionHandle, SkillHandle
 from .connection import Connection, ConnectionLost
 from .monitor import SkillLive
-
-if TYPE_CHECKING:
-    from .module import Module
+from .view import ModuleView
 
 __all__ = ["ADOPTABLE_STATES", "RemoteCondition", "RemoteSkill", "halt_and_reset", "remote_skill_class"]
 
@@ -320,7 +318,7 @@ class RemoteCondition(Condition):
 
     kind = "Condition"
 
-    def __init__(self, source: ConditionHandle | str, module: Module | None = None, name: str | None = None,
+    def __init__(self, source: ConditionHandle | str, module: ModuleView | None = None, name: str | None = None,
                  **kw: Any) -> None:
         self.sources: dict[str, tuple[Connection, ua.NodeId]] = {}
         self.expression: str

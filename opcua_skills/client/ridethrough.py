@@ -20,15 +20,13 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..bt.clock import wake_later
 from ..bt.core import FAILURE, RUNNING, Node, Status
 from ..bt.decorators import Decorator
 from .remote import ADOPTABLE_STATES, RemoteSkill, halt_and_reset
-
-if TYPE_CHECKING:
-    from .module import Module
+from .view import ModuleView
 
 __all__ = ["RideThrough"]
 
@@ -40,7 +38,7 @@ class RideThrough(Decorator):
 
     __slots__ = ("module", "grace", "adopt", "_waiting", "_sweep", "_halting_orphans", "_result")
 
-    def __init__(self, module: Module, child: Node, grace: float = 5.0, adopt: bool = True,
+    def __init__(self, module: ModuleView, child: Node, grace: float = 5.0, adopt: bool = True,
                  name: str | None = None, **kw: Any) -> None:
         super().__init__(child, name or child.name, **kw)
         self.module = module

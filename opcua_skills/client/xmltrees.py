@@ -12,21 +12,19 @@ results), every condition (a Condition ``<Device>.<Condition>``),
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..bt.blackboard import InputPort
 from ..bt.core import Node
 from ..bt.xml import NodeRegistry, dump_xml
 from .browse import ConditionHandle
 from .remote import RemoteCondition
-
-if TYPE_CHECKING:
-    from .module import Module
+from .view import ModuleView
 
 __all__ = ["dump_module_xml", "module_registry"]
 
 
-def module_registry(module: Module, registry: NodeRegistry | None = None) -> NodeRegistry:
+def module_registry(module: ModuleView, registry: NodeRegistry | None = None) -> NodeRegistry:
     """Register the module's skills and conditions (into ``registry`` or a new one)."""
     from .planning import ModuleFactory
 
@@ -66,7 +64,7 @@ def _condition_factory(cond: ConditionHandle) -> Any:
     return build
 
 
-def dump_module_xml(tree: Node, module: Module) -> str:
+def dump_module_xml(tree: Node, module: ModuleView) -> str:
     """``tree`` as BehaviorTree.CPP XML that ``load_xml(..., module_registry(module))`` loads.
 
     A run-time plan is written as the tree it has expanded so far (its goal sequence); remote

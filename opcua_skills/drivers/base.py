@@ -18,14 +18,13 @@ arguments; raising ``MethodRefused`` returns its status code to the caller.
 from __future__ import annotations
 
 import asyncio
-import importlib
 from collections.abc import Awaitable, Callable, Iterable, Mapping
 from typing import Any, ClassVar, Protocol
 
 from pydantic import BaseModel
 
 from ..bt.clock import Clock, WallClock
-from ..model import DeviceSpec, snake_case
+from ..model import DeviceSpec, import_driver, snake_case
 
 __all__ = [
     "DeviceState",
@@ -234,14 +233,7 @@ def driver_problems(spec: DeviceSpec) -> list[str]:
 
 def load_driver(name: str) -> type[Driver]:
     """``linear_axis`` -> ``opcua_skills.drivers.linear_axis.DRIVER``; ``pkg.mod:Class`` for your own."""
-    module_name, _, attr = name.partition(":")
-    if "." not in module_name:
-        module_name = f"opcua_skills.drivers.{module_name}"
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        raise ValueError(f"unknown driver {name!r} ({exc})") from None
-    cls = getattr(module, attr or "DRIVER", None)
+    cls = import_driver(name)
     if not (isinstance(cls, type) and issubclass(cls, Driver)):
-        raise ValueError(f"driver {name!r} defines no Driver subclass {attr or 'DRIVER'}")
+        raise ValueError(f"driver {name!r} defines no Driver subclass {name.partition(':')[2] or 'DRIVER'}")
     return cls
