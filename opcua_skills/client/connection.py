@@ -50,6 +50,7 @@ __all__ = ["Connection", "ConnectionLost", "LinkState", "subscription_parameters
 log = logging.getLogger(__name__)
 
 ChangeListener = Callable[[ua.NodeId, Any], None]
+EventListener = Callable[[Any], None]
 StateListener = Callable[["Connection", "LinkState"], None]
 
 
@@ -115,6 +116,14 @@ def subscription_parameters(publishing_interval_ms: float = 0.0, keepalive_count
     return params
 
 
+def _condition_refresh(subscription_id: int) -> ua.CallMethodRequest:
+    request = ua.CallMethodRequest()
+    request.ObjectId = ua.NodeId(ua.ObjectIds.ConditionType)
+    request.MethodId = ua.NodeId(ua.ObjectIds.ConditionType_ConditionRefresh)
+    request.InputArguments = [ua.Variant(subscription_id, ua.VariantType.UInt32)]
+    return request
+
+
 class _Handler:
     """asyncua subscription handler routing into the connection (sync: no awaits)."""
 
@@ -125,6 +134,10 @@ class _Handler:
     def datachange_notification(self, node: Any, val: Any, data: DataChangeNotif) -> None:
         if self.generation == self.conn.generation:
             self.conn._changed(node.nodeid, val)
+
+    def event_notification(self, event: Any) -> None:
+        if self.generation == self.conn.generation:
+            self.conn._event(event)
 
     def status_change_notification(self, status: ua.StatusChangeNotification) -> None:
         if self.generation == self.conn.generation and not status.Status.is_good():
@@ -178,6 +191,9 @@ class Connection:
         self._sub: Subscription | None = None
         self._handles: dict[ua.NodeId, int] = {}
         self._change_listeners: list[ChangeListener] = []
+        self._event_listeners: list[EventListener] = []
+        #: event items: notifier -> (filter, ConditionRefresh after creating it); see watch_events
+        self._events: dict[ua.NodeId, tuple[ua.EventFilter, bool]] = {}
         self._state_listeners: list[StateListener] = []
         self._task: asyncio.Task[None] | None = None
         self._lost_event = asyncio.Event()
@@ -242,6 +258,11 @@ class Connection:
         self._change_listeners.append(fn)
         return lambda: self._change_listeners.remove(fn) if fn in self._change_listeners else None
 
+    def on_event(self, fn: EventListener) -> Callable[[], None]:
+        """``fn(event)`` for every event notification (an asyncua Event with the filter's fields)."""
+        self._event_listeners.append(fn)
+        return lambda: self._event_listeners.remove(fn) if fn in self._event_listeners else None
+
     def on_state(self, fn: StateListener) -> Callable[[], None]:
         """``fn(connection, state)`` after every change of the link state."""
         self._state_listeners.append(fn)
@@ -281,6 +302,21 @@ class Connection:
             for nid, value in zip(missing, await self.read_many(missing), strict=True):
                 if nid not in self.values and value is not None:
                     self._changed(self.to_server(nid), value)
+
+    async def watch_events(self, notifier: ua.NodeId, evfilter: ua.EventFilter, *,
+                           condition_refresh: bool = False) -> bool:
+        """One event monitored item on ``notifier`` in the connection's subscription (idempotent,
+        re-created on every reconnect); events go to the ``on_event`` listeners. With
+        ``condition_refresh`` each creation is followed by ConditionRefresh into this subscription,
+        so the retained conditions are sent again (between RefreshStart and RefreshEnd events).
+        Returns whether the item exists now (and, if asked, the refresh was accepted)."""
+        if notifier not in self._events:
+            self._events[notifier] = (evfilter, condition_refresh)
+            if self.connected and self._sub is not None:
+                async with self._sub_lock:
+                    return await self._subscribe_events(notifier, self.generation)
+            return False
+        return self.connected
 
     # -- requests ----------------------------------------------------------------------------
 
@@ -401,6 +437,13 @@ class Connection:
             except Exception:  # noqa: BLE001
                 log.exception("%s: change listener failed", self.name)
 
+    def _event(self, event: Any) -> None:
+        for fn in list(self._event_listeners):
+            try:
+                fn(event)
+            except Exception:  # noqa: BLE001
+                log.exception("%s: event listener failed", self.name)
+
     def _lost(self, reason: str) -> None:
         if not self.connected:
             return
@@ -484,6 +527,9 @@ class Connection:
                                  _Handler(self, gen))
         await self._sub.init()
         await self._subscribe(list(self._watched), gen)
+        async with self._sub_lock:
+            for notifier in list(self._events):
+                await self._subscribe_events(notifier, gen)
         self.last_error = ""
         self._set_state(LinkState.CONNECTED)
         self._keepalive_task = asyncio.create_task(self._keepalive(client, gen), name=f"keep-alive {self.name}")
@@ -512,6 +558,25 @@ class Connection:
                 if refused:
                     log.warning("%s: the server refused %d of %d monitored items (%s): their values stay unknown",
                                 self.name, len(refused), len(chunk), getattr(refused[0], "name", refused[0]))
+
+    async def _subscribe_events(self, notifier: ua.NodeId, gen: int) -> bool:
+        """Create the event item on ``notifier`` (holding the subscription lock); then ConditionRefresh."""
+        sub, client = self._sub, self.client
+        if sub is None or client is None or gen != self.generation:
+            return False
+        evfilter, refresh = self._events[notifier]
+        try:
+            await sub.subscribe_events(client.get_node(self.to_server(notifier)), evfilter=evfilter,
+                                       queuesize=self.queue_size)
+            if refresh and sub.subscription_id is not None:
+                status = (await client.uaclient.call([_condition_refresh(sub.subscription_id)]))[0].StatusCode
+                if not status.is_good():
+                    log.info("%s: ConditionRefresh refused: %s", self.name, status.name)
+                    return False
+        except (OSError, TimeoutError, ConnectionError, ua.UaError) as exc:
+            log.info("%s: events of %s not subscribed: %s", self.name, notifier.to_string(), exc)
+            return False
+        return True
 
     async def _keepalive(self, client: Client, gen: int) -> None:
         """Probe the server; turn unsure on a late answer, lost on a cut link or a long silence."""

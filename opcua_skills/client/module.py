@@ -10,7 +10,9 @@
 On entry every endpoint is connected (in parallel), browsed by names into device handles
 (``module.devices``, ``module.skills["Dev.Skill"]``, ``module.conditions["Dev.Cond"]``) and
 subscribed: skill states, results, reasons, conditions, state variables and parameters, each
-node once, decoded once by ``module.monitor`` (the live view the leaves and the dashboard read).
+node once, and the server's alarm events (one event item on its Server object), decoded once by
+``module.monitor`` (the live view the leaves and the dashboard read; ``module.alarms`` the
+active alarms per device, named in the failure reasons of skills and conditions).
 Every data change and every connection change wakes the running trees. Connections reconnect by
 themselves; after a reconnect the handles stay valid (NodeIds are stable strings). On exit every
 running tree is halted, every connection closed, no task is left behind.
@@ -35,6 +37,7 @@ from ..bt.groot2 import Groot2Publisher
 from ..bt.xml import NodeRegistry
 from ..security.config import SecurityConfig
 from ..server.device import DeviceServer
+from .alarms import AlarmView
 from .browse import ConditionHandle, DeviceHandle, SkillHandle, browse_devices
 from .composite import CompositeSkill, publish
 from .connection import Connection, LinkState
@@ -137,6 +140,11 @@ class Module:
                         log.warning("%s: could not add %s: %s", self.name, ep, exc)
                         self.connections.pop(ep, None)
 
+    @property
+    def alarms(self) -> AlarmView:
+        """The devices' alarms (OPC UA conditions), as their servers' events say."""
+        return self.monitor.alarms
+
     def on_topology(self, fn: Callable[[], None]) -> Callable[[], None]:
         """Call ``fn()`` when devices appear (a new endpoint) or a connection is lost or back;
         returns a function that removes it."""
@@ -168,6 +176,7 @@ class Module:
         if not self._unsubscribe:
             self._unsubscribe.append(self.monitor.listen(self._changed))
         await conn.watch_now(self.monitor.add(conn, devices))
+        await self.monitor.alarms.watch(conn)
         self._topology_changed()
         return devices
 
@@ -236,13 +245,14 @@ class Module:
                 handle = self.skills[name]
             except KeyError:
                 raise KeyError(f"no skill {name!r}; known: {', '.join(sorted(self.skills))}") from None
-            cls = self._leaf_classes[name] = remote_skill_class(handle, self.monitor.skills[name])
+            cls = self._leaf_classes[name] = remote_skill_class(handle, self.monitor.skills[name],
+                                                                self.monitor.alarms)
         return cls
 
     def condition(self, source: str, name: str | None = None) -> RemoteCondition:
         """A RemoteCondition: ``Device.Condition`` or an expression over remote variables."""
         if source in self.conditions:
-            return RemoteCondition(self.conditions[source], name=name)
+            return RemoteCondition(self.conditions[source], self, name=name)
         return RemoteCondition(source, self, name=name)
 
     def resolve(self, name: str) -> tuple[Connection, ua.NodeId]:

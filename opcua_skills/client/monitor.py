@@ -7,7 +7,9 @@ Starting notifications and when a final state was seen, which a RemoteSkill comp
 Start call), the other nodes into a :class:`Change` naming what changed. Listeners
 (``listen``) get every Change - the module wakes its trees with it, the dashboard logs from it.
 A lost connection makes its skills' states unknown (None); every link change (also to and from
-``unsure``) is a Change of kind ``link``.
+``unsure``) is a Change of kind ``link``. The devices' alarms come from the one event item per
+connection (``monitor.alarms``, an :class:`~opcua_skills.client.alarms.AlarmView`); each change
+of one is a Change of kind ``alarm``.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Any
 from asyncua import ua
 
 from ..contract import State, decode_state
+from .alarms import Alarm, AlarmView
 from .browse import DeviceHandle, SkillHandle
 from .connection import Connection, LinkState
 
@@ -37,7 +40,9 @@ class Change:
 
     ``kind``: ``skill`` (a skill's state; ``value`` a State or None), ``reason`` / ``refusal``
     (a skill's FailureReason / LastRefusal), ``state`` (a device's state variable), ``value``
-    (any other watched node), ``link`` (``value`` the connection's LinkState). ``key``: as
+    (any other watched node), ``link`` (``value`` the connection's LinkState), ``alarm`` (``value``
+    the :class:`~opcua_skills.client.alarms.Alarm`, None once it is no longer retained; ``key``
+    ``Device.Condition``). ``key``: as
     ``Module.resolve`` names it - ``Device.Skill`` for the first three, ``Device.Var`` (state
     variable or condition), ``Device.Skill.Name`` (parameter or result) - or the connection's name.
     """
@@ -90,10 +95,14 @@ class Monitor:
         self._index: dict[Connection, dict[ua.NodeId, tuple[str, str, SkillLive | None]]] = {}
         self._listeners: list[Listener] = []
         self._off: list[Callable[[], None]] = []
+        #: the devices' alarms, from the connections' alarm events
+        self.alarms = AlarmView(self._alarm)
 
     def add(self, conn: Connection, devices: Iterable[DeviceHandle]) -> list[ua.NodeId]:
         """Index the devices of one connection; returns the nodes to watch."""
         first = conn not in self._index
+        devices = list(devices)
+        self.alarms.add(conn, devices)
         index = self._index.setdefault(conn, {})
         for dev in devices:
             for vname, nid in dev.nodes.state.items():
@@ -126,6 +135,7 @@ class Monitor:
         for off in self._off:
             off()
         self._off.clear()
+        self.alarms.close()
         self._listeners.clear()
 
     def _emit(self, change: Change) -> None:
@@ -143,6 +153,9 @@ class Monitor:
             value = decode_state(value)
             live._set(value)
         self._emit(Change(kind, key, value, conn))
+
+    def _alarm(self, key: str, alarm: Alarm | None, conn: Connection) -> None:
+        self._emit(Change("alarm", key, alarm, conn))
 
     def _link(self, conn: Connection, state: LinkState) -> None:
         if conn.connected:  # connected, back from unsure, or unsure: the cached states hold

@@ -7,12 +7,14 @@ port per parameter and an output port per result)::
                  (the call runs as a task; its completion wakes the runner)
     later ticks  state from the subscription cache, no round trip:
                  Starting..Held -> RUNNING; Completed -> SUCCESS (results to the output ports);
-                 Stopped/Aborted -> FAILURE with FailureReason
+                 Stopped/Aborted -> FAILURE naming the device's active alarms (or, if it has
+                 none, those raised elsewhere during the run), then the FailureReason
     adopted      the skill is already running (left by an earlier run of the orchestrator, or
                  resumed by its restarted server) with the parameters the ports ask for (a port
                  not set asks for any): no Start, the leaf follows that run to its end; running
                  with other parameters, or stopping: Halt, wait for the final state, Reset, Start
-    refused      FAILURE "<Dev>.<Skill>.Start refused (<StatusCode>): <LastRefusal>"
+    refused      FAILURE "<Dev>.<Skill>.Start refused (<StatusCode>): <LastRefusal>", then the
+                 device's active alarms
     lost         connection lost or server restarted (new connection generation) -> FAILURE
     halt         Halt, stay halting until the skill reports Stopped (bounded by halt_timeout),
                  then Reset; a halt that times out is reported in ``last_halt_reason``
@@ -22,7 +24,8 @@ sends a Null argument: the server keeps its ParameterSet value.
 
 ``RemoteCondition`` is SUCCESS while a condition variable (or an expression over other devices'
 variables, ``Axis.Position > 0.2``) is true; FAILURE with the reason otherwise, also when a
-value is unknown because its server is not connected. Never RUNNING.
+value is unknown because its server is not connected; a false condition names the active
+alarms of the devices it reads. Never RUNNING.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Iterator, Mapping
+from datetime import UTC, datetime
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from asyncua import ua
@@ -42,6 +46,7 @@ from ..bt.core import FAILURE, RUNNING, SUCCESS, Action, Condition, Status, judg
 from ..codec import VARIANT_TYPES
 from ..conditions import compile_expression
 from ..contract import FINAL_STATES, State, is_unset, python_type
+from .alarms import AlarmView
 from .browse import ConditionHandle, SkillHandle
 from .connection import Connection, ConnectionLost
 from .monitor import SkillLive
@@ -68,6 +73,7 @@ class RemoteSkill(Action):
 
     handle: ClassVar[SkillHandle]
     live: ClassVar[SkillLive]
+    alarms: ClassVar[AlarmView | None] = None
     ports: ClassVar[tuple[Port, ...]] = ()
 
     def __init__(self, name: str | None = None, *, remap: Mapping[str, Any] | None = None,
@@ -81,6 +87,7 @@ class RemoteSkill(Action):
         self._halter: asyncio.Task[None] | None = None
         #: perf_counter stamps of the current run: ticked, start_returned, running_seen, final_seen, done
         self.stamps: dict[str, float] = {}
+        self.started_at = datetime.now(UTC)
         self.status_code = ""
 
     # -- hooks -------------------------------------------------------------------------------
@@ -89,6 +96,7 @@ class RemoteSkill(Action):
         h = self.handle
         conn = h.connection
         self.stamps = {"ticked": time.perf_counter()}
+        self.started_at = datetime.now(UTC)
         self.status_code = ""
         if not conn.connected:
             self.failure_reason = _lost_reason(conn, h.qualified_name)
@@ -144,8 +152,13 @@ class RemoteSkill(Action):
         if state in (State.STOPPED, State.ABORTED):
             reason = conn.values.get(h.nodes.failure_reason) or ""
             result = conn.values.get(h.nodes.result) or state.label
-            self.failure_reason = f"{h.qualified_name} {state.label.lower()}" + (f": {reason}" if reason else
-                                                                                f" (Result {result})")
+            alarm = self.alarms.explain(h.device, self.started_at) if self.alarms is not None else ""
+            if alarm:
+                self.failure_reason = f"{h.qualified_name} {state.label.lower()}: {alarm}" + (
+                    f" ({reason})" if reason else "")
+            else:
+                self.failure_reason = f"{h.qualified_name} {state.label.lower()}" + (
+                    f": {reason}" if reason else f" (Result {result})")
             self.stamps["done"] = time.perf_counter()
             return FAILURE
         return RUNNING
@@ -207,8 +220,10 @@ class RemoteSkill(Action):
             refusal = ""
             with contextlib.suppress(Exception):
                 refusal = str(await conn.read(nodes.last_refusal) or "")
+            alarm = self.alarms.explain(h.device) if self.alarms is not None else ""
             self._error = f"{what} refused ({code.name})" + (f": {refusal.removeprefix(code.name + ': ')}"
-                                                             if refusal else "")
+                                                             if refusal else "") + (
+                f"; active alarm: {alarm}" if alarm else "")
         except ConnectionLost as exc:
             self._error = f"{what}: {exc}"
         except (TimeoutError, OSError) as exc:
@@ -274,9 +289,9 @@ async def halt_and_reset(conn: Connection, live: SkillLive, timeout: float = 10.
         await conn.call(nodes.root, nodes.methods["Reset"])
 
 
-def remote_skill_class(handle: SkillHandle, live: SkillLive) -> type[RemoteSkill]:
+def remote_skill_class(handle: SkillHandle, live: SkillLive, alarms: AlarmView | None = None) -> type[RemoteSkill]:
     """A RemoteSkill subclass for one skill (named ``Device.Skill``): ports from its spec's
-    parameters and results; a parameter port defaults to "not set"."""
+    parameters and results; a parameter port defaults to "not set"; ``alarms`` explain its failures."""
     ports: list[Port] = []
     for pname, spec in handle.spec.parameters.items():
         desc = spec.description + (f" [{spec.unit}]" if spec.unit else "")
@@ -286,7 +301,7 @@ def remote_skill_class(handle: SkillHandle, live: SkillLive) -> type[RemoteSkill
         if rname not in handle.spec.parameters:
             ports.append(OutputPort(rname, python_type(result.type) if result.length is None else list,
                                     result.description))
-    return type(handle.qualified_name, (RemoteSkill,), {"handle": handle, "live": live, "ports": tuple(ports),
+    return type(handle.qualified_name, (RemoteSkill,), {"handle": handle, "live": live, "alarms": alarms, "ports": tuple(ports),
                                                         "__doc__": handle.description or RemoteSkill.__doc__})
 
 
@@ -340,12 +355,19 @@ class RemoteCondition(Condition):
             self._eval = compiled
             default = source
         super().__init__(None, name if name is not None else default, **kw)
+        self._alarms = module.alarms if module is not None else None
+        self._devices = sorted({key.split(".", 1)[0] for key in self.sources})
         self._env = _CacheEnv(self.sources)
         for conn, nid in self.sources.values():
             conn.watch([nid])
 
     def evaluate(self) -> Status:
-        return judge(self, self._eval, self._env, self._missing)
+        status = judge(self, self._eval, self._env, self._missing)
+        if status is FAILURE and self._alarms is not None:
+            alarms = "; ".join(why for why in map(self._alarms.explain, self._devices) if why)
+            if alarms:
+                self.failure_reason += f" (active alarm: {alarms})"
+        return status
 
     def _missing(self, key: str) -> str:
         src = self.sources.get(key)

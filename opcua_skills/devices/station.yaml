@@ -41,8 +41,10 @@ skills:
       HaltDelay: {type: Double, unit: s, min: 0.0, max: 3600.0, default: 10.0}
 methods:
   SetError:
-    description: Set or clear the Error flag.
+    description: Set or clear the Error flag (a test switch; a fault stays until cleared or Reset).
     inputs: {Error: {type: Boolean}}
+  Reset:
+    description: Reset the station after a fault, as its reset button does - clears Error, and with it the Fault alarm.
 options:
   skills:
     Move:  {set: {Position: "$Target"}, results: {Reached: "$Target"}}

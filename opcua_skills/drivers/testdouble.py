@@ -14,8 +14,9 @@ skill has one; ``set`` writes state variables when the skill finishes; ``results
 FinalResultData (``$Name`` reads a parameter or a state variable); ``outcome: failure`` fails
 with ``reason``; ``ignore_halt`` keeps running for ``halt_delay`` seconds after a halt (a skill
 that is slow to stop). Each finished run increments the state variable ``Counter`` if the device
-has one. Device methods: ``SetError(Error)`` sets the ``Error`` variable; any other method
-records its arguments in ``calls``.
+has one. Device methods: ``SetError(Error)`` sets the ``Error`` variable (the fault, or its
+clearing by a test), ``Reset()`` clears it (a person's reset after a fault: the alarm that
+``Error`` raised clears); every call is recorded with its arguments in ``calls``.
 """
 
 from __future__ import annotations
@@ -70,6 +71,8 @@ class TestDoubleDriver(Driver):
             self.calls.append((method, kwargs))
             if method == "SetError" and "Error" in self.state.values:
                 self.state.set("Error", bool(kwargs.get("Error", True)))
+            elif method == "Reset" and "Error" in self.state.values:
+                self.state.set("Error", False)
 
         return call
 
