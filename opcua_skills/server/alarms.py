@@ -15,6 +15,9 @@ read what the last event said. ``Acknowledge`` and ``Confirm`` (the standard met
 the condition with the EventId to acknowledge) need the Operator role in secure mode and are
 journalled with the caller; ``ConditionRefresh`` (any role that may subscribe) re-sends every
 retained alarm, between RefreshStart and RefreshEnd events, to the subscription that asks.
+Those three handlers are linked once per server for every device it hosts; ``withdraw`` (when
+the device stops) takes the device's alarms out of them, so a device stopped on a shared server
+is no longer acknowledged, confirmed or refreshed.
 """
 
 from __future__ import annotations
@@ -132,6 +135,16 @@ class DeviceAlarms:
                 await server.get_event_generator(ua.NodeId(I.RefreshStartEventType)),
                 await server.get_event_generator(ua.NodeId(I.RefreshEndEventType)))
         return registry
+
+    def withdraw(self) -> None:
+        """The device stopped: its alarms leave the server's Acknowledge, Confirm and ConditionRefresh."""
+        registry = _REGISTRIES.get(self.server.iserver)
+        if registry is None:
+            return
+        for nid in [nid for nid, (owner, _alarm) in registry.alarms.items() if owner is self]:
+            del registry.alarms[nid]
+        if self in registry.devices:
+            registry.devices.remove(self)
 
     async def update(self, values: Mapping[str, Any], changed: frozenset[str] | set[str] | None = None) -> None:
         """Raise or clear the alarms whose ``when`` reads a changed value."""

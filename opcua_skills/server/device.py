@@ -44,7 +44,7 @@ from ..state import state_dir
 from ..statemachine import Command, Transition
 from .addressspace import build_address_space
 from .alarms import DeviceAlarms
-from .eventhistory import serve_journal_history
+from .eventhistory import serve_journal_history, withdraw_journal_history
 from .host import ServerHost
 from .journal import Journal
 from .machinery import MachineryItemState, present_as_machine
@@ -151,6 +151,8 @@ class DeviceServer:
             await asyncio.gather(self._publisher, return_exceptions=True)
             self._publisher = None
         await self.driver.stop()
+        self.alarms.withdraw()
+        withdraw_journal_history(self)
         if self.machinery_state is not None:
             await self.machinery_state.follow("NotAvailable")
         if self._owns_host:

@@ -10,7 +10,8 @@ outlives the process, so a restarted device serves the runs before its restart t
 
 Times are inclusive; StartTime after EndTime reads backwards (Part 11 6.4.2); NumValuesPerNode
 bounds one answer, and the continuation point resumes after the last event returned. One storage
-per server answers for every device it hosts; data history stays with asyncua's own storage.
+per server answers for every device it hosts (a device that stops is withdrawn from it); data
+history stays with asyncua's own storage.
 ``Server/ServerCapabilities/HistoryServerCapabilities/AccessHistoryEventsCapability`` is true,
 and the skills', the devices' and the Server object's EventNotifier include HistoryRead.
 """
@@ -33,7 +34,7 @@ from .typemodel import state_node_id, transition_node_id
 if TYPE_CHECKING:
     from .device import DeviceServer
 
-__all__ = ["JournalHistory", "serve_journal_history"]
+__all__ = ["JournalHistory", "serve_journal_history", "withdraw_journal_history"]
 
 _STATES = {state.label: state for state in State}
 _NOTIFIER = (1 << ua.EventNotifier.SubscribeToEvents) | (1 << ua.EventNotifier.HistoryRead)  # the enum holds bit numbers
@@ -168,3 +169,16 @@ async def serve_journal_history(device: DeviceServer) -> None:
         storage.sources.setdefault(nid, []).append(_Source(device, skill_name))
         await server.write_attribute_value(nid, ua.DataValue(ua.Variant(_NOTIFIER, ua.VariantType.Byte)),
                                            ua.AttributeIds.EventNotifier)
+
+
+def withdraw_journal_history(device: DeviceServer) -> None:
+    """The device stopped: HistoryRead no longer reads its journal (on a shared server the others' stay)."""
+    storage = device.server.iserver.history_manager.storage
+    if not isinstance(storage, JournalHistory):
+        return
+    for nid in list(storage.sources):
+        kept = [source for source in storage.sources[nid] if source.device is not device]
+        if kept:
+            storage.sources[nid] = kept
+        else:
+            del storage.sources[nid]

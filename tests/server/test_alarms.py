@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import asyncio
 from collections.abc import AsyncIterator
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -14,8 +15,11 @@ import pytest_asyncio
 from asyncua import Client, Node, ua
 
 from opcua_skills.model import SpecError, load_device
-from opcua_skills.server import DeviceServer
+from opcua_skills.server import DeviceServer, ServerHost
 from opcua_skills.server.journal import read_journal
+from opcua_skills.statemachine import Command
+
+DEVICES = Path(__file__).resolve().parents[2] / "opcua_skills" / "devices"
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -159,3 +163,45 @@ async def test_an_alarm_reading_an_unknown_name_is_refused_with_its_line(tmp_pat
     with pytest.raises(SpecError) as info:
         load_device(bad)
     assert "alarm Fault" in str(info.value) and ":5" in str(info.value)
+
+
+async def test_a_device_stopped_on_a_shared_server_leaves_acknowledge_refresh_and_history(tmp_path: Any) -> None:
+    """Acknowledge, Confirm, ConditionRefresh and the event history are served once per server for
+    every device it hosts; a device that stopped stayed in them (its alarms acknowledged and
+    refreshed, its journal read) while the server went on serving the others."""
+    spec = load_device(DEVICES / "station.yaml")
+    host = ServerHost("Shared")
+    a = DeviceServer(spec.model_copy(update={"device": "StationA"}), shared=host, journal=tmp_path / "a.jsonl")
+    b = DeviceServer(spec.model_copy(update={"device": "StationB"}), shared=host, journal=tmp_path / "b.jsonl")
+    await a.start()
+    await b.start()
+    await host.start()
+    try:
+        for device in (a, b):
+            device.state.set("Error", True)
+            await device.skills["Count"].command(Command.START)
+        async with asyncio.timeout(5):
+            while not (a.alarms.alarms["Fault"].event_id and b.alarms.alarms["Fault"].event_id):
+                await asyncio.sleep(0.01)
+        b_fault, b_event = b.alarms.alarms["Fault"].node.nodeid, b.alarms.alarms["Fault"].event_id
+        await b.stop()
+        async with Client(host.endpoint) as client:
+            with pytest.raises(ua.uaerrors.BadNodeIdUnknown):  # no longer B's to acknowledge
+                await ack(client, I.AcknowledgeableConditionType_Acknowledge, client.get_node(b_fault), b_event)
+            events = Events()
+            sub = await client.create_subscription(20, events)
+            await sub.subscribe_events(client.nodes.server, ua.NodeId(I.BaseEventType))
+            condition_type = client.get_node(ua.NodeId(I.ConditionType))
+            await condition_type.call_method(ua.NodeId(I.ConditionType_ConditionRefresh),
+                                             ua.Variant(sub.subscription_id, ua.VariantType.UInt32))
+            await events.next(I.RefreshStartEventType)
+            refreshed = []
+            while (event := await events.next()).EventType != ua.NodeId(I.RefreshEndEventType):
+                refreshed.append(event.SourceName)
+            assert refreshed == ["StationA"]  # only A's alarm
+            history = await client.nodes.server.read_event_history(None, None, 0)
+            assert {e.SourceName for e in history} == {"StationA.Count"}
+            await sub.delete()
+    finally:
+        await a.stop()
+        await host.stop()
