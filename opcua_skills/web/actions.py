@@ -27,7 +27,7 @@ from ..client.module import Module
 from .feed import Feed
 from .rights import is_panel
 
-__all__ = ["SKILL_COMMANDS", "ActionRefused", "Actions"]
+__all__ = ["SKILL_COMMANDS", "ActionRefused", "Actions", "refusal"]
 
 T = TypeVar("T")
 
@@ -44,7 +44,7 @@ class ActionRefused(Exception):
         self.http = http
 
 
-def _refusal(exc: ua.UaStatusCodeError, extra: str = "") -> ActionRefused:
+def refusal(exc: ua.UaStatusCodeError, extra: str = "") -> ActionRefused:
     name, doc = get_name_and_doc(exc.code)
     reason = f"{name}: {doc}" + (f" {extra}" if extra else "")
     return ActionRefused(reason, name)
@@ -83,7 +83,7 @@ class Actions:
             out = await action
         except ua.UaStatusCodeError as exc:
             why = await _last_refusal(connection, last_refusal)
-            refused = _refusal(exc, " ".join(part for part in (f"- {why}" if why else "", hint) if part))
+            refused = refusal(exc, " ".join(part for part in (f"- {why}" if why else "", hint) if part))
             self._log(user, source, f"{what} refused: {refused.reason}")
             raise refused from None
         except ConnectionLost as exc:

@@ -1,44 +1,79 @@
 """Latched alarms: what went wrong, where and when, kept until a person acknowledges it.
 
-The source is one small adapter, :class:`StateAlarmSource`, that raises an alarm from the
-devices' published state: a Boolean state variable ``EmergencyStop`` turning true (naming the
-devices whose skills it stopped, at their first state value with a unit, e.g. a position) and
-``Error`` turning true (with the device's ``ErrorText``). It is the only part to swap once the
-servers publish OPC UA alarm events. :class:`AlarmList` latches: an alarm stays listed after
-its cause cleared (``active`` false) until ``acknowledge(id, user)``.
+The source is the devices' OPC UA alarms as the module's client sees them
+(``Module.alarms``, from the one event item per connection): :class:`OpcUaAlarmSource` turns
+every condition that turns active (or arrives unacknowledged) into one entry of an
+:class:`AlarmList`, keeps it in step with the condition's later events (cleared, acknowledged,
+confirmed, by whom) and adds where things came to rest: the skills that were running when it
+was raised (or whose run ended just before its event came) and then stopped or aborted, each with its device's first reading with a unit
+("Emergency stop pressed on Safety: Axis.MoveAbsolute stopped at 0.25 m").
+
+An entry latches: it stays listed after its condition is gone; it ``needs`` a person while the
+condition is unacknowledged, or cleared but unconfirmed. ``acknowledge(id, user)`` calls the
+condition's ``Acknowledge`` (then, if it has cleared, ``Confirm``) over OPC UA with the user's
+name in the comment; an entry whose condition the server no longer retains is acknowledged
+here only.
 """
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
+from ..client.alarms import Alarm as Condition
 from ..client.browse import DeviceHandle
 from ..client.module import Module
 from ..client.monitor import Change
 
-__all__ = ["Alarm", "AlarmList", "StateAlarmSource"]
+__all__ = ["Alarm", "AlarmList", "OpcUaAlarmSource"]
 
-MOVING_STATES = ("Starting", "Execute", "Suspending", "Suspended", "Unsuspending", "Stopping")
+MOVING_STATES = ("Starting", "Execute", "Suspending", "Suspended", "Unsuspending", "Stopping", "Holding", "Held",
+                 "Unholding", "Completing")
+ENDED = {"Stopping": "stopped", "Stopped": "stopped", "Aborting": "aborted", "Aborted": "aborted"}
 
 
 @dataclass
 class Alarm:
-    """One alarm: ``source`` (device), ``cause`` (the variable that raised it), ``text``."""
+    """One occurrence of an alarm: ``source`` (device), ``cause`` (the condition), ``text``."""
 
     id: int
     t: float
     source: str
     cause: str
     text: str
+    severity: int = 0
     active: bool = True
+    confirmed: bool = False
     acknowledged_by: str = ""
     acknowledged_at: float | None = None
+    #: the condition still retained by its server (this is its current occurrence)
+    current: bool = True
+    #: the skills running when it was raised, with the last state of their run (how it ended shows in the text)
+    running: dict[str, str] = field(default_factory=dict, repr=False)
+    what: str = field(default="", repr=False)
+
+    @property
+    def key(self) -> str:
+        return f"{self.source}.{self.cause}"
+
+    @property
+    def needs(self) -> str:
+        """What a person still has to do: ``acknowledge``, ``confirm`` (cleared, acknowledged), or ""."""
+        if self.acknowledged_at is None:
+            return "acknowledge"
+        if self.current and not self.active and not self.confirmed:
+            return "confirm"
+        return ""
 
     def to_json(self) -> dict[str, Any]:
-        return asdict(self)
+        return {"id": self.id, "t": self.t, "source": self.source, "cause": self.cause, "text": self.text,
+                "severity": self.severity, "active": self.active, "confirmed": self.confirmed,
+                "acknowledged_by": self.acknowledged_by, "acknowledged_at": self.acknowledged_at,
+                "needs": self.needs}
 
 
 class AlarmList:
@@ -50,101 +85,155 @@ class AlarmList:
         self.keep = keep
         self._next = 1
 
-    def raise_(self, source: str, cause: str, text: str) -> Alarm:
-        alarm = Alarm(self._next, time.time(), source, cause, text)
+    def add(self, t: float, source: str, cause: str, text: str, severity: int = 0) -> Alarm:
+        alarm = Alarm(self._next, t, source, cause, text, severity)
         self._next += 1
         self.alarms.append(alarm)
         del self.alarms[: -self.keep]
         self.changed()
         return alarm
 
-    def clear(self, source: str, cause: str) -> None:
-        """The cause is gone: the alarm stays until acknowledged."""
-        for a in self.alarms:
-            if a.active and a.source == source and a.cause == cause:
-                a.active = False
-                self.changed()
-
-    def acknowledge(self, alarm_id: int, user: str) -> Alarm:
-        """Acknowledge one alarm (KeyError for an unknown id); idempotent."""
+    def get(self, alarm_id: int) -> Alarm:
+        """The alarm with this number (KeyError otherwise)."""
         alarm = next((a for a in self.alarms if a.id == alarm_id), None)
         if alarm is None:
             raise KeyError(f"no alarm {alarm_id}")
-        if alarm.acknowledged_at is None:
-            alarm.acknowledged_by, alarm.acknowledged_at = user, time.time()
-            self.changed()
         return alarm
 
     def to_json(self) -> list[dict[str, Any]]:
         return [a.to_json() for a in reversed(self.alarms)]
 
 
-def _reading(dev: DeviceHandle) -> str:
+def _reading(dev: DeviceHandle | None) -> str:
     """The device's first numeric state value with a unit, as text ("0.2500 m"), or ""."""
-    for var in dev.state.values():
+    for var in dev.state.values() if dev is not None else ():
         if var.unit and isinstance(var.current, float | int) and not isinstance(var.current, bool):
             return f"{var.current:.4g} {var.unit}"
     return ""
 
 
-class StateAlarmSource:
-    """Raises and clears alarms in ``alarms`` from the module's state notifications."""
+class OpcUaAlarmSource:
+    """Keeps ``alarms`` in step with the module's OPC UA alarms (see the module docstring)."""
 
     def __init__(self, module: Module, alarms: AlarmList) -> None:
         self.module = module
         self.alarms = alarms
-        self._moving: dict[str, str] = {}  # device -> skill in a moving state, as last seen
-        self._stop: tuple[Alarm, str, dict[str, str]] | None = None  # the last e-stop alarm, its device, what it stopped
+        self._labels: dict[str, str] = {}  # Device.Skill -> its state's label, as last seen
+        self._ended: dict[str, float] = {}  # Device.Skill -> monotonic time a run last ended stopped/aborted
+        self._current: dict[str, Alarm] = {}  # Device.Condition -> its occurrence now
+        self._acting: dict[str, str] = {}  # Device.Condition -> the dashboard user acknowledging it
 
     def start(self) -> Callable[[], None]:
-        for dev in self.module.devices.values():
-            for var in ("EmergencyStop", "Error"):
-                if var in dev.state and dev.state[var].current is True:
-                    self._raise(dev, var)
+        for name, live in self.module.monitor.skills.items():
+            if live.state is not None:
+                self._labels[name] = live.state.label
+        for condition in list(self.module.alarms.alarms.values()):
+            self._condition(condition.key, condition)
         return self.module.monitor.listen(self._changed)
 
+    # -- from the module ---------------------------------------------------------------------
+
     def _changed(self, change: Change) -> None:
-        if change.kind == "skill":
-            device = change.key.split(".", 1)[0]
-            if change.value is not None and change.value.label in MOVING_STATES[:-1]:
-                self._moving[device] = change.key
-            elif change.value is not None and change.value.label != "Stopping":
-                self._moving.pop(device, None)
-            return
-        if change.kind != "state":
-            return
-        device, _, var = change.key.partition(".")
-        if self._stop is not None and self._stop[0].active and device in self._stop[2] and device not in self._moving:
-            alarm, source, stopped = self._stop  # a stopped device comes to rest: say where
-            text = self._stop_text(source, stopped)
-            if text != alarm.text:
-                alarm.text = text
+        if change.kind == "alarm":
+            self._condition(change.key, change.value)
+        elif change.kind == "skill" and change.value is not None:
+            before, label = self._labels.get(change.key), change.value.label
+            if label in ENDED and before in MOVING_STATES:
+                self._ended[change.key] = time.monotonic()
+            self._labels[change.key] = label
+            for entry in self._current.values():
+                if change.key in entry.running and label in ENDED:
+                    entry.running[change.key] = label  # how its run ended, kept after a Reset
+            self._retext(change.key.split(".", 1)[0])
+        elif change.kind == "state":
+            self._retext(change.key.split(".", 1)[0])
+
+    def _condition(self, key: str, condition: Condition | None) -> None:
+        entry = self._current.get(key)
+        if condition is None:  # no longer retained (or its server is not connected: it stays latched)
+            if entry is not None and (entry.acknowledged_at is not None or entry.confirmed):
+                entry.current = False
+                del self._current[key]
                 self.alarms.changed()
-        if not isinstance(change.value, bool):
             return
-        dev = self.module.devices.get(device)
-        if dev is None or var not in ("EmergencyStop", "Error"):
-            return
-        if change.value:
-            self._raise(dev, var)
-        else:
-            self.alarms.clear(dev.name, var)
+        if entry is None or (condition.active and not entry.active and entry.acknowledged_at is not None):
+            if not condition.active and condition.acked:
+                return  # an occurrence acknowledged before we saw it: nothing to latch
+            if entry is not None:
+                entry.current = False
+            entry = self.alarms.add(condition.raised_at.timestamp(), condition.device, condition.name, "",
+                                    condition.severity)
+            entry.what = condition.what
+            entry.running = self._running()
+            self._current[key] = entry
+        entry.active, entry.confirmed, entry.severity = condition.active, condition.confirmed, condition.severity
+        if condition.acked and entry.acknowledged_at is None:
+            entry.acknowledged_by = self._acting.get(key) or condition.user or "?"
+            entry.acknowledged_at = time.time()
+        entry.text = self._text(entry)
+        self.alarms.changed()
 
-    def _raise(self, dev: DeviceHandle, var: str) -> None:
-        if var == "Error":
-            text_var = dev.state.get("ErrorText")
-            why = str(text_var.current or "").strip() if text_var is not None else ""
-            at = _reading(dev)
-            self.alarms.raise_(dev.name, var, f"{dev.name} fault" + (f": {why}" if why else "")
-                               + (f" at {at}" if at else ""))
-            return
-        stopped = dict(self._moving)
-        self._stop = (self.alarms.raise_(dev.name, var, self._stop_text(dev.name, stopped)), dev.name, stopped)
+    def _running(self, window_s: float = 1.0) -> dict[str, str]:
+        """The skills running now, and those whose run ended stopped or aborted just before (the
+        alarm's event may come after the notifications of what it stopped)."""
+        now = time.monotonic()
+        return {s: label for s, label in self._labels.items()
+                if label in MOVING_STATES or (label in ENDED and now - self._ended.get(s, -window_s) < window_s)}
 
-    def _stop_text(self, source: str, stopped: dict[str, str]) -> str:
+    def _retext(self, device: str) -> None:
+        for entry in self._current.values():
+            if entry.active and any(s.split(".", 1)[0] == device for s in entry.running):
+                text = self._text(entry)
+                if text != entry.text:
+                    entry.text = text
+                    self.alarms.changed()
+
+    def _text(self, entry: Alarm) -> str:
+        """What, where; then the runs it ended and where their devices came to rest."""
         parts = []
-        for name, skill in sorted(stopped.items()):
-            other = self.module.devices.get(name)
-            at = _reading(other) if other is not None else ""
-            parts.append(f"{skill} stopped" + (f" at {at}" if at else ""))
-        return f"emergency stop pressed on {source}" + (": " + "; ".join(parts) if parts else "")
+        for skill, label in sorted(entry.running.items()):
+            if label not in ENDED:
+                continue
+            device = skill.split(".", 1)[0]
+            at = _reading(self.module.devices.get(device)) if label in ("Stopped", "Aborted") else ""
+            parts.append(f"{skill} {ENDED[label]}" + (f" at {at}" if at else ""))
+        return f"{entry.what} on {entry.source}" + (": " + "; ".join(parts) if parts else "")
+
+    # -- from a person -----------------------------------------------------------------------
+
+    async def acknowledge(self, alarm_id: int, user: str, settle_s: float = 2.0) -> Alarm:
+        """Acknowledge (and, once cleared, confirm) the alarm over OPC UA as ``user`` (the name
+        goes into the comment); KeyError for an unknown id, ``ua.UaStatusCodeError`` when the
+        server refuses. Idempotent."""
+        entry = self.alarms.get(alarm_id)
+        view = self.module.alarms
+        condition = view.find(entry.key) if self._current.get(entry.key) is entry else None
+        if condition is None:  # its server no longer retains it: latched here only
+            if entry.acknowledged_at is None:
+                entry.acknowledged_by, entry.acknowledged_at = user, time.time()
+                entry.current = False
+                self.alarms.changed()
+            return entry
+        comment = f"by {user} on the dashboard"
+        self._acting[entry.key] = user
+        try:
+            if not condition.acked:
+                await view.acknowledge(condition, f"acknowledged {comment}")
+                condition = await self._settled(entry.key, lambda c: c is None or c.acked, settle_s)
+            if condition is not None and not condition.active and not condition.confirmed:
+                await view.confirm(condition, f"confirmed {comment}")
+                await self._settled(entry.key, lambda c: c is None or c.confirmed, settle_s)
+        finally:
+            self._acting.pop(entry.key, None)
+        if entry.acknowledged_at is None:  # the event has not come back in time
+            entry.acknowledged_by, entry.acknowledged_at = user, time.time()
+            self.alarms.changed()
+        return entry
+
+    async def _settled(self, key: str, done: Callable[[Condition | None], bool], timeout: float) -> Condition | None:
+        """The condition once ``done`` holds for it (its event came back), or as it is after ``timeout``."""
+        with contextlib.suppress(TimeoutError):
+            async with asyncio.timeout(timeout):
+                while not done(self.module.alarms.find(key)):
+                    await asyncio.sleep(0.01)
+        return self.module.alarms.find(key)

@@ -15,7 +15,8 @@ HTTP API (JSON; the page in ``static/`` uses nothing else):
 - ``GET /api/session`` ``{secure, user, role, can_stop, can_act, can_engineer}``;
   ``POST /api/login`` ``{name, password}``; ``POST /api/logout``
 - ``POST /api/answer`` ``{device, value}``; ``POST /api/call`` ``{device, method, args}``;
-  ``POST /api/skill`` ``{skill, command}``; ``POST /api/alarm`` ``{id}`` (acknowledge) - 403
+  ``POST /api/skill`` ``{skill, command}``; ``POST /api/alarm`` ``{id}`` (acknowledge the OPC UA
+  alarm, and confirm it once cleared, see alarms.py) - 403
   below the role the action needs (``rights.method_role``: anyone logged in stops, an
   Operator answers, commands, releases and acknowledges, an Engineer calls other methods), 409
   with ``{error, status}`` when the server refuses
@@ -36,12 +37,14 @@ from pathlib import Path
 from typing import Any
 
 from aiohttp import web
+from asyncua import ua
 
 from ..bt.core import Node
+from ..client.connection import ConnectionLost
 from ..client.module import Module
 from ..security.roles import Role
-from .actions import ActionRefused, Actions
-from .alarms import AlarmList, StateAlarmSource
+from .actions import ActionRefused, Actions, refusal
+from .alarms import AlarmList, OpcUaAlarmSource
 from .auth import COOKIE, Session, Sessions, Verifier
 from .feed import Feed
 from .observer import ModuleObserver
@@ -88,7 +91,7 @@ class Dashboard:
         self.observer = ModuleObserver(module, self.feed, sample_s=sample_s)
         self.actions = Actions(module, self.feed) if module is not None else None
         self.alarms = AlarmList(lambda: self.feed.touch("alarms"))
-        self._alarm_source = StateAlarmSource(module, self.alarms) if module is not None else None
+        self._alarm_source = OpcUaAlarmSource(module, self.alarms) if module is not None else None
         self._alarms_off: Any = None
         self.sessions = Sessions(users, idle_s=session_idle_s)
         self._runner: web.AppRunner | None = None
@@ -308,10 +311,19 @@ class Dashboard:
         alarm_id = body.get("id")
         if isinstance(alarm_id, bool) or not isinstance(alarm_id, int):
             return web.json_response({"error": "id must be an alarm's number"}, status=400)
+        if self._alarm_source is None:
+            return web.json_response({"error": "no module connected"}, status=409)
         try:
-            alarm = self.alarms.acknowledge(alarm_id, who.user)
+            alarm = await self._alarm_source.acknowledge(alarm_id, who.user)
         except KeyError as exc:
             return web.json_response({"error": str(exc.args[0])}, status=404)
+        except ua.UaStatusCodeError as exc:
+            refused = refusal(exc)
+            self.feed.add("action", "dashboard", f"alarm {alarm_id} acknowledge refused: {refused.reason}", who.user)
+            return self._refused(refused)
+        except ConnectionLost as exc:
+            self.feed.add("action", "dashboard", f"alarm {alarm_id} acknowledge not delivered: {exc}", who.user)
+            return web.json_response({"error": str(exc), "status": "BadNotConnected"}, status=503)
         self.feed.add("action", alarm.source, f"alarm acknowledged: {alarm.text}", who.user)
         return web.json_response({"ok": True})
 

@@ -1,16 +1,18 @@
 // What a Machinery client does with node-opcua: find the device under Objects/Machines, read its
-// MachineIdentification, and follow an alarm from the Server object: raised by the device's own
-// method, acknowledged with Acknowledge, cleared, confirmed with Confirm.
+// MachineIdentification, run a skill once and read its past transitions back by HistoryRead of
+// events (on the skill and on the Server object), and follow an alarm from the Server object:
+// raised by the device's own method, acknowledged with Acknowledge, cleared by the device's
+// Reset method, confirmed with Confirm.
 //
-//   node conventions.mjs opc.tcp://127.0.0.1:4840/ --device Station --method SetError
+//   node conventions.mjs opc.tcp://127.0.0.1:4840/ --device Station --method SetError --reset Reset --skill Count
 //
 // Prints one JSON object of what it saw as its last stdout line (the pytest test judges it).
 
 import opcua from "node-opcua-client";
 
 const {
-  AttributeIds, BrowseDirection, ClientSubscription, DataType, MessageSecurityMode,
-  OPCUAClient, SecurityPolicy, TimestampsToReturn, Variant, constructEventFilter,
+  AttributeIds, BrowseDirection, ClientSubscription, DataType, HistoryReadRequest, MessageSecurityMode,
+  OPCUAClient, ReadEventDetails, SecurityPolicy, TimestampsToReturn, Variant, constructEventFilter,
 } = opcua;
 
 const MACHINERY_URI = "http://opcfoundation.org/UA/Machinery/";
@@ -21,14 +23,19 @@ const NS0_OBJECTS = "ns=0;i=85";
 const ORGANIZES = "ns=0;i=35";
 const ACKNOWLEDGE = "ns=0;i=9111";
 const CONFIRM = "ns=0;i=9113";
+const COMPLETED = 131072; // StateCur values (the wire contract: one bit per state)
+const IDLE = 16;
+const HISTORY_FIELDS = ["EventId", "SourceName", "Time", "Message", "FromState", "ToState", "Transition"];
 const FIELDS = ["EventId", "EventType", "SourceName", "ConditionName", "Severity", "Message", "Retain",
   "ActiveState.Id", "AckedState.Id", "ConfirmedState.Id", "ConditionId"];
 
 function parseArgs(argv) {
-  const opts = { endpoint: null, device: "Station", method: "SetError" };
+  const opts = { endpoint: null, device: "Station", method: "SetError", reset: "Reset", skill: "Count" };
   for (let i = 0; i < argv.length; i++) {
     if (argv[i] === "--device") opts.device = argv[++i];
     else if (argv[i] === "--method") opts.method = argv[++i];
+    else if (argv[i] === "--reset") opts.reset = argv[++i];
+    else if (argv[i] === "--skill") opts.skill = argv[++i];
     else opts.endpoint = argv[i];
   }
   return opts;
@@ -87,6 +94,40 @@ async function main() {
     const itemState = await child(session, await child(session, machine, m, "MachineryItemState"), 0, "CurrentState");
     out.item_state = plain((await session.read({ nodeId: itemState, attributeId: AttributeIds.Value })).value.value);
 
+    // -- past transitions of a skill, by HistoryRead of events ---------------------------------------
+    const skill = await child(session, await child(session, machine, t, "Skills"), d, opts.skill);
+    const stateCur = await child(session, skill, t, "StateCur");
+    const readState = async () => (await session.read({ nodeId: stateCur, attributeId: AttributeIds.Value })).value.value;
+    const waitState = async (want, what) => {
+      for (let i = 0; i < 500; i++) {
+        if (await readState() === want) return;
+        await new Promise((r) => setTimeout(r, 10));
+      }
+      throw new Error(`timed out waiting for ${what}`);
+    };
+    const before = new Date(Date.now() - 1000);
+    const start = await session.call({ objectId: skill, methodId: await child(session, skill, 0, "Start"), inputArguments: [] });
+    if (start.statusCode.name !== "Good") throw new Error(`Start: ${start.statusCode.name}`);
+    await waitState(COMPLETED, `${opts.skill} Completed`);
+    await session.call({ objectId: skill, methodId: await child(session, skill, 0, "Reset"), inputArguments: [] });
+    await waitState(IDLE, `${opts.skill} Idle after Reset`);
+    const readEvents = async (nodeId) => {
+      const response = await session.historyRead(new HistoryReadRequest({
+        historyReadDetails: new ReadEventDetails({ startTime: before, endTime: new Date(Date.now() + 1000),
+          numValuesPerNode: 0, filter: constructEventFilter(HISTORY_FIELDS) }),
+        timestampsToReturn: TimestampsToReturn.Both, releaseContinuationPoints: false,
+        nodesToRead: [{ nodeId }] }));
+      const result = response.results[0];
+      const rows = ((result.historyData && result.historyData.events) || []).map((fieldList) => {
+        const row = {};
+        HISTORY_FIELDS.forEach((name, i) => { row[name] = plain(fieldList.eventFields[i] ? fieldList.eventFields[i].value : null); });
+        return row;
+      });
+      return { status: result.statusCode.name, rows };
+    };
+    out.history_skill = await readEvents(skill);
+    out.history_server = await readEvents(NS0_SERVER);
+
     // -- an alarm from the Server object ---------------------------------------------------------
     subscription = ClientSubscription.create(session, { requestedPublishingInterval: 20,
       requestedLifetimeCount: 600, requestedMaxKeepAliveCount: 20, publishingEnabled: true });
@@ -111,6 +152,7 @@ async function main() {
     });
     const methods = await child(session, machine, t, "Methods");
     const setFault = await child(session, methods, d, opts.method);
+    const resetMethod = await child(session, methods, d, opts.reset);
     const callFault = (value) => session.call({ objectId: methods, methodId: setFault,
       inputArguments: [new Variant({ dataType: DataType.Boolean, value })] });
     const ackCall = (methodId, ev, comment) => session.call({ objectId: ev.ConditionId, methodId,
@@ -124,8 +166,8 @@ async function main() {
     out.raised = summary(raised);
     out.acknowledge = (await ackCall(ACKNOWLEDGE, raised, "seen by node-opcua")).statusCode.name;
     out.acked = summary(await next((ev) => ev["AckedState.Id"] === true, "the alarm acknowledged"));
-    await callFault(false);
-    const cleared = await next((ev) => ev["ActiveState.Id"] === false, "the alarm cleared");
+    out.reset = (await session.call({ objectId: methods, methodId: resetMethod, inputArguments: [] })).statusCode.name;
+    const cleared = await next((ev) => ev["ActiveState.Id"] === false, "the alarm cleared after Reset");
     out.cleared = summary(cleared);
     out.confirm = (await ackCall(CONFIRM, cleared, "done")).statusCode.name;
     out.confirmed = summary(await next((ev) => ev["ConfirmedState.Id"] === true, "the alarm confirmed"));

@@ -120,12 +120,15 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert await page.evaluate("window.dashboard.pictureFrames") >= frames_before + 5
     assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0
     assert (await page.text_content("#now") or "").startswith("done: the task succeeded")
-    # the drive fault latched an alarm: cleared by the Reset, kept until acknowledged on the banner
-    assert "Axis fault" in (await page.text_content("#alarm-text") or "")
+    # the Axis server's DriveFault alarm latched: cleared by the Reset, kept until acknowledged on
+    # the banner, which acknowledges and confirms the OPC UA condition (no longer retained)
+    assert (await page.text_content("#alarm-text") or "").startswith("Drive fault on Axis")
     assert "(cleared)" in (await page.text_content("#alarm-time") or "")
     await page.click("#alarm-ack")
     await page.wait_for_selector("#alarm-banner", state="hidden", timeout=5_000)
     assert "acknowledged by local" in await page.inner_text("#alarms")
+    assert "DriveFault (800)" in await page.inner_text("#alarms")
+    assert dashboard.module is not None and dashboard.module.alarms.find("Axis.DriveFault") is None
     assert abs(await read_state(dashboard, "Axis", "Position") - 0.45) <= 0.001
     await page.wait_for_function("document.querySelector('[data-device=Axis] td[data-var=Position]')"
                                  ".textContent.startsWith('0.45')", timeout=5_000)
@@ -186,8 +189,9 @@ async def test_after_estop_release_the_same_task_resumes_and_ends_at_the_operato
     assert await read_state(dashboard, "Safety", "EmergencyStop") is True
     # the latched alarm says what, where and when; the task waits instead of failing
     await observer.wait_for_selector("#alarm-banner", state="visible", timeout=5_000)
-    banner = await observer.text_content("#alarm-text") or ""
-    assert "emergency stop pressed on Safety" in banner and "Axis.MoveAbsolute stopped at" in banner
+    assert (await observer.text_content("#alarm-text") or "").startswith("Emergency stop pressed on Safety")
+    await observer.wait_for_function("document.getElementById('alarm-text').textContent"
+                                     ".includes('Axis.MoveAbsolute stopped at')", timeout=5_000)  # once it stopped
     assert await observer.is_disabled("#alarm-ack")  # an Observer does not acknowledge
     assert await observer.is_disabled("#release")  # her role, though the state would allow it
     await page.wait_for_function("document.getElementById('now').textContent"

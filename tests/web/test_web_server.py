@@ -230,10 +230,12 @@ async def test_anyone_stops_an_operator_releases_and_the_alarm_latches_until_ack
         status, body = await post(olga, url + "api/call", {"device": "Safety", "method": "TriggerEmergencyStop"})
         assert status == 200, body  # anyone logged in may stop
         async with asyncio.timeout(5):
-            while not secure_dash.alarms.alarms:
+            while not [a for a in secure_dash.alarms.alarms if a.source == "Safety"]:
                 await asyncio.sleep(0.02)
-        alarm = secure_dash.alarms.alarms[-1]
-        assert alarm.source == "Safety" and alarm.active and "emergency stop pressed on Safety" in alarm.text
+        alarm = [a for a in secure_dash.alarms.alarms if a.source == "Safety"][-1]
+        # from the Safety server's OPC UA alarm (its EmergencyStop TripAlarm), not from its state
+        assert (alarm.source, alarm.cause, alarm.severity) == ("Safety", "EmergencyStop", 1000)
+        assert alarm.active and alarm.text.startswith("Emergency stop pressed on Safety")
         status, body = await post(olga, url + "api/call", {"device": "Safety", "method": "ReleaseEmergencyStop"})
         assert status == 403 and "needs an Operator" in body["error"]
         assert safety.state["EmergencyStop"].current is True
@@ -246,7 +248,7 @@ async def test_anyone_stops_an_operator_releases_and_the_alarm_latches_until_ack
             while alarm.active:
                 await asyncio.sleep(0.02)
         async with otto.get(url + "api/state") as r:  # cleared, but latched until acknowledged
-            listed = (await r.json())["alarms"][0]
+            listed = next(a for a in (await r.json())["alarms"] if a["id"] == alarm.id)
         assert listed["id"] == alarm.id and listed["active"] is False and listed["acknowledged_at"] is None
         for bad in ({"id": "1"}, {"id": 10_000}):
             status, _ = await post(otto, url + "api/alarm", bad)
@@ -254,6 +256,11 @@ async def test_anyone_stops_an_operator_releases_and_the_alarm_latches_until_ack
         status, body = await post(otto, url + "api/alarm", {"id": alarm.id})
         assert status == 200, body
         assert alarm.acknowledged_by == "otto" and alarm.acknowledged_at is not None
+        # on the server: acknowledged and (cleared) confirmed by the condition's own methods, so it
+        # is no longer retained; otto's name is in the comment the Safety server journalled
+        assert secure_dash.module.alarms.find("Safety.EmergencyStop") is None and alarm.needs == ""
+        status, body = await post(otto, url + "api/alarm", {"id": alarm.id})
+        assert status == 200, body  # idempotent
 
 
 async def test_a_fast_topic_is_coalesced_and_the_latest_value_always_arrives() -> None:

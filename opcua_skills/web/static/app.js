@@ -490,11 +490,13 @@ function renderSafety(devices) {
   applyRights();
 }
 
-// -- alarms: latched until acknowledged ------------------------------------------------------
+// -- alarms: the devices' OPC UA alarms, latched until acknowledged ----------------------------
+// An alarm needs a person while unacknowledged, or cleared but not confirmed; the banner shows
+// the most severe of those (then the latest), its button acknowledges it (and confirms it once cleared).
 
 function renderAlarms(alarms) {
   S.alarms = alarms;
-  const open = alarms.filter((a) => a.acknowledged_at === null);
+  const open = alarms.filter((a) => a.needs).sort((x, y) => (y.severity || 0) - (x.severity || 0) || y.t - x.t);
   const banner = $("alarm-banner");
   banner.hidden = open.length === 0;
   if (open.length) {
@@ -503,16 +505,19 @@ function renderAlarms(alarms) {
     setText($("alarm-time"), `${clock(a.t)}${a.active ? "" : " (cleared)"}`);
     setText($("alarm-more"), open.length > 1 ? `+${open.length - 1} more` : "");
     $("alarm-ack").dataset.alarm = String(a.id);
+    setText($("alarm-ack"), a.needs === "confirm" ? "Confirm alarm" : "Acknowledge alarm");
     banner.classList.toggle("cleared", !a.active);
   }
   const body = $("alarms").tBodies[0];
   body.textContent = "";
   if (!alarms.length) body.append(el("tr", {}, el("td", { class: "muted", text: "no alarms" })));
   for (const a of alarms) {
-    const state = a.acknowledged_at !== null ? `acknowledged by ${a.acknowledged_by} ${clock(a.acknowledged_at)}`
+    const state = a.acknowledged_at !== null
+      ? `acknowledged by ${a.acknowledged_by} ${clock(a.acknowledged_at)}${a.needs === "confirm" ? ", cleared, not confirmed" : a.active ? ", still active" : ""}`
       : a.active ? "active" : "cleared, not acknowledged";
-    body.append(el("tr", { class: a.acknowledged_at !== null ? "done" : a.active ? "active" : "cleared", "data-alarm": a.id },
-      el("td", { text: clock(a.t) }), el("td", { text: a.source }), el("td", { text: a.text }), el("td", { text: state })));
+    body.append(el("tr", { class: a.needs ? (a.active ? "active" : "cleared") : "done", "data-alarm": a.id },
+      el("td", { text: clock(a.t) }), el("td", { text: a.source }), el("td", { text: `${a.cause} (${a.severity})` }),
+      el("td", { text: a.text }), el("td", { text: state })));
   }
   applyRights();
 }
