@@ -14,6 +14,7 @@ from typing import Any, Protocol
 from asyncua import ua
 
 from ..bt.core import Node
+from .alarms import AlarmView
 from .browse import ConditionHandle, DeviceHandle, SkillHandle
 from .connection import Connection
 from .monitor import Monitor
@@ -32,6 +33,11 @@ class ModuleView(Protocol):
     skills: dict[str, SkillHandle]
     conditions: dict[str, ConditionHandle]
     monitor: Monitor
+
+    @property
+    def alarms(self) -> AlarmView:
+        """The devices' active alarms."""
+        ...
 
     def skill(self, name: str, node_name: str | None = None, **params: Any) -> Node:
         """A leaf that runs ``Device.Skill`` with these parameters."""
