@@ -17,11 +17,18 @@ sampling and coalescing, SSE and the browser's event dispatch, without JSON pars
 Changes that never reached the page (coalesced away between two pushes) are counted.
 
 The picture: the paper's cell served at real time (speed 1.0), the robot moving between two
-poses through Robot.MoveTo for the same number of seconds twice - once with nobody watching
-(the baseline), once with the dashboard and the page open. picture_fps: the schematic's
-redraws per second while the robot moves (target at least 5), picture_idle_fps: per second
-while nothing moves (target 0), picture_ms: the page's cost per redraw; realtime_factor: the
-robot's simulated seconds per wall second over each run (target: the spec's speed, 1.0).
+poses through Robot.MoveTo for the same number of seconds three times - with nobody watching
+(the baseline), with the dashboard and the page open showing the schematic only (no cell
+files given), and with the rendered picture (pybullet's TinyRenderer in the dashboard's worker
+process, from the published joints and axis position). picture_fps: the schematic's redraws
+per second while the robot moves (target at least 5), picture_idle_fps: per second while
+nothing moves (target 0), picture_ms: the page's cost per redraw; render_fps /
+render_idle_fps: rendered frames the page loaded per second, moving and idle; render_ms and
+render_cpu_ms: the worker's wall and CPU time per frame; render_cpu_share: the worker's CPU
+over the moving seconds (1.0 = one core); main_cpu_share: the CPU of this process (servers,
+simulation, module, dashboard) over the same seconds, beside the unwatched run's;
+realtime_factor: the robot's simulated seconds per wall second over each run (target: the
+spec's speed, 1.0).
 
 Prints a table, then as its LAST line one JSON object (README: Benchmarks).
 ``--quick`` is a small run (a smoke test, not a measurement).
@@ -31,12 +38,14 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import logging
 import os
 import random
 import shutil
 import sys
 import time
+from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
 
@@ -188,54 +197,73 @@ async def measure(seconds: float) -> dict[str, Any]:
 POSES = ({"X": 0.45, "Y": 0.1, "Z": 0.55}, {"X": 0.35, "Y": -0.2, "Z": 0.45})
 
 
-async def robot_moves(seconds: float, page_for: Any = None, idle_s: float = 3.0) -> dict[str, float]:
-    """Serve the paper's cell at real time, move the robot for ``seconds``; ``page_for(url)``
-    (if given) opens the dashboard's page and returns it. Returns the robot clock's realtime
-    factor over the moves, and with a page its redraws (moving and idle) and their cost."""
-    from opcua_skills.bt import Sequence as Seq
+@contextlib.asynccontextmanager
+async def paper_cell() -> AsyncIterator[tuple[Any, list[Any], Any, Any]]:
+    """The paper's cell served at real time and a Module on it: (cell, specs, robot server, module)."""
     from opcua_skills.client import Module
     from opcua_skills.demo import CELL_FILE
     from opcua_skills.model import load_cell
     from opcua_skills.server import DeviceServer
 
-    _cell, specs = load_cell(CELL_FILE)
-    servers = [DeviceServer(spec) for spec in specs]
-    for server in servers:
-        await server.start()
-    robot = next(s for s in servers if s.name == "Robot")
+    cell, specs = load_cell(CELL_FILE)
+    async with contextlib.AsyncExitStack() as stack:
+        servers = [await stack.enter_async_context(DeviceServer(spec)) for spec in specs]
+        module = await stack.enter_async_context(Module.connect([s.endpoint for s in servers], name="PictureBench"))
+        yield cell, specs, next(s for s in servers if s.name == "Robot"), module
+
+
+async def robot_moves(served: tuple[Any, list[Any], Any, Any], seconds: float, page_for: Any = None,
+                      idle_s: float = 3.0, render: bool = False) -> dict[str, float]:
+    """Move the robot of the ``served`` cell for ``seconds``; ``page_for(url)`` (if given) opens
+    the dashboard's page and returns it; ``render``: the dashboard draws the rendered picture.
+    Returns the robot clock's realtime factor and this process's CPU share over the moves, and
+    with a page the picture's frames (moving and idle) and their cost."""
+    from opcua_skills.bt import Sequence as Seq
+    from opcua_skills.sim.render import placements
+
+    cell, specs, robot, module = served
     out: dict[str, float] = {}
+    picture = placements(cell, specs) if render else None
+    dashboard = await Dashboard(module, port=0, picture=picture).start() if page_for is not None else None
     try:
-        async with Module.connect([s.endpoint for s in servers], name="PictureBench") as module:
-            dashboard = await Dashboard(module, port=0).start() if page_for is not None else None
-            try:
-                page = await page_for(dashboard.url) if dashboard is not None else None
-                if page is not None:
-                    await page.wait_for_selector('#picture polyline[data-var="Robot.JointPositions"]')
-                frames0 = await page.evaluate("window.dashboard.pictureFrames") if page is not None else 0
-                ms0 = await page.evaluate("window.dashboard.pictureMs || 0") if page is not None else 0.0
-                loop = asyncio.get_running_loop()
-                sim0, wall0, moves = robot.clock.now(), loop.time(), 0
-                while loop.time() - wall0 < seconds:
-                    pose = POSES[moves % 2]
-                    await module.run(Seq("Moves", [module.skill("Robot.MoveTo", **pose)]), timeout=60)
-                    moves += 1
-                wall = loop.time() - wall0
-                out["realtime_factor"] = (robot.clock.now() - sim0) / wall
-                out["moves"] = moves
-                if page is not None:
-                    frames = await page.evaluate("window.dashboard.pictureFrames") - frames0
-                    out["picture_fps"] = frames / wall
-                    out["picture_ms"] = (await page.evaluate("window.dashboard.pictureMs") - ms0) / max(frames, 1)
-                    await asyncio.sleep(0.5)
-                    idle0 = await page.evaluate("window.dashboard.pictureFrames")
-                    await asyncio.sleep(idle_s)
-                    out["picture_idle_fps"] = (await page.evaluate("window.dashboard.pictureFrames") - idle0) / idle_s
-            finally:
-                if dashboard is not None:
-                    await dashboard.stop()
+        page = await page_for(dashboard.url) if dashboard is not None else None
+        if page is not None:
+            await page.wait_for_selector("#picture-img[data-frame]" if render
+                                         else '#picture polyline[data-var="Robot.JointPositions"]',
+                                         timeout=60_000)
+        counter = "window.dashboard.renderFrames" if render else "window.dashboard.pictureFrames"
+        frames0 = await page.evaluate(counter) if page is not None else 0
+        ms0 = await page.evaluate("window.dashboard.pictureMs || 0") if page is not None else 0.0
+        stats0 = dict(dashboard.picture.stats) if dashboard is not None and dashboard.picture else None
+        loop = asyncio.get_running_loop()
+        sim0, wall0, cpu0, moves = robot.clock.now(), loop.time(), time.process_time(), 0
+        while loop.time() - wall0 < seconds:
+            pose = POSES[moves % 2]
+            await module.run(Seq("Moves", [module.skill("Robot.MoveTo", **pose)]), timeout=60)
+            moves += 1
+        wall = loop.time() - wall0
+        out["realtime_factor"] = (robot.clock.now() - sim0) / wall
+        out["main_cpu_share"] = (time.process_time() - cpu0) / wall
+        out["moves"] = moves
+        if page is not None:
+            frames = await page.evaluate(counter) - frames0
+            out["picture_fps"] = frames / wall
+            if render:
+                assert dashboard is not None and dashboard.picture is not None and stats0 is not None
+                st = dashboard.picture.stats
+                n = max(st["frames"] - stats0["frames"], 1)
+                out["render_ms"] = (st["wall_ms"] - stats0["wall_ms"]) / n
+                out["render_cpu_ms"] = (st["cpu_ms"] - stats0["cpu_ms"]) / n
+                out["render_cpu_share"] = (st["cpu_ms"] - stats0["cpu_ms"]) / 1000 / wall
+            else:
+                out["picture_ms"] = (await page.evaluate("window.dashboard.pictureMs") - ms0) / max(frames, 1)
+            await asyncio.sleep(0.5)
+            idle0 = await page.evaluate(counter)
+            await asyncio.sleep(idle_s)
+            out["picture_idle_fps"] = (await page.evaluate(counter) - idle0) / idle_s
     finally:
-        for server in reversed(servers):
-            await server.stop()
+        if dashboard is not None:
+            await dashboard.stop()
     return out
 
 
@@ -245,19 +273,25 @@ async def measure_picture(seconds: float, idle_s: float) -> dict[str, Any]:
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     if chromium is None:
         raise SystemExit("error: no chromium on PATH (Debian: apt-get install -y chromium)")
-    baseline = await robot_moves(seconds)
-    async with async_playwright() as pw:
+    async with paper_cell() as served, async_playwright() as pw:
+        baseline = await robot_moves(served, seconds)
         args = ["--disable-gpu", "--disable-dev-shm-usage"] + (["--no-sandbox"] if os.geteuid() == 0 else [])
         browser = await pw.chromium.launch(executable_path=chromium, headless=True, args=args)
 
+        contexts: list[Any] = []
+
         async def open_page(url: str) -> Any:
-            page = await (await browser.new_context(viewport={"width": 1366, "height": 768})).new_page()
+            while contexts:  # the previous run's page
+                await contexts.pop().close()
+            contexts.append(await browser.new_context(viewport={"width": 1366, "height": 768}))
+            page = await contexts[-1].new_page()
             await page.goto(url)
             return page
 
-        watched = await robot_moves(seconds, open_page, idle_s)
+        watched = await robot_moves(served, seconds, open_page, idle_s)
+        rendered = await robot_moves(served, seconds, open_page, idle_s, render=True)
         await browser.close()
-    return {"baseline": baseline, "watched": watched}
+    return {"baseline": baseline, "watched": watched, "rendered": rendered}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -288,19 +322,33 @@ def main(argv: list[str] | None = None) -> int:
         figure("ui_update_p99_ms", pct(ui, 99), "ms", baseline=pct(sse, 99), baseline_name="raw SSE delivery"),
     ]
     pic = asyncio.run(measure_picture(2.0 if args.quick else 20.0, 1.0 if args.quick else 3.0))
-    base, watched = pic["baseline"], pic["watched"]
-    print(f"picture: the robot moving between two poses at real time, {watched['moves']:.0f} moves watched, "
-          f"{base['moves']:.0f} unwatched")
-    print(f"{'measure':40} {'watched':>10} {'baseline':>10}")
-    print(f"{'realtime_factor (target 1.0)':40} {watched['realtime_factor']:10.3f} {base['realtime_factor']:10.3f}")
-    print(f"{'picture redraws/s while moving (>= 5)':40} {watched['picture_fps']:10.1f}")
-    print(f"{'picture redraws/s while idle (0)':40} {watched['picture_idle_fps']:10.1f}")
-    print(f"{'picture cost per redraw (page, ms)':40} {watched['picture_ms']:10.2f}")
+    base, watched, rendered = pic["baseline"], pic["watched"], pic["rendered"]
+    print(f"picture: the robot moving between two poses at real time, {base['moves']:.0f} moves unwatched, "
+          f"{watched['moves']:.0f} watched (schematic), {rendered['moves']:.0f} watched (rendered)")
+    print(f"{'measure':44} {'rendered':>10} {'schematic':>10} {'nobody':>10}")
+    print(f"{'realtime_factor (target 1.0)':44} {rendered['realtime_factor']:10.3f} {watched['realtime_factor']:10.3f} "
+          f"{base['realtime_factor']:10.3f}")
+    print(f"{'CPU of this process (servers, sim, dashboard)':44} {rendered['main_cpu_share']:10.2f} "
+          f"{watched['main_cpu_share']:10.2f} {base['main_cpu_share']:10.2f}")
+    print(f"{'frames/s while moving (>= 5)':44} {rendered['picture_fps']:10.1f} {watched['picture_fps']:10.1f}")
+    print(f"{'frames/s while idle (0)':44} {rendered['picture_idle_fps']:10.1f} {watched['picture_idle_fps']:10.1f}")
+    print(f"{'cost per frame: page redraw (ms)':44} {'':>10} {watched['picture_ms']:10.2f}")
+    print(f"{'cost per frame: worker wall / CPU (ms)':44} {rendered['render_ms']:5.1f}/{rendered['render_cpu_ms']:4.1f}")
+    print(f"{'worker CPU while moving (1.0 = one core)':44} {rendered['render_cpu_share']:10.2f}")
     figures += [
         figure("picture_fps", watched["picture_fps"], "1/s", baseline=5.0, baseline_name="target", better="higher"),
         figure("picture_idle_fps", watched["picture_idle_fps"], "1/s", baseline=0.0, baseline_name="target"),
         figure("picture_ms", watched["picture_ms"], "ms"),
         figure("realtime_factor_watched", watched["realtime_factor"], "", baseline=base["realtime_factor"],
+               baseline_name="nobody watching", better="higher"),
+        figure("render_fps", rendered["picture_fps"], "1/s", baseline=5.0, baseline_name="target", better="higher"),
+        figure("render_idle_fps", rendered["picture_idle_fps"], "1/s", baseline=0.0, baseline_name="target"),
+        figure("render_ms", rendered["render_ms"], "ms"),
+        figure("render_cpu_ms", rendered["render_cpu_ms"], "ms"),
+        figure("render_cpu_share", rendered["render_cpu_share"], ""),
+        figure("main_cpu_share_rendered", rendered["main_cpu_share"], "", baseline=base["main_cpu_share"],
+               baseline_name="nobody watching"),
+        figure("realtime_factor_rendered", rendered["realtime_factor"], "", baseline=base["realtime_factor"],
                baseline_name="nobody watching", better="higher"),
     ]
     emit("dashboard", figures)

@@ -2,4 +2,5 @@
 
 from .cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # a spawned worker (the dashboard's picture) imports this module again
+    raise SystemExit(main())

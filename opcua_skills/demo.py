@@ -244,6 +244,8 @@ async def run_cell_task(endpoints: list[str], cell: CellSpec, options: DemoOptio
     simulated operator, fault injector and status lines."""
     stats = stats if stats is not None else {"injected": 0.0}
     operator = options.web is None and not options.interactive
+    if options.web is not None and options.web.cell is None:
+        options.web.cell = options.cell  # the dashboard's picture: the cell's device files and places
     run_options = CellRunOptions(
         operator_value=options.operator_target if operator else None, interactive=options.interactive,
         operator_timeout=options.operator_timeout, timeout=options.timeout, live=options.live,

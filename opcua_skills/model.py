@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .conditions import CompiledExpression, ConditionError, compile_expression
 
@@ -259,6 +259,33 @@ class MethodSpec(_Strict):
     function: Identifier | None = None
 
 
+class PictureSpec(_Strict):
+    """Which published state variables drive the device's simulation model in the dashboard's
+    picture (the names on the left are the parts the driver's model offers, ``model_joints`` and
+    ``model_bodies``; a driver without a model takes no ``picture:``)."""
+
+    joints: dict[Identifier, Identifier] = Field(default_factory=dict, description="a joint group of the "
+                                                 "model -> a numeric state variable, one value per joint")
+    poses: dict[Identifier, Identifier | list[Identifier]] = Field(
+        default_factory=dict, description="a movable body of the model -> its position: three numeric state "
+        "variables [x, y, z] or one of length 3 (m, in the device's own frame)")
+
+    @field_validator("poses")
+    @classmethod
+    def _three(cls, poses: dict[str, str | list[str]]) -> dict[str, str | list[str]]:
+        for body, names in poses.items():
+            if isinstance(names, list) and len(names) != 3:
+                raise ValueError(f"{body}: give three variables [x, y, z] or one of length 3, not {len(names)}")
+        return poses
+
+    def variables(self) -> list[str]:
+        """Every state variable named, in order."""
+        out = list(self.joints.values())
+        for names in self.poses.values():
+            out += [names] if isinstance(names, str) else names
+        return out
+
+
 class IdentificationSpec(_Strict):
     manufacturer: str = "opcua-skills"
     model: str = ""
@@ -285,6 +312,7 @@ class DeviceSpec(_Strict):
     skills: dict[Identifier, SkillSpec] = {}
     methods: dict[Identifier, MethodSpec] = {}
     alarms: dict[Identifier, AlarmSpec] = {}
+    picture: PictureSpec = PictureSpec()
 
     def name_map(self) -> dict[str, str]:
         """Names a condition may read, mapped to canonical keys.
@@ -330,6 +358,16 @@ class CellDeviceSpec(_Strict):
     file: str
     host: str = "127.0.0.1"
     port: Annotated[int, Field(ge=0, le=65535)] = 0
+    place: tuple[float, float, float] = Field(default=(0.0, 0.0, 0.0), description="where the origin of the "
+                                              "device's simulation stands in the cell (m; the dashboard's picture)")
+    yaw_deg: float = Field(default=0.0, description="the device's turn about the vertical at ``place``")
+
+    @field_validator("place", "yaw_deg")
+    @classmethod
+    def _finite(cls, value: Any) -> Any:
+        if not all(math.isfinite(v) for v in (value if isinstance(value, tuple) else (value,))):
+            raise ValueError("must be finite numbers")
+        return value
 
 
 class TaskSpec(_Strict):
@@ -462,7 +500,42 @@ def device_from_data(data: Any, lines: Mapping[Path_, int], file: str) -> Device
                 raise SpecError(f"capability {capname}: realized_by names undefined skill {sname!r}", file,
                                 _line_for(lines, ("capabilities", capname, "realized_by", i)))
     _check_sim(spec, lines, file)
+    _check_picture(spec, lines, file)
     return spec
+
+
+def _check_picture(spec: DeviceSpec, lines: Mapping[Path_, int], file: str) -> None:
+    """The ``picture:`` block: its variables are numeric state variables (an array where one
+    variable gives a whole position), its parts are the ones the driver's model offers."""
+    picture = spec.picture
+    if not picture.joints and not picture.poses:
+        return
+    for kind, part, names in ([("joints", j, [v]) for j, v in picture.joints.items()]
+                              + [("poses", b, [v] if isinstance(v, str) else v) for b, v in picture.poses.items()]):
+        for name in names:
+            var = spec.state.get(name)
+            where = _line_for(lines, ("picture", kind, part))
+            if var is None:
+                raise SpecError(f"picture: {kind}.{part} names undefined state variable {name!r}", file, where)
+            if var.type not in NUMERIC_TYPES:
+                raise SpecError(f"picture: {kind}.{part}: {name} is {var.type}, not a number", file, where)
+            if kind == "poses" and len(names) == 1 and var.length != 3:
+                raise SpecError(f"picture: poses.{part}: {name} must have length 3 (x, y, z)", file, where)
+            if kind == "poses" and len(names) == 3 and var.length is not None:
+                raise SpecError(f"picture: poses.{part}: {name} is an array, not one coordinate", file, where)
+    from .drivers.base import load_driver
+
+    try:
+        driver = load_driver(spec.driver)
+    except ValueError:
+        return  # an unknown driver is refused when the device is served
+    for kind, offered in (("joints", getattr(driver, "model_joints", {})), ("poses", getattr(driver, "model_bodies", {}))):
+        for part in getattr(picture, kind):
+            if part not in offered:
+                has = ", ".join(offered) or "none"
+                what = "joint group" if kind == "joints" else "body"
+                raise SpecError(f"picture: driver {spec.driver}'s model has no {what} {part!r} (it has: {has})",
+                                file, _line_for(lines, ("picture", kind, part)))
 
 
 def _check_sim(spec: DeviceSpec, lines: Mapping[Path_, int], file: str) -> None:

@@ -36,6 +36,8 @@ state:
   Error:      {type: Boolean}
   ErrorCode:  {type: UInt32, description: "0 none, 1 following error, 2 drive fault (injected)"}
   ErrorText:  {type: String}
+picture:                      # the dashboard's picture: this state drives the model
+  joints: {slide: Position}
 conditions:
   TargetSet:  {predicate: axis.target_set, expr: "Target >= 0", description: The target position has been given}
   PoweredOn:  {predicate: axis.powered, expr: "PoweredOn", description: the axis is powered}

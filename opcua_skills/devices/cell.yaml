@@ -5,7 +5,7 @@ cell: PaperModule
 description: Skills composition example of Sidorenko et al. (BASE, AXIS, ROBOT, HMI).
 devices:
   - {file: safety.yaml, port: 4841}
-  - {file: axis.yaml,   port: 4842}
+  - {file: axis.yaml,   port: 4842, place: [-0.5, -0.6, 0.0]}   # place: where it stands in the picture
   - {file: robot.yaml,  port: 4843}
   - {file: hmi.yaml,    port: 4844}
 task:

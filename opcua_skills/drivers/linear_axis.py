@@ -32,8 +32,9 @@ from pydantic import Field
 from ..contract import is_unset
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
-from ..sim.models import AxisModel, build_linear_axis
+from ..sim.models import AxisModel, DeviceModel, build_linear_axis
 from ..sim.profile import Ramp
+from ..sim.world import SimWorld
 from .base import DeviceState, MethodRefused, SkillContext, SkillFailure
 from .simulated import SimSpec, SimulatedDriver
 
@@ -66,6 +67,7 @@ class LinearAxis(SimulatedDriver):
 
     sim_spec = AxisSim
     sim: AxisSim
+    model_joints: ClassVar[Mapping[str, str]] = {"slide": "the carriage's prismatic joint (m from 0)"}
     requires: ClassVar[Mapping[str, str]] = {"Position": "Double", "Velocity": "Double", "Command": "Double", "PoweredOn": "Boolean", "Homed": "Boolean",
                 "Moving": "Boolean", "Blocked": "Boolean", "Error": "Boolean", "ErrorCode": "UInt32", "ErrorText": "String"}
 
@@ -95,10 +97,20 @@ class LinearAxis(SimulatedDriver):
 
     # -- lifecycle -------------------------------------------------------------------------
 
+    @staticmethod
+    def build_axis(world: SimWorld, sim: AxisSim) -> AxisModel:
+        """The rail and carriage of ``sim`` in ``world``."""
+        return build_linear_axis(world, sim.stroke_m, sim.max_force_n, sim.max_velocity_m_s, sim.carriage_mass_kg,
+                                 position=sim.initial_position_m)
+
+    @classmethod
+    def build_model(cls, world: SimWorld, sim: Any) -> DeviceModel:
+        axis = cls.build_axis(world, sim)
+        return DeviceModel(joints={"slide": (axis.body, [axis.joint])})
+
     async def start(self) -> None:
         world = self.runtime.open_world()
-        self.model = build_linear_axis(world, self.stroke, self.max_force, self.max_velocity, self.mass,
-                                       position=self.initial_position)
+        self.model = self.build_axis(world, self.sim)
         self.ramp.reset(self.initial_position)
         self.runtime.every_step(self._control, CONTROL)
         self.runtime.every(self.sample_period, self.sample, SAMPLE)

@@ -31,8 +31,9 @@ from pydantic import Field
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
 from ..sim.kinematics import IkSolver
-from ..sim.models import ArmModel, load_arm
+from ..sim.models import ArmModel, DeviceModel, load_arm
 from ..sim.profile import Ramp
+from ..sim.world import SimWorld
 from .base import DeviceState, SkillContext, SkillFailure
 from .simulated import SimSpec, SimulatedDriver
 
@@ -61,6 +62,7 @@ class RobotArm(SimulatedDriver):
 
     sim_spec = ArmSim
     sim: ArmSim
+    model_joints: ClassVar[Mapping[str, str]] = {"arm": "the arm's revolute joints, base to flange (rad)"}
     requires: ClassVar[Mapping[str, str]] = {"JointPositions": "Double", "TcpPosition": "Double", "TcpX": "Double", "TcpY": "Double", "TcpZ": "Double",
                 "Moving": "Boolean", "HomeError": "Double", "JointsError": "Double"}
 
@@ -90,6 +92,11 @@ class RobotArm(SimulatedDriver):
         self._unlisten: Callable[[], None] | None = None
 
     # -- lifecycle -------------------------------------------------------------------------
+
+    @classmethod
+    def build_model(cls, world: SimWorld, sim: Any) -> DeviceModel:
+        arm = load_arm(world, list(sim.home_pose_rad))
+        return DeviceModel(joints={"arm": (arm.body, list(arm.joints))})
 
     async def start(self) -> None:
         world = self.runtime.open_world()

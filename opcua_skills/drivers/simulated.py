@@ -4,6 +4,10 @@ A simulated driver types its device file's ``sim:`` block with a :class:`SimSpec
 (``sim_spec``): every key, its type and its default in one place. ``load_device`` validates the
 block against it, so a misspelled key fails at load with the file and line; the driver reads
 ``self.sim``'s fields.
+
+``build_model(world, sim)`` builds the device's bodies in a world the way ``start`` does and
+names the parts a device file's ``picture:`` block may drive (``model_joints``,
+``model_bodies``); the dashboard's picture (``sim/render.py``) calls it on a world of its own.
 """
 
 from __future__ import annotations
@@ -16,7 +20,9 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from ..model import DeviceSpec
 from ..sim.clock import parse_speed
+from ..sim.models import DeviceModel
 from ..sim.runtime import SimRuntime
+from ..sim.world import SimWorld
 from .base import DeviceState, Driver
 
 __all__ = ["SimSpec", "SimulatedDriver"]
@@ -51,6 +57,16 @@ class SimulatedDriver(Driver):
     ``sim`` overrides keys of ``spec.sim``. Skills and timeouts run on ``self.clock``."""
 
     sim_spec: ClassVar[type[SimSpec]] = SimSpec
+    model_joints: ClassVar[Mapping[str, str]] = {}
+    """The joint groups of ``build_model``'s model (name -> what it is), for ``picture: joints``."""
+    model_bodies: ClassVar[Mapping[str, str]] = {}
+    """Its movable bodies (name -> what it is), for ``picture: poses``."""
+
+    @classmethod
+    def build_model(cls, world: SimWorld, sim: Any) -> DeviceModel | None:
+        """Build the device's bodies in ``world`` as ``start`` does (``sim``: this driver's
+        validated ``sim_spec``); None for a driver without a model."""
+        return None
 
     def __init__(self, spec: DeviceSpec, state: DeviceState, clock: object | None = None, *,
                  sim: Mapping[str, Any] | None = None) -> None:

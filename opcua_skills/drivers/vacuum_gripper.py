@@ -23,12 +23,14 @@ cell's task sets to the arm's target poses. ``Reset`` puts the box back on the p
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from pydantic import Field
 
 from ..model import DeviceSpec
 from ..sim.clock import CONTROL, SAMPLE
+from ..sim.models import DeviceModel
 from ..sim.world import SimWorld, pb
 from .base import DeviceState, SkillContext, SkillFailure
 from .simulated import SimSpec, SimulatedDriver
@@ -36,6 +38,30 @@ from .simulated import SimSpec, SimulatedDriver
 __all__ = ["DRIVER", "GripperSim", "VacuumGripper"]
 
 CUP_HALF = (0.02, 0.02, 0.005)
+STATION_HALF = (0.1, 0.1, 0.02)
+STATION_RGBA = [0.55, 0.57, 0.6, 1.0]
+BOX_RGBA = [0.75, 0.5, 0.25, 1.0]
+CUP_RGBA = [0.2, 0.2, 0.22, 1.0]
+
+
+@dataclass(frozen=True)
+class GripperBodies:
+    pick_top: int
+    place_top: int
+    box: int
+    cup: int
+
+
+def _static_box(w: SimWorld, station: Sequence[float], half: Sequence[float], rgba: Sequence[float]) -> int:
+    shape = w.call(pb.createCollisionShape, pb.GEOM_BOX, halfExtents=list(half))
+    look = w.call(pb.createVisualShape, pb.GEOM_BOX, halfExtents=list(half), rgbaColor=list(rgba))
+    return int(w.call(pb.createMultiBody, baseMass=0.0, baseCollisionShapeIndex=shape, baseVisualShapeIndex=look,
+                      basePosition=[station[0], station[1], station[2] - half[2]]))
+
+
+def _on(station: Sequence[float], box_size: float) -> list[float]:
+    """Where the box's centre is when it rests on ``station``."""
+    return [station[0], station[1], station[2] + box_size / 2]
 
 
 class GripperSim(SimSpec):
@@ -56,6 +82,7 @@ class VacuumGripper(SimulatedDriver):
 
     sim_spec = GripperSim
     sim: GripperSim
+    model_bodies: ClassVar[Mapping[str, str]] = {"box": "the box (its centre)", "cup": "the suction cup (its centre)"}
     requires: ClassVar[Mapping[str, str]] = {
         "BoxX": "Double", "BoxY": "Double", "BoxZ": "Double", "Holding": "Boolean", "Vacuum": "Boolean",
         "BoxOnPick": "Boolean", "BoxOnPlace": "Boolean"}
@@ -74,18 +101,33 @@ class VacuumGripper(SimulatedDriver):
 
     # -- the world ---------------------------------------------------------------------------
 
+    @staticmethod
+    def build_world(w: SimWorld, sim: GripperSim) -> GripperBodies:
+        """The station tops, the box on the pick station and the cup above it, in ``w``."""
+        pick_top = _static_box(w, sim.pick_station, STATION_HALF, STATION_RGBA)
+        place_top = _static_box(w, sim.place_station, STATION_HALF, STATION_RGBA)
+        half = sim.box_size_m / 2
+        shape = w.call(pb.createCollisionShape, pb.GEOM_BOX, halfExtents=[half] * 3)
+        look = w.call(pb.createVisualShape, pb.GEOM_BOX, halfExtents=[half] * 3, rgbaColor=BOX_RGBA)
+        box = w.call(pb.createMultiBody, baseMass=sim.box_mass_kg, baseCollisionShapeIndex=shape,
+                     baseVisualShapeIndex=look, basePosition=_on(sim.pick_station, sim.box_size_m))
+        w.call(pb.changeDynamics, box, -1, lateralFriction=0.8)
+        cup_shape = w.call(pb.createCollisionShape, pb.GEOM_BOX, halfExtents=list(CUP_HALF))
+        cup_look = w.call(pb.createVisualShape, pb.GEOM_BOX, halfExtents=list(CUP_HALF), rgbaColor=CUP_RGBA)
+        pick = sim.pick_station
+        cup = w.call(pb.createMultiBody, baseMass=0.0, baseCollisionShapeIndex=cup_shape,
+                     baseVisualShapeIndex=cup_look, basePosition=[pick[0], pick[1], pick[2] + 0.3])
+        return GripperBodies(int(pick_top), int(place_top), int(box), int(cup))
+
+    @classmethod
+    def build_model(cls, world: SimWorld, sim: Any) -> DeviceModel:
+        bodies = cls.build_world(world, sim)
+        return DeviceModel(bodies={"box": bodies.box, "cup": bodies.cup})
+
     async def start(self) -> None:
         w = self.world = self.runtime.open_world()
-        self.pick_top = self._static_box(w, self.pick, [0.1, 0.1, 0.02])
-        self.place_top = self._static_box(w, self.place, [0.1, 0.1, 0.02])
-        half = self.box_size / 2
-        shape = w.call(pb.createCollisionShape, pb.GEOM_BOX, halfExtents=[half] * 3)
-        self.box = w.call(pb.createMultiBody, baseMass=self.box_mass, baseCollisionShapeIndex=shape,
-                          basePosition=self._on(self.pick))
-        w.call(pb.changeDynamics, self.box, -1, lateralFriction=0.8)
-        cup_shape = w.call(pb.createCollisionShape, pb.GEOM_BOX, halfExtents=list(CUP_HALF))
-        self.cup = w.call(pb.createMultiBody, baseMass=0.0, baseCollisionShapeIndex=cup_shape,
-                          basePosition=[self.pick[0], self.pick[1], self.pick[2] + 0.3])
+        built = self.build_world(w, self.sim)
+        self.pick_top, self.place_top, self.box, self.cup = built.pick_top, built.place_top, built.box, built.cup
         self.runtime.every_step(self._control, CONTROL)
         self.runtime.every(self.sample_period, self.sample, SAMPLE)
         self.sample()
@@ -95,13 +137,8 @@ class VacuumGripper(SimulatedDriver):
         await self.runtime.stop()
         self.world = None
 
-    def _static_box(self, w: SimWorld, station: Sequence[float], half: Sequence[float]) -> int:
-        shape = w.call(pb.createCollisionShape, pb.GEOM_BOX, halfExtents=list(half))
-        return int(w.call(pb.createMultiBody, baseMass=0.0, baseCollisionShapeIndex=shape,
-                          basePosition=[station[0], station[1], station[2] - half[2]]))
-
     def _on(self, station: Sequence[float]) -> list[float]:
-        return [station[0], station[1], station[2] + self.box_size / 2]
+        return _on(station, self.box_size)
 
     def _cup_face(self) -> list[float]:
         assert self.world is not None

@@ -1,6 +1,8 @@
 """The simulated machines: a linear axis built from a generated URDF, and the KUKA iiwa.
 
-Shared by the drivers and by ``bench/sim.py`` (which steps the same models without drivers).
+Shared by the drivers, by ``bench/sim.py`` (which steps the same models without drivers) and
+by the dashboard's picture (``sim/render.py``), which builds them through the drivers'
+``build_model`` and poses them from the published state (``DeviceModel`` names the parts).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from dataclasses import dataclass, field
 
 from .world import SimWorld, pb
 
-__all__ = ["AxisModel", "ArmModel", "build_linear_axis", "load_arm", "IIWA_URDF"]
+__all__ = ["AxisModel", "ArmModel", "DeviceModel", "build_linear_axis", "load_arm", "IIWA_URDF"]
 
 IIWA_URDF = "kuka_iiwa/model.urdf"
 HARD_STOP_MARGIN = 0.01
@@ -23,11 +25,15 @@ _AXIS_URDF = """<?xml version="1.0"?>
     <inertial><origin xyz="{rail_center} 0 0"/><mass value="0"/>
       <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
     <collision><origin xyz="{rail_center} 0 -0.03"/><geometry><box size="{rail_length} 0.08 0.02"/></geometry></collision>
+    <visual><origin xyz="{rail_center} 0 -0.03"/><geometry><box size="{rail_length} 0.08 0.02"/></geometry>
+      <material name="rail"><color rgba="0.55 0.57 0.6 1"/></material></visual>
   </link>
   <link name="carriage">
     <inertial><origin xyz="0 0 0"/><mass value="{mass}"/>
       <inertia ixx="{inertia}" ixy="0" ixz="0" iyy="{inertia}" iyz="0" izz="{inertia}"/></inertial>
     <collision><origin xyz="0 0 0"/><geometry><box size="{length} 0.1 0.04"/></geometry></collision>
+    <visual><origin xyz="0 0 0"/><geometry><box size="{length} 0.1 0.04"/></geometry>
+      <material name="carriage"><color rgba="0.95 0.6 0.1 1"/></material></visual>
   </link>
   <joint name="slide" type="prismatic">
     <parent link="rail"/><child link="carriage"/>
@@ -37,6 +43,15 @@ _AXIS_URDF = """<?xml version="1.0"?>
   </joint>
 </robot>
 """
+
+
+@dataclass
+class DeviceModel:
+    """A device's parts in a world, by the names its device file's ``picture:`` block uses:
+    joint groups (body, joint indices in order) and movable bodies (posed by position)."""
+
+    joints: dict[str, tuple[int, list[int]]] = field(default_factory=dict)
+    bodies: dict[str, int] = field(default_factory=dict)
 
 
 @dataclass

@@ -11,6 +11,7 @@ import asyncio
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ..client.module import Module
@@ -28,6 +29,9 @@ class WebOptions:
     allow_remote: bool = False
     users: Verifier | None = None
     """Secure mode: check logins with this (e.g. ``security.users.UserStore``); None is open mode."""
+    cell: str | Path | None = None
+    """The cell file whose device files and places the rendered picture draws (None: the
+    page's schematic only)."""
     linger_s: float | None = None
     """Keep serving after the task for this long (``math.inf``: until interrupted); None: stop."""
     ready: Callable[[Dashboard], Any] | None = None
@@ -38,8 +42,14 @@ class WebOptions:
         self._released.set()
 
     async def start(self, module: Module) -> Dashboard:
+        picture = None
+        if self.cell is not None:
+            from ..model import load_cell
+            from ..sim.render import placements
+
+            picture = placements(*load_cell(self.cell))
         dashboard = Dashboard(module, host=self.host, port=self.port, allow_remote=self.allow_remote,
-                              users=self.users)
+                              users=self.users, picture=picture)
         await dashboard.start()
         if self.ready is not None:
             self.ready(dashboard)

@@ -9,9 +9,11 @@
 
 HTTP API (JSON; the page in ``static/`` uses nothing else):
 
-- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``alarms``, ``log``, coalesced
+- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``alarms``, ``picture``, ``log``, coalesced
   (see feed.py)
 - ``GET /api/state``   the current ``devices``, ``tree``, ``alarms`` and ``log`` at once
+- ``GET /api/picture`` the rendered picture of the cell (PNG, the latest frame; 404 before the
+  first), when the dashboard was given the cell's device files (``picture=``; see picture.py)
 - ``GET /api/session`` ``{secure, user, role, can_stop, can_act, can_engineer}``;
   ``POST /api/login`` ``{name, password}``; ``POST /api/logout``
 - ``POST /api/answer`` ``{device, value}``; ``POST /api/call`` ``{device, method, args}``;
@@ -32,6 +34,7 @@ import contextlib
 import ipaddress
 import json
 import logging
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,11 +43,13 @@ from aiohttp import web
 from ..bt.core import Node
 from ..client.module import Module
 from ..security.roles import Role
+from ..sim.render import Placement
 from .actions import ActionRefused, Actions
 from .alarms import AlarmList, StateAlarmSource
 from .auth import COOKIE, Session, Sessions, Verifier
 from .feed import Feed
 from .observer import ModuleObserver
+from .picture import LivePicture
 from .rights import method_role
 
 __all__ = ["Dashboard", "is_loopback"]
@@ -76,7 +81,8 @@ class Dashboard:
 
     def __init__(self, module: Module | None, *, host: str = "127.0.0.1", port: int = 8080,
                  allow_remote: bool = False, users: Verifier | None = None, session_idle_s: float = 1800.0,
-                 min_interval: float = 0.033, sample_s: float = 0.01, title: str | None = None) -> None:
+                 min_interval: float = 0.033, sample_s: float = 0.01, title: str | None = None,
+                 picture: Sequence[Placement] | None = None, picture_fps: float = 10.0) -> None:
         if not is_loopback(host) and not allow_remote:
             raise ValueError(f"refusing to serve the dashboard on {host!r}, which is not a loopback address; "
                              "pass allow_remote=True (--host on the command line) to serve the network")
@@ -91,6 +97,11 @@ class Dashboard:
         self._alarm_source = StateAlarmSource(module, self.alarms) if module is not None else None
         self._alarms_off: Any = None
         self.sessions = Sessions(users, idle_s=session_idle_s)
+        self.picture = LivePicture(module, picture, self.feed, max_fps=picture_fps) \
+            if module is not None and picture else None
+        if self.picture is None:
+            self.feed.topic("picture", lambda: {"available": False, "frame": 0, "covered": [], "error": None})
+        self._picture_start: asyncio.Task[None] | None = None
         self._runner: web.AppRunner | None = None
         self._streams: set[asyncio.Task[Any]] = set()
 
@@ -109,6 +120,7 @@ class Dashboard:
         app.router.add_static("/static/", STATIC, show_index=False)
         app.router.add_get("/api/events", self._events)
         app.router.add_get("/api/state", self._state)
+        app.router.add_get("/api/picture", self._picture)
         app.router.add_get("/api/session", self._session)
         app.router.add_post("/api/login", self._login)
         app.router.add_post("/api/logout", self._logout)
@@ -128,6 +140,9 @@ class Dashboard:
         self.observer.start()
         if self._alarm_source is not None:
             self._alarms_off = self._alarm_source.start()
+        if self.picture is not None:  # the worker starts in the background: the page serves meanwhile
+            self._picture_start = asyncio.get_running_loop().create_task(self.picture.start(),
+                                                                         name="dashboard: picture worker")
         mode = "secure (login)" if self.sessions.secure else "open"
         self.feed.add("info", "dashboard", f"serving at {self.url} ({mode} mode)")
         return self
@@ -138,6 +153,12 @@ class Dashboard:
         for task in list(self._streams):
             task.cancel()
         await self.observer.stop()
+        if self._picture_start is not None:
+            self._picture_start.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._picture_start
+        if self.picture is not None:
+            await self.picture.stop()
         if self._alarms_off is not None:
             self._alarms_off()
             self._alarms_off = None
@@ -263,6 +284,13 @@ class Dashboard:
         body = {name: json.loads(topic.payload()[1]) for name, topic in self.feed.topics.items()}
         body["log"] = [e.to_json() for e in self.feed.log]
         return web.json_response(body)
+
+    async def _picture(self, request: web.Request) -> web.Response:
+        self._viewer(request)
+        png = self.picture.png if self.picture is not None else None
+        if png is None:
+            return web.json_response({"error": "no picture rendered"}, status=404)
+        return web.Response(body=png, content_type="image/png")
 
     async def _events(self, request: web.Request) -> web.StreamResponse:
         token = request.cookies.get(COOKIE)

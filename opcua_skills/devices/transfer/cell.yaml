@@ -5,8 +5,8 @@
 cell: BoxTransfer
 description: Move a box from the infeed slide to the outfeed slide with a vacuum gripper.
 devices:
-  - {file: slidein.yaml,  port: 4871}
-  - {file: slideout.yaml, port: 4872}
+  - {file: slidein.yaml,  port: 4871, place: [0.2, -0.3, 0.19]}    # at 0.3 m under the pick station
+  - {file: slideout.yaml, port: 4872, place: [-0.2, 0.3, 0.19]}    # at 0.7 m under the place station
   - {file: picker.yaml,   port: 4873}
   - {file: gripper.yaml,  port: 4874}
 task:

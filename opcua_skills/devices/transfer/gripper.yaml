@@ -29,6 +29,8 @@ state:
   Holding:    {type: Boolean, description: The cup holds the box}
   BoxOnPick:  {type: Boolean, description: The box rests on the pick station (contact)}
   BoxOnPlace: {type: Boolean, description: The box rests on the place station (contact)}
+picture:                      # the dashboard's picture: the box where the gripper says it is
+  poses: {box: [BoxX, BoxY, BoxZ]}
 conditions:
   BoxAtPick: {predicate: box.at_pick, expr: "BoxOnPick and not Holding"}
   CupAtBox:

@@ -31,6 +31,8 @@ state:
   Moving:         {type: Boolean}
   HomeError:      {type: Double, unit: rad, description: Largest joint deviation from the home pose}
   JointsError:    {type: Double, unit: rad, description: Largest joint deviation from MoveJoints.Joints}
+picture:                             # the dashboard's picture: this state drives the model
+  joints: {arm: JointPositions}
 conditions:
   Reachable:
     predicate: picker.reachable

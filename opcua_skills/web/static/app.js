@@ -161,6 +161,7 @@ function connect() {
     window.dashboard.treeUpdates++;
   });
   es.addEventListener("alarms", (e) => renderAlarms(JSON.parse(e.data)));
+  es.addEventListener("picture", (e) => renderFrame(JSON.parse(e.data)));
   es.addEventListener("log", (e) => renderLog(JSON.parse(e.data)));
   es.addEventListener("expired", () => { es.close(); S.stream = null; showLogin("your session has expired; log in again"); });
 }
@@ -521,7 +522,35 @@ $("alarm-ack").addEventListener("click", () => {
   act("/api/alarm", { id: Number($("alarm-ack").dataset.alarm) }, "alarm acknowledged").catch(() => {});
 });
 
-// -- the picture: a schematic of the cell from the published state --------------------------
+// -- the picture: the cell rendered by the server (pybullet) from the published state ---------
+// The "picture" event says which frame is current and which devices it draws; the page loads
+// /api/picture for each new frame, one load at a time (the latest wins). Devices it does not
+// draw (no model, or no rendering at all) keep the schematic below.
+
+const RENDER = { frame: 0, covered: [], loading: false, want: 0, last: null };
+window.dashboard.renderFrames = 0;
+
+function renderFrame(p) {
+  RENDER.last = p;
+  const covered = p.available ? p.covered : [];
+  if (covered.join() !== RENDER.covered.join()) { RENDER.covered = covered; S.pictureKey = ""; renderPicture(S.devices); }
+  const img = $("picture-img");
+  img.hidden = !p.available;
+  if (!p.available) return;
+  RENDER.want = p.frame;
+  if (!RENDER.loading && RENDER.want !== RENDER.frame) {
+    RENDER.loading = true;
+    const frame = RENDER.want;
+    img.onload = img.onerror = (ev) => {
+      RENDER.loading = false;
+      if (ev.type === "load") { RENDER.frame = frame; img.dataset.frame = String(frame); window.dashboard.renderFrames++; }
+      renderFrame(RENDER.last);
+    };
+    img.src = `/api/picture?frame=${frame}`;
+  }
+}
+
+// -- the schematic of the devices the rendered picture does not draw ---------------------------
 // Every device one row: a scalar with a unit is a gauge (its range, else the widest range of
 // the device's parameters in that unit, else what has been seen), an angle array (unit rad) a
 // planar chain of its joints.
@@ -531,6 +560,7 @@ const SCALE = new Map();
 function renderPicture(devices) {
   const rows = [];
   for (const d of devices) {
+    if (RENDER.covered.includes(d.device)) continue;
     const parts = [], units = new Map();
     for (const s of d.skills) {
       for (const p of s.parameters) {
@@ -597,7 +627,7 @@ function renderPicture(devices) {
   svg.setAttribute("viewBox", `0 0 ${W} ${y + 4}`);
   svg.setAttribute("role", "img");
   svg.setAttribute("aria-label", "schematic of the cell from the devices' published state");
-  $("picture").replaceChildren(svg);
+  if (rows.length) $("picture-schematic").replaceChildren(svg); else $("picture-schematic").replaceChildren();
   window.dashboard.pictureMs = (window.dashboard.pictureMs || 0) + performance.now() - t0;
 }
 
