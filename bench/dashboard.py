@@ -219,7 +219,7 @@ async def robot_moves(served: tuple[Any, list[Any], Any, Any], seconds: float, p
     Returns the robot clock's realtime factor and this process's CPU share over the moves, and
     with a page the picture's frames (moving and idle) and their cost."""
     from opcua_skills.bt import Sequence as Seq
-    from opcua_skills.sim.render import placements
+    from opcua_skills.web.render import placements
 
     cell, specs, robot, module = served
     out: dict[str, float] = {}

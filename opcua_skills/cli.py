@@ -274,9 +274,11 @@ def cmd_dashboard(args: argparse.Namespace) -> int:
     security = client_security(args)
     users = UserStore(Path(args.users) if args.users else security.users_path) if security.secure else None
     endpoints = need_endpoints(args)
+    if args.cell:
+        checked_cell(args.cell)  # a bad cell file fails here, with its line, before anything is served
     ensure_ports_free([(args.host, args.port)])
     return dashboard_main(endpoints, args.discovery, WebOptions(host=args.host, port=args.port,
-                          allow_remote=check_host(args.host), users=users), {"security": security})
+                          allow_remote=check_host(args.host), users=users, cell=args.cell), {"security": security})
 
 
 def cmd_cell_run(args: argparse.Namespace) -> int:
@@ -517,6 +519,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=8080, help="port (default 8080; 0: the OS chooses)")
     p.add_argument("--users", metavar="FILE", help="with --secure: who may log in on the page (default: the "
                    "cell's users file, as the servers use it)")
+    p.add_argument("--cell", metavar="FILE", help="the cell file of the devices: the page shows a rendered picture "
+                   "of the cell (its device files' models, posed from the state the servers publish)")
     add_client_args(p)
     p.set_defaults(fn=cmd_dashboard)
 

@@ -7,7 +7,7 @@ block against it, so a misspelled key fails at load with the file and line; the 
 
 ``build_model(world, sim)`` builds the device's bodies in a world the way ``start`` does and
 names the parts a device file's ``picture:`` block may drive (``model_joints``,
-``model_bodies``); the dashboard's picture (``sim/render.py``) calls it on a world of its own.
+``model_bodies``); the dashboard's picture (``web/render.py``) calls it on a world of its own.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The simulated machines: a linear axis built from a generated URDF, and the KUKA iiwa.
 
 Shared by the drivers, by ``bench/sim.py`` (which steps the same models without drivers) and
-by the dashboard's picture (``sim/render.py``), which builds them through the drivers'
+by the dashboard's picture (``web/render.py``), which builds them through the drivers'
 ``build_model`` and poses them from the published state (``DeviceModel`` names the parts).
 """
 

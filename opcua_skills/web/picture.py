@@ -1,6 +1,6 @@
 """LivePicture: the dashboard's rendered picture of the cell, from the state published over OPC UA.
 
-A worker process (``sim/render.py``: pybullet's TinyRenderer, which holds the GIL while it
+A worker process (``web/render.py``: pybullet's TinyRenderer, which holds the GIL while it
 draws, so never on the event loop's process) holds the placed devices' models. Whenever the
 module's monitor reports a change of a variable some device file's ``picture:`` block names,
 the latest published values of those variables (the connection's cache: the twin as any OPC UA
@@ -23,8 +23,8 @@ from typing import Any
 
 from ..client.module import Module
 from ..client.monitor import Change
-from ..sim.render import Frame, Placement, worker_covered, worker_init, worker_render
 from .feed import Feed
+from .render import Frame, Placement, worker_covered, worker_init, worker_render
 
 __all__ = ["LivePicture"]
 

@@ -45,7 +45,7 @@ class WebOptions:
         picture = None
         if self.cell is not None:
             from ..model import load_cell
-            from ..sim.render import placements
+            from .render import placements
 
             picture = placements(*load_cell(self.cell))
         dashboard = Dashboard(module, host=self.host, port=self.port, allow_remote=self.allow_remote,

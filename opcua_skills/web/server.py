@@ -43,13 +43,13 @@ from aiohttp import web
 from ..bt.core import Node
 from ..client.module import Module
 from ..security.roles import Role
-from ..sim.render import Placement
 from .actions import ActionRefused, Actions
 from .alarms import AlarmList, StateAlarmSource
 from .auth import COOKIE, Session, Sessions, Verifier
 from .feed import Feed
 from .observer import ModuleObserver
 from .picture import LivePicture
+from .render import Placement
 from .rights import method_role
 
 __all__ = ["Dashboard", "is_loopback"]

@@ -21,8 +21,8 @@ from opcua_skills.client import Module
 from opcua_skills.demo import CELL_FILE
 from opcua_skills.model import load_cell
 from opcua_skills.server import DeviceServer
-from opcua_skills.sim.render import placements
 from opcua_skills.web import Dashboard
+from opcua_skills.web.render import placements
 
 pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(60)]
 

@@ -1,4 +1,4 @@
-"""CellRenderer: the cell's models, built by the drivers' own code, posed from published values."""
+"""CellRenderer (web/render.py): the cell's models, built by the drivers' own code, posed from published values."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from opcua_skills.model import load_cell
-from opcua_skills.sim.render import CellRenderer, Placement, placements, png_bytes
 from opcua_skills.sim.world import pb
+from opcua_skills.web.render import CellRenderer, Placement, placements, png_bytes
 
 HOME = [0.0, 0.5, 0.0, -1.2, 0.0, 1.0, 0.0]
 

@@ -9,7 +9,7 @@ and returns a PNG from pybullet's TinyRenderer (CPU only, no display, no GPU). A
 that no published variable drives is left out rather than drawn where it was built.
 
 pybullet holds the GIL while it renders, so the dashboard runs a renderer in a worker process:
-``worker_init`` / ``worker_render`` are that process's entry points (``web/picture.py``).
+``worker_init`` / ``worker_render`` are that process's entry points (``picture.py``).
 """
 
 from __future__ import annotations
@@ -24,8 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from ..drivers.base import load_driver
+from ..drivers.simulated import SimulatedDriver
 from ..model import CellSpec, DeviceSpec
-from .world import SimWorld, pb
+from ..sim.world import SimWorld, pb
 
 __all__ = ["CellRenderer", "Frame", "Placement", "placements", "png_bytes", "worker_init", "worker_render"]
 
@@ -81,9 +83,6 @@ class CellRenderer:
     """The placed devices' models in one world (module docstring); ``covered``: the devices drawn."""
 
     def __init__(self, devices: Sequence[Placement], width: int = 480, height: int = 320) -> None:
-        from ..drivers.base import load_driver
-        from ..drivers.simulated import SimulatedDriver
-
         self.width, self.height = width, height
         self.world = SimWorld(gravity=(0.0, 0.0, 0.0))
         self.covered: list[str] = []
