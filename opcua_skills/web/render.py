@@ -149,8 +149,9 @@ class CellRenderer:
         w.call(pb.createMultiBody, baseMass=0.0, baseVisualShapeIndex=look,
                basePosition=[float(centre[0]), float(centre[1]), min(float(lo[2]), 0.0) - 0.04])
         fov = 40.0
-        distance = radius / math.sin(math.radians(fov / 2)) * 0.95
-        view = pb.computeViewMatrixFromYawPitchRoll([float(c) for c in centre], distance, 35.0, -28.0, 0.0, 2)
+        distance = radius / math.sin(math.radians(fov / 2)) * 1.05  # room for a pose taller than the first
+        target = [float(centre[0]), float(centre[1]), float(centre[2]) + 0.1 * radius]
+        view = pb.computeViewMatrixFromYawPitchRoll(target, distance, 35.0, -28.0, 0.0, 2)
         projection = pb.computeProjectionMatrixFOV(fov, self.width / self.height, 0.05, distance * 4)
         return view, projection
 

@@ -13,6 +13,7 @@ from collections.abc import AsyncIterator
 from contextlib import AsyncExitStack
 from typing import Any
 
+import aiohttp
 import pytest
 import pytest_asyncio
 
@@ -83,3 +84,20 @@ async def test_the_picture_follows_the_robot_while_it_moves_and_stops_when_idle(
     await page.wait_for_timeout(1500)
     assert (dashboard.picture.frame, await shown(page)) == (rendered, loaded)
     assert await page.locator("#picture-img").screenshot() == after_move
+
+
+async def test_the_picture_is_for_logged_in_viewers_and_absent_until_drawn(tmp_path: Any) -> None:
+    from opcua_skills.security.roles import Role
+    from opcua_skills.security.users import UserStore
+
+    users = UserStore(tmp_path / "users.json")
+    users.add("olga", "observer-pw", Role.OBSERVER)
+    async with Dashboard(None, port=0, users=users) as dash, aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as http:
+        async with http.get(dash.url + "api/picture") as r:
+            assert r.status == 401  # the cell is not shown to whoever reaches the port
+        async with http.post(dash.url + "api/login", json={"name": "olga", "password": "observer-pw"}) as r:
+            assert r.status == 200
+        async with http.get(dash.url + "api/picture") as r:
+            assert r.status == 404 and "no picture" in (await r.json())["error"]
+        async with http.get(dash.url + "api/state") as r:
+            assert (await r.json())["picture"] == {"available": False, "frame": 0, "covered": [], "error": None}
