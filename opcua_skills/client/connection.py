@@ -565,10 +565,27 @@ class Connection:
                 probe.cancel()
 
     async def _drop_client(self) -> None:
+        """Throw the client away with every task of its own; finished even when the caller is
+        cancelled meanwhile (``close()`` during a reconnect), which then goes on."""
         client, self.client = self.client, None
         self._sub = None
         keepalive, self._keepalive_task = self._keepalive_task, None
-        if keepalive is not None and keepalive is not asyncio.current_task():
+        if keepalive is asyncio.current_task():
+            keepalive = None
+        if client is None and keepalive is None:
+            return
+        disposal = asyncio.ensure_future(self._dispose(client, keepalive))
+        try:
+            await asyncio.shield(disposal)
+        except asyncio.CancelledError:
+            while not disposal.done():  # bounded: a disconnect of at most 1 s, then cancellations
+                with contextlib.suppress(asyncio.CancelledError):
+                    await asyncio.shield(disposal)
+            raise
+
+    @staticmethod
+    async def _dispose(client: Client | None, keepalive: asyncio.Task[None] | None) -> None:
+        if keepalive is not None:
             keepalive.cancel()
             await asyncio.gather(keepalive, return_exceptions=True)
         if client is None:

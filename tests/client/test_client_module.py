@@ -11,6 +11,7 @@ import pytest_asyncio
 
 from opcua_skills.bt import Blackboard, Fallback, ReactiveSequence, Sequence, Status
 from opcua_skills.client import Module, RemoteSkill
+from opcua_skills.client.connection import Connection
 from opcua_skills.server import DeviceServer
 from opcua_skills.statemachine import State
 
@@ -245,9 +246,26 @@ async def test_close_leaves_no_tasks(station: DeviceServer) -> None:
     before = {t for t in asyncio.all_tasks()}
     async with Module.connect([station.endpoint]) as m:
         assert (await m.run(m.skill("Station.Count"), timeout=5)).ok
-    # cancelled tasks may take a few loop iterations to end, and asyncua's health watchdog
-    # (a wait_for on its state queue; Python 3.11's wait_for can leave the inner task to its
-    # timeout) ends within its interval: nothing may be left after that
+    await _assert_no_tasks_left(before)
+
+
+async def test_close_while_a_lost_client_is_dropped_leaves_none_of_its_tasks(station: DeviceServer) -> None:
+    """A close that arrives while the connection throws away the client of a lost link (its
+    disconnect in flight) used to leave that client's tasks running: asyncua's supervisor
+    waiting on its state queue (the Queue.get seen under load), its watchdogs, its publish loop."""
+    before = {t for t in asyncio.all_tasks()}
+    conn = Connection(station.endpoint)
+    await conn.start()
+    conn._lost("the test drops the link")  # what the keep-alive does on a loss
+    async with asyncio.timeout(5):
+        while conn.client is not None:  # the drop has begun: the old client's disconnect is in flight
+            await asyncio.sleep(0)
+    await conn.close()
+    await _assert_no_tasks_left(before)
+
+
+async def _assert_no_tasks_left(before: set[asyncio.Task[object]]) -> None:
+    # cancelled tasks may take a few loop iterations to end: nothing may be left after that
     left: list[asyncio.Task[object]] = []
     for _ in range(100):
         left = [t for t in asyncio.all_tasks() - before if not t.done() and not _server_side(t)]
