@@ -13,7 +13,9 @@ subscribed: skill states, results, reasons, conditions, state variables and para
 node once, decoded once by ``module.monitor`` (the live view the leaves and the dashboard read).
 Every data change and every connection change wakes the running trees. Connections reconnect by
 themselves; after a reconnect the handles stay valid (NodeIds are stable strings). On exit every
-running tree is halted, every connection closed, no task is left behind.
+running tree is halted, the module's background work (``spawn``: the halts of skills left
+running) is awaited for up to ``close_timeout`` s and cancelled after, every connection closed,
+no task is left behind.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import contextlib
 import logging
 import os
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Coroutine, Iterable, Mapping, Sequence
 from typing import Any
 
 from asyncua import ua
@@ -73,6 +75,9 @@ class Module:
         self._follower: asyncio.Task[None] | None = None
         #: monotonic time each lost connection was lost (removed when it is back)
         self.lost_at: dict[Connection, float] = {}
+        #: how long close() waits for background work (``spawn``) before it cancels it
+        self.close_timeout = 5.0
+        self._background: set[asyncio.Task[None]] = set()
 
     @classmethod
     def connect(cls, endpoints: Iterable[str] | str = (), **kw: Any) -> Module:
@@ -179,6 +184,7 @@ class Module:
             self._follower = None
         for loop in list(self._loops):
             await loop.halt()
+        await self._end_background()
         for pub in reversed(self._published):
             await pub.stop()
         self._published.clear()
@@ -187,6 +193,23 @@ class Module:
         self._unsubscribe.clear()
         self.monitor.close()
         await asyncio.gather(*(c.close() for c in self.connections.values()), return_exceptions=True)
+
+    def spawn(self, work: Coroutine[Any, Any, None], name: str) -> asyncio.Task[None]:
+        """Run ``work`` in the background, owned by the module: ``close()`` awaits it (for up to
+        ``close_timeout`` s, while the connections are still open) and cancels it after."""
+        task = asyncio.get_running_loop().create_task(work, name=name)
+        self._background.add(task)
+        task.add_done_callback(self._background.discard)
+        return task
+
+    async def _end_background(self) -> None:
+        if not self._background:
+            return
+        _done, pending = await asyncio.wait(set(self._background), timeout=self.close_timeout)
+        for task in pending:
+            log.warning("%s: cancelled on close, not done within %g s", task.get_name(), self.close_timeout)
+            task.cancel()
+        await asyncio.gather(*pending, return_exceptions=True)
 
     # -- events ------------------------------------------------------------------------------
 

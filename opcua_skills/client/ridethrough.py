@@ -12,7 +12,8 @@
   running on a device but not by a leaf of any running tree of the module - left by an earlier
   run of the orchestrator, or resumed by a restarted server for a goal that holds by now - is
   halted and reset. Leaves adopt the runs they want themselves (``RemoteSkill``: same
-  parameters, no second Start).
+  parameters, no second Start). The halts run as the module's background work
+  (``Module.spawn``): ``Module.close()`` awaits them, bounded, and cancels what is left.
 """
 
 from __future__ import annotations
@@ -105,7 +106,7 @@ class RideThrough(Decorator):
                 continue
             log.warning("%s: %s, left running by an earlier run and not wanted now: halting it",
                         qn, live.state.label)
-            task = asyncio.get_running_loop().create_task(self._halt_one(qn, conn, live), name=f"halt {qn}")
+            task = self.module.spawn(self._halt_one(qn, conn, live), name=f"halt {qn}")
             self._halting_orphans.add(task)
             task.add_done_callback(self._halting_orphans.discard)
 

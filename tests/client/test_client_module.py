@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import time
 from collections.abc import AsyncIterator
+from pathlib import Path
 
 import pytest
 import pytest_asyncio
@@ -14,6 +15,8 @@ from opcua_skills.client import Module, RemoteSkill
 from opcua_skills.client.connection import Connection
 from opcua_skills.server import DeviceServer
 from opcua_skills.statemachine import State
+
+STATION_FILE = Path(__file__).resolve().parents[2] / "opcua_skills" / "devices" / "station.yaml"
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -262,6 +265,55 @@ async def test_close_while_a_lost_client_is_dropped_leaves_none_of_its_tasks(sta
             await asyncio.sleep(0)
     await conn.close()
     await _assert_no_tasks_left(before)
+
+
+async def _orphan_halt_pending(station: DeviceServer, skill: str,
+                               *args: float) -> tuple[Module, asyncio.Task[object], asyncio.Task[None]]:
+    """``skill`` started on the device by nobody of a new module, which then runs a task that
+    adopts (halts) what it does not want: returns once that halt is under way."""
+    from asyncua import ua
+
+    from opcua_skills.statemachine import Command
+
+    await idle(station, skill)
+    await station.skills[skill].command(Command.START, [ua.Variant(a, ua.VariantType.Double) for a in args])
+    async with asyncio.timeout(5):
+        while station.skills[skill].state is not State.EXECUTE:
+            await asyncio.sleep(0.005)
+    m = Module.connect([station.endpoint])
+    await m.start()
+    run = asyncio.create_task(m.run(m.condition("Station.Counter >= 0"), adopt=True, timeout=30))
+    async with asyncio.timeout(5):
+        while not m._background:
+            await asyncio.sleep(0.005)
+    (halt,) = m._background
+    assert halt.get_name() == f"halt Station.{skill}"
+    return m, run, halt
+
+
+async def test_close_awaits_the_halt_of_a_skill_left_running(station: DeviceServer) -> None:
+    before = {t for t in asyncio.all_tasks()}
+    m, run, halt = await _orphan_halt_pending(station, "Move", 40.0, 30.0)
+    await m.close()
+    assert halt.done() and not halt.cancelled() and m._background == set()
+    assert station.skills["Move"].state in (State.RESETTING, State.IDLE)  # halted and reset, not left Execute
+    await asyncio.gather(run, return_exceptions=True)
+    await _assert_no_tasks_left(before)
+
+
+async def test_close_cancels_a_halt_that_outlasts_its_bound() -> None:
+    from opcua_skills.model import load_device
+
+    # a server of its own: the Hang it is left halting ignores a halt for 10 s
+    async with DeviceServer(load_device(STATION_FILE), journal=None) as station:
+        m, run, halt = await _orphan_halt_pending(station, "Hang")
+        m.close_timeout = 0.2
+        t0 = time.monotonic()
+        await m.close()
+        assert time.monotonic() - t0 < 0.9
+        assert halt.cancelled() and m._background == set()
+        await asyncio.gather(run, return_exceptions=True)
+        await station.skills["Hang"].cancel()  # no 10 s halt on the way out
 
 
 async def _assert_no_tasks_left(before: set[asyncio.Task[object]]) -> None:
