@@ -1,9 +1,10 @@
 """Real processes for the fault tests: ``opcua-skills serve`` as a subprocess, its journal, events.
 
 A ``Served`` device is ``python -m opcua_skills.cli serve FILE --port P --state-dir DIR``
-(optionally inside a network namespace); the first start takes an OS-chosen port (``--port 0``,
-read back from the banner ``<Device> at opc.tcp://...``) and a restart reuses it, so that the
-orchestrator's connection finds the device again. The subprocess inherits ``PYTHONPATH``.
+(optionally inside a network namespace, optionally ``--register URL`` with a discovery server);
+the first start takes an OS-chosen port (``--port 0``, read back from the banner ``<Device> at
+opc.tcp://...``) and a restart reuses it, so that the orchestrator's connection finds the device
+again. The subprocess inherits ``PYTHONPATH``.
 """
 
 from __future__ import annotations
@@ -34,8 +35,9 @@ class Served:
     """One ``opcua-skills serve`` subprocess; ``start()`` again after ``kill()`` restarts it."""
 
     def __init__(self, device_file: Path, state_dir: Path, *, host: str = "127.0.0.1",
-                 netns: str | None = None) -> None:
+                 netns: str | None = None, register: str | None = None) -> None:
         self.file = device_file
+        self.register = register
         self.state_dir = state_dir
         self.host = host
         self.netns = netns
@@ -52,6 +54,8 @@ class Served:
         """Start (on the port of the first start) and wait until it serves; returns the endpoint."""
         cmd = [sys.executable, "-m", "opcua_skills.cli", "serve", str(self.file), "--host", self.host,
                "--port", str(self.port), "--state-dir", str(self.state_dir)]
+        if self.register:
+            cmd += ["--register", self.register]
         if self.netns:
             cmd = ["ip", "netns", "exec", self.netns, *cmd]
         self.proc = await asyncio.create_subprocess_exec(*cmd, stdout=asyncio.subprocess.PIPE,

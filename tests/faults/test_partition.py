@@ -16,9 +16,6 @@ import asyncio
 import contextlib
 import json
 import os
-import shutil
-import signal
-import subprocess
 import sys
 import time
 from collections.abc import Iterator
@@ -27,35 +24,11 @@ from typing import Any
 
 import pytest
 from fault_rig import DEVICES, FAILURE_BOUND_S, Served, transitions
+from netns_rig import ip, netns_unavailable, pair
 
 pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(120)]
 
 HERE = Path(__file__).resolve().parent
-
-
-def ip(*args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(["ip", *args], capture_output=True, text=True, timeout=10, check=check)
-
-
-def netns_unavailable() -> str | None:
-    """Why network namespaces cannot be used here, or None if they can."""
-    if shutil.which("ip") is None:
-        return "no `ip` command (iproute2) on PATH"
-    if os.geteuid() != 0:
-        return f"not root (euid {os.geteuid()}): `ip netns add` needs CAP_SYS_ADMIN"
-    probe = f"oskprobe{os.getpid()}"
-    done = ip("netns", "add", probe, check=False)
-    if done.returncode != 0:
-        return f"`ip netns add {probe}` failed: {done.stderr.strip() or done.returncode}"
-    ip("netns", "del", probe, check=False)
-    return None
-
-
-def kill_namespace_processes(ns: str) -> None:
-    pids = ip("netns", "pids", ns, check=False).stdout.split()
-    for pid in pids:
-        with contextlib.suppress(ProcessLookupError, ValueError):
-            os.kill(int(pid), signal.SIGKILL)
 
 
 @pytest.fixture
@@ -64,25 +37,8 @@ def namespaces() -> Iterator[dict[str, str]]:
     reason = netns_unavailable()
     if reason:
         pytest.skip(reason)
-    n = os.getpid() % 100000
-    net = {"dev": f"oskd{n}", "orc": f"osko{n}", "dev_if": f"vd{n}", "orc_if": f"vo{n}",
-           "dev_ip": f"10.{200 + n % 50}.{n % 250}.2", "orc_ip": f"10.{200 + n % 50}.{n % 250}.1"}
-    try:
-        ip("netns", "add", net["dev"])
-        ip("netns", "add", net["orc"])
-        ip("link", "add", net["dev_if"], "type", "veth", "peer", "name", net["orc_if"])
-        for side in ("dev", "orc"):
-            ip("link", "set", net[f"{side}_if"], "netns", net[side])
-            ip("-n", net[side], "addr", "add", f"{net[f'{side}_ip']}/30", "dev", net[f"{side}_if"])
-            ip("-n", net[side], "link", "set", net[f"{side}_if"], "up")
-            ip("-n", net[side], "link", "set", "lo", "up")
+    with pair() as net:
         yield net
-    finally:
-        for side in ("dev", "orc"):
-            kill_namespace_processes(net[side])
-            ip("netns", "del", net[side], check=False)  # takes the veth pair with it
-        if net["dev_if"] in ip("link", "show", check=False).stdout:
-            ip("link", "del", net["dev_if"], check=False)
 
 
 class Orchestrator:
