@@ -23,7 +23,7 @@ from typing import Any
 
 from .checks import checked_cell, checked_device, is_cell_file
 from .model import CellSpec, DeviceSpec, SpecError
-from .process import PortInUse, ensure_ports_free, run_until_signalled
+from .process import PortInUse, device_groups, ensure_ports_free, run_until_signalled
 from .security import commands as security_commands
 from .security.commands import add_client_args, add_server_args, client_security, server_security
 
@@ -105,7 +105,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     ensure_ports_free([(args.host, p) for p in ports])
 
     async def main(stop: asyncio.Event) -> int:
-        shared = ServerHost("Devices", args.host, args.port, server_security(args)) if args.shared else None
+        shared = ServerHost(args.server_name, args.host, args.port, server_security(args)) if args.shared else None
         devices = []
         for i, spec in enumerate(specs):
             port = 0 if args.port == 0 else args.port + i
@@ -156,8 +156,7 @@ def cmd_cell_up(args: argparse.Namespace) -> int:
     if args.processes < 1 or args.processes > len(specs):
         raise UsageError(f"--processes {args.processes}: between 1 and the cell's {len(specs)} devices")
     shared = args.shared or args.processes > 1
-    per = -(-len(specs) // args.processes)
-    groups = [list(range(i, min(i + per, len(specs)))) for i in range(0, len(specs), per)] if shared else []
+    groups = device_groups(len(specs), args.processes) if shared else []
     hosts = [args.host or entry.host for entry in cell.devices]
     ports = [0 if args.free_ports else entry.port for entry in cell.devices]
     ensure_ports_free((hosts[g[0]], ports[g[0]]) for g in groups) if shared else ensure_ports_free(
@@ -172,9 +171,9 @@ def cmd_cell_up(args: argparse.Namespace) -> int:
                                 security=server_security(args, cell.secure or specs[i].secure)) for i in own]
         others = []
         try:
-            for g in groups[1:]:
+            for k, g in enumerate(groups[1:], start=2):
                 others.append(await _serve_shared([str(base / cell.devices[i].file) for i in g], hosts[g[0]],
-                                                  ports[g[0]], args))
+                                                  ports[g[0]], f"{cell.cell}-{k}", args))
             for d in devices:
                 await d.start()
             if host is not None:
@@ -203,10 +202,12 @@ def cmd_cell_up(args: argparse.Namespace) -> int:
     return asyncio.run(run_until_signalled(main))
 
 
-async def _serve_shared(files: list[str], host: str, port: int,
+async def _serve_shared(files: list[str], host: str, port: int, name: str,
                         args: argparse.Namespace) -> tuple[asyncio.subprocess.Process, dict[str, str]]:
-    """``serve FILES --shared`` as a child process; returns it and its devices' endpoints once it serves."""
-    cmd = [sys.executable, "-m", "opcua_skills.cli", "serve", *files, "--shared", "--host", host, "--port", str(port)]
+    """``serve FILES --shared --server-name NAME`` as a child process; returns it and its devices'
+    endpoints once it serves."""
+    cmd = [sys.executable, "-m", "opcua_skills.cli", "serve", *files, "--shared", "--server-name", name,
+           "--host", host, "--port", str(port)]
     if args.secure:
         cmd.append("--secure")
     if args.state_dir:
@@ -478,6 +479,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=DEFAULT_SERVE_PORT,
                    help=f"first port (0: let the OS choose; default {DEFAULT_SERVE_PORT})")
     p.add_argument("--shared", action="store_true", help="all devices on one server")
+    p.add_argument("--server-name", default="Devices", metavar="NAME", help="with --shared: the server's "
+                   "application name (urn:opcua-skills:NAME, its certificate's folder; default Devices)")
     p.add_argument("--register", metavar="URL", help="register with this discovery server")
     add_server_args(p)
     p.set_defaults(fn=cmd_serve)

@@ -2,7 +2,9 @@
 
 ``run_until_signalled(main)`` gives ``main`` an event that the signals set, so that it stops
 cleanly; ``ensure_ports_free([(host, port), ...])`` refuses (``PortInUse``, naming the port)
-before anything is started, so a port in use costs one line and starts nothing.
+before anything is started, so a port in use costs one line and starts nothing;
+``device_groups(count, processes)`` is how a cell's devices are spread over processes (``cell up
+--processes``, ``cell compose --processes``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,17 @@ import signal
 import socket
 from collections.abc import Awaitable, Callable, Iterable
 
-__all__ = ["PortInUse", "ensure_ports_free", "run_until_signalled"]
+__all__ = ["PortInUse", "device_groups", "ensure_ports_free", "run_until_signalled"]
+
+
+def device_groups(count: int, processes: int) -> list[list[int]]:
+    """The indices of ``count`` devices in consecutive groups of at most ceil(count / processes),
+    one group per process (fewer groups when they do not divide evenly); each group shares one
+    server, on its first device's port."""
+    if count < 1:
+        return []
+    per = -(-count // max(1, min(processes, count)))
+    return [list(range(i, min(i + per, count))) for i in range(0, count, per)]
 
 
 class PortInUse(OSError):

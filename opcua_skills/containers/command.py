@@ -1,4 +1,5 @@
-"""``opcua-skills cell compose <cell.yaml> [--secure] [-o FILE]``: write a cell's compose file."""
+"""``opcua-skills cell compose <cell.yaml> [--secure] [--shared | --processes N] [-o FILE]``: write a
+cell's compose file."""
 
 from __future__ import annotations
 
@@ -15,16 +16,19 @@ PROJECT = Path(__file__).resolve().parents[2]
 """The checkout this package runs from; it builds the image when it holds docker/Dockerfile."""
 
 
-def compose_text(cell_file: Path, secure: bool, out_dir: Path, image: str = IMAGE) -> tuple[str, int]:
-    """The compose file of a cell for writing into ``out_dir``, and its number of services.
+def compose_text(cell_file: Path, secure: bool, out_dir: Path, image: str = IMAGE,
+                 processes: int | None = None) -> tuple[str, int]:
+    """The compose file of a cell for writing into ``out_dir``, and its number of services;
+    ``processes``: the devices on that many shared servers (None: a server per device).
 
     SpecError for a bad cell or device file, ValueError for a cell that cannot be composed.
     """
     cell, specs = load_cell(cell_file)
     layout = layout_for(cell_file, [cell_file.parent / d.file for d in cell.devices], out_dir,
                         PROJECT if (PROJECT / "docker" / "Dockerfile").is_file() else None)
-    document = compose_document(cell, specs, layout, secure=secure, image=image)
-    mode = " --secure" if secure else ""
+    document = compose_document(cell, specs, layout, secure=secure, image=image, processes=processes)
+    mode = (" --secure" if secure else "") + ("" if processes is None else " --shared" if processes == 1
+                                              else f" --processes {processes}")
     header = (f"The cell {cell.cell}, generated from {layout.cell_source}/{layout.cell_file} by "
               f"`opcua-skills cell compose{mode}`: regenerate it after changing the cell's devices or ports.\n"
               "  docker-compose -f FILE build\n"
@@ -34,9 +38,11 @@ def compose_text(cell_file: Path, secure: bool, out_dir: Path, image: str = IMAG
     return render(document, header), len(document["services"])
 
 
-def compose_main(cell_file: str, secure: bool, output: str | None, image: str = IMAGE) -> int:
+def compose_main(cell_file: str, secure: bool, output: str | None, image: str = IMAGE,
+                 processes: int | None = None) -> int:
     try:
-        text, services = compose_text(Path(cell_file), secure, Path(output).parent if output else Path.cwd(), image)
+        text, services = compose_text(Path(cell_file), secure, Path(output).parent if output else Path.cwd(), image,
+                                      processes)
     except SpecError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -66,4 +72,10 @@ def add_compose_parser(cell_sub: argparse._SubParsersAction) -> None:  # type: i
                    "default: standard output, paths relative to the current folder)")
     p.add_argument("--image", default=IMAGE, help=f"the image every service runs (default {IMAGE}; built from "
                    "this checkout's docker/Dockerfile when there is one)")
-    p.set_defaults(fn=lambda args: compose_main(args.cell, args.secure, args.output, args.image))
+    placing = p.add_mutually_exclusive_group()
+    placing.add_argument("--shared", action="store_true", help="every device in one service, on one server (the "
+                         "first device's port), as `cell up --shared`")
+    placing.add_argument("--processes", type=int, metavar="N", help="the devices in N services, one shared server "
+                         "each, on the ports of each group's first device, as `cell up --processes N`")
+    p.set_defaults(fn=lambda args: compose_main(args.cell, args.secure, args.output, args.image,
+                                                1 if args.shared else args.processes))

@@ -1,4 +1,5 @@
-"""A cell file made into a compose file: one container per device, the orchestrator running the task.
+"""A cell file made into a compose file: one container per device (or per group of devices sharing a
+server), the orchestrator running the task.
 
 ``compose_document`` is pure (a cell and its device files in, a compose document out); ``CellLayout``
 says where the cell's files and the image's build context are, relative to the compose file.
@@ -10,6 +11,14 @@ is the working folder (the orchestrator's output). In secure mode the ``provisio
 makes every application's certificate, the shared trust list and the users on the ``shared`` volume
 (``opcua_skills.containers.provision``); each service links its state root to them (read-only) and
 serves or connects secure only, the orchestrator as its own Engineer.
+
+``processes=N`` (``cell compose --shared`` is N = 1) places the devices as ``cell up --shared`` /
+``--processes N`` does: consecutive groups (``process.device_groups``), each one service
+(``devices``, or ``devices-1`` ... ``devices-N``) running ``serve --shared`` of its devices on one
+server, on the group's first device's port, with the application name ``<Cell>`` or ``<Cell>-<k>``.
+Clients see the same devices (own namespaces, objects, journals under ``/state/<Device>``) at
+the shared endpoint ``opc.tcp://<service>:<port>/``; its healthcheck checks every device of its
+group (``health --device``).
 """
 
 from __future__ import annotations
@@ -24,6 +33,7 @@ from typing import Any
 import yaml
 
 from ..model import CellSpec, DeviceSpec
+from ..process import device_groups
 
 __all__ = ["CellLayout", "compose_document", "render", "layout_for", "service_name", "port_variable", "IMAGE",
            "ORCHESTRATOR", "HEALTH_USER"]
@@ -91,15 +101,30 @@ def port_variable(device: str) -> str:
     return re.sub(r"[^A-Z0-9]", "_", device.upper()) + "_PORT"
 
 
+def _server_groups(cell: CellSpec, devices: list[DeviceSpec], processes: int | None) -> list[tuple[str, str, list[int]]]:
+    """(service, application name, device indices) of each server: one per device, or shared groups."""
+    if processes is None:
+        names = [service_name(d.device) for d in devices]
+        for name in names:
+            if name in RESERVED or names.count(name) > 1:
+                raise ValueError(f"device service name {name!r} is {'reserved' if name in RESERVED else 'repeated'}: "
+                                 f"rename the device (services {', '.join(sorted(RESERVED))} are the cell's own)")
+        return [(name, d.device, [i]) for i, (name, d) in enumerate(zip(names, devices, strict=True))]
+    if not 1 <= processes <= max(1, len(devices)):
+        raise ValueError(f"--processes {processes}: between 1 and the cell's {len(devices)} devices")
+    groups = device_groups(len(devices), processes)
+    if len(groups) == 1:
+        return [("devices", cell.cell, groups[0])]
+    return [(f"devices-{k}", f"{cell.cell}-{k}", g) for k, g in enumerate(groups, start=1)]
+
+
 def compose_document(cell: CellSpec, devices: list[DeviceSpec], layout: CellLayout, *,
-                     secure: bool = False, image: str = IMAGE) -> dict[str, Any]:
-    """The compose document of ``cell``: ValueError if a device's service name is taken or repeated."""
+                     secure: bool = False, image: str = IMAGE, processes: int | None = None) -> dict[str, Any]:
+    """The compose document of ``cell``, a service per device (``processes`` None) or per group of
+    devices on one shared server; ValueError if a device's service name is taken or repeated."""
     secure = secure or cell.secure or any(d.secure for d in devices)
-    names = [service_name(d.device) for d in devices]
-    for name in names:
-        if name in RESERVED or names.count(name) > 1:
-            raise ValueError(f"device service name {name!r} is {'reserved' if name in RESERVED else 'repeated'}: "
-                             f"rename the device (services {', '.join(sorted(RESERVED))} are the cell's own)")
+    servers = _server_groups(cell, devices, processes)
+    names = [name for name, _app, _group in servers]
     cell_mount = f"{layout.cell_source}:{CELL_DIR}:ro"
     shared_mount = [f"shared:{SHARED_DIR}:ro"] if secure else []
     services: dict[str, Any] = {}
@@ -115,25 +140,32 @@ def compose_document(cell: CellSpec, devices: list[DeviceSpec], layout: CellLayo
         return out
 
     if secure:
+        extra = [arg for _name, app, _g in servers if processes is not None for arg in ("--server", app)]
         service(PROVISION, command=["python", "-m", "opcua_skills.containers.provision", f"{CELL_DIR}/{layout.cell_file}",
-                                    "--ready-file", READY_FILE],
+                                    *extra, "--ready-file", READY_FILE],
                 environment={"OPCUA_SKILLS_STATE_DIR": SHARED_DIR},  # also for `run provision opcua-skills user ...`
                 volumes=[cell_mount, f"shared:{SHARED_DIR}"],
                 healthcheck={"test": ["CMD-SHELL", f"test -e {READY_FILE}"], **CHECK_TIMING})
         volumes["shared"] = {}
-    endpoints = []
-    for spec, entry, name, file in zip(devices, cell.devices, names, layout.device_files, strict=True):
+    endpoint_of: dict[int, str] = {}
+    for name, app, group in servers:
+        lead, entry = devices[group[0]], cell.devices[group[0]]  # the group's server takes its first device's port
         port = entry.port or CONTAINER_PORT
-        published = f"${{{port_variable(spec.device)}:-{entry.port}}}" if entry.port else ""
-        serve = ["opcua-skills", "serve", f"{CELL_DIR}/{file}", "--host", "0.0.0.0", "--port", str(port),
-                 "--state-dir", STATE_DIR]
-        health = shlex.join(["python", "-m", "opcua_skills.containers.health", f"opc.tcp://127.0.0.1:{port}/"])
+        published = f"${{{port_variable(lead.device)}:-{entry.port}}}" if entry.port else ""
+        serve = ["opcua-skills", "serve", *(f"{CELL_DIR}/{layout.device_files[i]}" for i in group)]
+        if processes is not None:
+            serve += ["--shared", "--server-name", app]
+        serve += ["--host", "0.0.0.0", "--port", str(port), "--state-dir", STATE_DIR]
+        check = ["python", "-m", "opcua_skills.containers.health", f"opc.tcp://127.0.0.1:{port}/"]
+        if processes is not None:
+            check += [arg for i in group for arg in ("--device", devices[i].device)]
+        health = shlex.join(check)
         if secure:
             serve.append("--secure")
             health = f"{_password(HEALTH_USER)} {health} --secure --user {HEALTH_USER}"
         spec_out = service(
             name,
-            command=_secure_command([spec.device, HEALTH_USER], serve) if secure else serve,
+            command=_secure_command([app, HEALTH_USER], serve) if secure else serve,
             ports=[f"${{OPCUA_SKILLS_PUBLISH:-127.0.0.1}}:{published}:{port}"],
             volumes=[cell_mount, f"{name}-state:{STATE_DIR}", *shared_mount],
             restart="unless-stopped",
@@ -141,7 +173,9 @@ def compose_document(cell: CellSpec, devices: list[DeviceSpec], layout: CellLayo
         if secure:
             spec_out["depends_on"] = {PROVISION: {"condition": "service_healthy"}}
         volumes[f"{name}-state"] = {}
-        endpoints.append(f"opc.tcp://{name}:{port}/")
+        for i in group:
+            endpoint_of[i] = f"opc.tcp://{name}:{port}/"
+    endpoints = list(dict.fromkeys(endpoint_of[i] for i in range(len(devices))))
     run = ["opcua-skills", "cell", "run", f"{CELL_DIR}/{layout.cell_file}", "--no-live"]  # output: /data/cell-output
     for url in endpoints:
         run += ["--endpoint", url]

@@ -1,8 +1,9 @@
 """An OPC UA-level healthcheck: a session on the server and a read of every device's state variables.
 
-``python -m opcua_skills.containers.health opc.tcp://127.0.0.1:4840/ [--secure --user U]`` exits 0
-and prints each device's state when the server answers; 1 with the reason on one line when it
-does not (no connection, session refused, no device, a state variable unreadable). In secure mode
+``python -m opcua_skills.containers.health opc.tcp://127.0.0.1:4840/ [--device D ...] [--secure --user U]``
+exits 0 and prints each device's state when the server answers; 1 with the reason on one line when
+it does not (no connection, session refused, no device, a ``--device`` it does not serve - a
+shared server answers for each of its devices -, a state variable unreadable). In secure mode
 it connects as application ``health`` (its certificate under the state root) with the user's
 password from ``$OPCUA_SKILLS_PASSWORD``.
 """
@@ -13,6 +14,7 @@ import argparse
 import asyncio
 import os
 import sys
+from collections.abc import Sequence
 
 from asyncua import Client, ua
 
@@ -25,22 +27,36 @@ DEVICE_NAMESPACE = "urn:opcua-skills:"
 TYPES_NAMESPACE = "urn:opcua-skills:types"
 
 
-async def check(endpoint: str, security: SecurityConfig, timeout: float = 4.0) -> dict[str, dict[str, object]]:
-    """Each device's state variables (name -> value) read in one session; raises on any failure."""
+async def check(endpoint: str, security: SecurityConfig, timeout: float = 4.0,
+                expect: Sequence[str] = ()) -> dict[str, dict[str, object]]:
+    """Each device's state variables (name -> value) read in one session; raises on any failure,
+    and LookupError when a device of ``expect`` is not served there."""
     client = Client(endpoint, timeout=timeout)
     client.name = client.description = "opcua-skills health"
     client.application_uri = "urn:opcua-skills:health"
+    client.session_timeout = 60_000  # what our servers grant: asking for asyncua's hour logs a warning on stderr
     if security.secure:
         await secure_client(client, security, name="health")
     async with client:
         namespaces = await client.get_namespace_array()
-        devices = {uri[len(DEVICE_NAMESPACE):]: idx for idx, uri in enumerate(namespaces)
-                   if uri.startswith(DEVICE_NAMESPACE) and uri != TYPES_NAMESPACE}
+        candidates = {uri[len(DEVICE_NAMESPACE):]: idx for idx, uri in enumerate(namespaces)
+                      if uri.startswith(DEVICE_NAMESPACE) and uri != TYPES_NAMESPACE}
+        devices: dict[str, ua.Node] = {}
+        for device, idx in candidates.items():  # a shared server's own application namespace holds no device
+            state = client.get_node(ua.NodeId(f"{device}.State", idx))
+            try:
+                await state.read_browse_name()
+            except ua.uaerrors.BadNodeIdUnknown:
+                continue
+            devices[device] = state
         if not devices:
             raise LookupError("the server offers no opcua-skills device")
+        missing = [d for d in expect if d not in devices]
+        if missing:
+            raise LookupError(f"the server does not serve {', '.join(missing)} (it serves {', '.join(devices)})")
         states: dict[str, dict[str, object]] = {}
-        for device, idx in devices.items():
-            variables = await client.get_node(ua.NodeId(f"{device}.State", idx)).get_children()
+        for device, state in devices.items():
+            variables = await state.get_children()
             names = [(await v.read_browse_name()).Name for v in variables]
             values = await client.read_values(variables) if variables else []
             states[device] = dict(zip(names, values, strict=True))
@@ -53,11 +69,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--secure", action="store_true")
     parser.add_argument("--user", default="health")
     parser.add_argument("--timeout", type=float, default=4.0)
+    parser.add_argument("--device", action="append", default=[], help="a device the server must serve (repeat)")
     args = parser.parse_args(argv)
     security = (SecurityConfig(secure=True, user=args.user, password=os.environ.get("OPCUA_SKILLS_PASSWORD", ""))
                 if args.secure else SecurityConfig())
     try:
-        states = asyncio.run(asyncio.wait_for(check(args.endpoint, security, args.timeout), args.timeout * 2))
+        states = asyncio.run(asyncio.wait_for(check(args.endpoint, security, args.timeout, args.device), args.timeout * 2))
     except Exception as exc:  # the check's verdict: every failure is "unhealthy", with its reason
         print(f"unhealthy: {args.endpoint}: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1

@@ -1,7 +1,8 @@
 """Secure mode's one-shot provisioning of a cell in containers: certificates, trust list, users.
 
-``python -m opcua_skills.containers.provision CELL [--state-dir DIR]`` makes, under the state root
-(the compose file's ``shared`` volume): every device's server certificate and the client
+``python -m opcua_skills.containers.provision CELL [--server NAME ...] [--state-dir DIR]`` makes,
+under the state root (the compose file's ``shared`` volume): every device's server certificate (and,
+where devices share a server, that server's: ``--server NAME``, its application name), the client
 certificates of the orchestrator and the healthchecks (``<root>/<name>/pki/own``), a trust list
 holding all of them (``<root>/pki/trusted``), and two users with random passwords kept in
 ``<root>/<user>.password`` (mode 0600): ``orchestrator`` (Engineer: it writes skill parameters) and
@@ -62,12 +63,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("cell", help="the cell file")
     parser.add_argument("--state-dir", metavar="DIR", help="state root (default $OPCUA_SKILLS_STATE_DIR)")
     parser.add_argument("--ready-file", metavar="F", type=Path, help="then write F and wait for SIGTERM or SIGINT")
+    parser.add_argument("--server", action="append", default=[], metavar="NAME",
+                        help="the server certificate of a shared server of that application name (repeat)")
     args = parser.parse_args(argv)
     if args.state_dir:
         os.environ["OPCUA_SKILLS_STATE_DIR"] = args.state_dir
     try:
         _cell, specs = load_cell(args.cell)
-        lines = provision([s.device for s in specs])
+        lines = provision([s.device for s in specs] + args.server)
     except (SpecError, UserFileError, OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

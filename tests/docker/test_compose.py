@@ -3,7 +3,8 @@
 docker/compose.yaml must be exactly the generation for devices/cell.yaml; any cell a user writes
 gets one service per device (its port from the cell file, an OPC UA healthcheck in shell form, its
 state on a volume of its own), the orchestrator running the cell's task once every device is
-healthy, one build of one image; ``--secure`` adds the provisioning and serves secure only.
+healthy, one build of one image; ``--secure`` adds the provisioning and serves secure only;
+``--shared`` / ``--processes N`` put groups of devices on shared servers, a service each.
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ def test_compose_files_are_valid_for_docker_compose(tmp_path: Path) -> None:
     exe = shutil.which("docker-compose")
     assert exe, "docker-compose is missing: .ci/run installs Debian's docker-compose package"
     cell = write_cell(tmp_path, {"Press": 5001, "Feeder": 5002})
-    for args in ([], ["--secure"]):
+    for args in ([], ["--secure"], ["--shared"], ["--processes", "2", "--secure"]):
         assert compose(cell, *args, "-o", str(tmp_path / "compose.yaml"), cwd=tmp_path).returncode == 0
         for file in (tmp_path / "compose.yaml", ROOT / "docker" / "compose.yaml"):
             out = subprocess.run([exe, "-f", str(file), "config", "-q"], capture_output=True, text=True, timeout=60,
@@ -113,3 +114,41 @@ def test_a_bad_cell_file_is_one_line_naming_it(tmp_path: Path) -> None:
     out = compose(cell, cwd=tmp_path)
     assert out.returncode == 2 and out.stderr.startswith("error: ") and out.stderr.count("\n") == 1, out.stderr
     assert "missing.yaml" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_shared_and_processes_place_devices_on_shared_servers_clients_see_the_same_devices(tmp_path: Path) -> None:
+    """``--shared`` / ``--processes N`` as `cell up` has them: a service per group of devices, one
+    server each on the group's first port; the orchestrator gets each server once; every group's
+    healthcheck names each of its devices."""
+    cell = write_cell(tmp_path, {"Press": 5001, "Feeder": 5002, "Oven": 5003})
+    out = compose(cell, "--shared", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    services = yaml.safe_load(out.stdout)["services"]
+    assert list(services) == ["devices", "orchestrator"]
+    shared = services["devices"]
+    assert shared["command"] == ["opcua-skills", "serve", "/cell/press.yaml", "/cell/feeder.yaml", "/cell/oven.yaml",
+                                 "--shared", "--server-name", "UserCell", "--host", "0.0.0.0", "--port", "5001",
+                                 "--state-dir", "/state"]
+    assert shared["ports"] == ["${OPCUA_SKILLS_PUBLISH:-127.0.0.1}:${PRESS_PORT:-5001}:5001"]
+    assert "health opc.tcp://127.0.0.1:5001/ --device Press --device Feeder --device Oven" in \
+        shared["healthcheck"]["test"][1]
+    run = services["orchestrator"]["command"][2]
+    assert run.count("--endpoint") == 1 and "--endpoint opc.tcp://devices:5001/" in run
+    assert services["orchestrator"]["depends_on"] == {"devices": {"condition": "service_healthy"}}
+
+    doc = yaml.safe_load(compose(cell, "--processes", "2", cwd=tmp_path).stdout)
+    services = doc["services"]
+    assert list(services) == ["devices-1", "devices-2", "orchestrator"]
+    assert services["devices-1"]["command"][2:4] == ["/cell/press.yaml", "/cell/feeder.yaml"]
+    assert services["devices-2"]["command"][2:6] == ["/cell/oven.yaml", "--shared", "--server-name", "UserCell-2"]
+    assert "--device Oven" in services["devices-2"]["healthcheck"]["test"][1]
+    assert "--endpoint opc.tcp://devices-1:5001/ --endpoint opc.tcp://devices-2:5003/" in \
+        services["orchestrator"]["command"][2]
+    assert set(doc["volumes"]) == {"devices-1-state", "devices-2-state", "orchestrator-state", "orchestrator-output"}
+
+    secure = yaml.safe_load(compose(cell, "--processes", "2", "--secure", cwd=tmp_path).stdout)["services"]
+    assert secure["provision"]["command"][4:8] == ["--server", "UserCell-1", "--server", "UserCell-2"]
+    assert "/state/UserCell-1/pki" in secure["devices-1"]["command"][2]  # the shared server's own certificate
+
+    bad = compose(cell, "--processes", "4", cwd=tmp_path)
+    assert bad.returncode == 2 and "--processes 4: between 1 and the cell's 3 devices" in bad.stderr, bad.stderr

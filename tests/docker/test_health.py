@@ -80,3 +80,25 @@ def test_provisioning_makes_certificates_trust_and_users_and_keeps_them(secure_r
     assert {n: (secure_root / n / "pki" / "own" / "cert.der").read_bytes() for n in certs} == certs
     assert {u: (secure_root / f"{u}.password").read_text() for u in passwords} == passwords
     assert len(TrustList(secure_root / "pki" / "trusted").certificates()) == 4
+
+
+async def test_a_shared_server_is_healthy_only_with_every_device_it_is_to_serve() -> None:
+    from opcua_skills.server import ServerHost
+
+    host = ServerHost("Shared", port=free_port())
+    devices = [DeviceServer(load_device(DEVICES / "station.yaml").model_copy(update={"device": name}), shared=host,
+                            journal=None) for name in ("Station", "Other")]
+    for d in devices:
+        await d.start()
+    await host.start()
+    try:
+        rc, out, err = await health(host.endpoint, "--device", "Station", "--device", "Other")
+        assert rc == 0, err
+        assert {line.split(":")[0] for line in out.splitlines()} == {"Station", "Other"}
+        rc, out, err = await health(host.endpoint, "--device", "Station", "--device", "Oven")
+        assert rc == 1 and out == "" and err.count("\n") == 1, err
+        assert "does not serve Oven" in err
+    finally:
+        for d in reversed(devices):
+            await d.stop()
+        await host.stop()
