@@ -55,9 +55,9 @@ def free_ports(cell_file: Path) -> dict[str, str]:
     return {f"{s.device.upper()}_PORT": str(free_port()) for s in specs}
 
 
-def generated(cell_file: Path, folder: Path, *, secure: bool) -> Path:
+def generated(cell_file: Path, folder: Path, *, secure: bool, processes: int | None = None) -> Path:
     """The compose file of ``cell_file`` in ``folder``, running this checkout's image."""
-    text, _ = compose_text(cell_file, secure, folder, IMAGE)
+    text, _ = compose_text(cell_file, secure, folder, IMAGE, processes)
     file = folder / "compose.yaml"
     file.write_text(text)
     return file
@@ -235,6 +235,36 @@ def test_device_killed_mid_skill_is_restarted_and_its_journal_kept(compose_exe: 
         assert read_journal(cell)[:len(journal)] == journal
     finally:
         assert_down_leaves_nothing(cell)
+
+
+def test_a_shared_service_serves_every_device_of_its_group(compose_exe: str, tmp_path: Path) -> None:
+    """``cell compose --shared``: one container, one server, both devices in their own namespaces at
+    its published port, healthy only with both (the image is the one built above)."""
+    folder = tmp_path / "cell"
+    folder.mkdir()
+    port = free_port()
+    station = (ROOT / "opcua_skills" / "devices" / "station.yaml").read_text()
+    for name in ("Press", "Feeder"):
+        (folder / f"{name.lower()}.yaml").write_text(station.replace("device: Station", f"device: {name}"))
+    (folder / "cell.yaml").write_text(f"cell: Shared\ndevices:\n  - {{file: press.yaml, port: {port}}}\n"
+                                      "  - {file: feeder.yaml}\n")
+    for p in (tmp_path, folder):
+        p.chmod(0o755)
+    cell = Cell(compose_exe, generated(folder / "cell.yaml", tmp_path, secure=False, processes=1),
+                env={"PRESS_PORT": str(port)})
+    try:
+        cell.run("up", "-d", "devices")
+        wait_healthy(cell, "devices")
+        asyncio.run(assert_serves(f"opc.tcp://127.0.0.1:{port}/", ["Press", "Feeder"]))
+    finally:
+        assert_down_leaves_nothing(cell)
+
+
+async def assert_serves(endpoint: str, devices: list[str]) -> None:
+    async with Client(endpoint, timeout=5) as client:
+        for device in devices:
+            idx = await client.get_namespace_index(f"urn:opcua-skills:{device}")
+            assert await client.get_node(ua.NodeId(f"{device}.Skills.Move.StateCur", idx)).read_value() == 16  # Idle
 
 
 def wait_healthy(cell: Cell, service: str, timeout: float = 180.0) -> None:
