@@ -524,10 +524,8 @@ def _check_picture(spec: DeviceSpec, lines: Mapping[Path_, int], file: str) -> N
                 raise SpecError(f"picture: poses.{part}: {name} must have length 3 (x, y, z)", file, where)
             if kind == "poses" and len(names) == 3 and var.length is not None:
                 raise SpecError(f"picture: poses.{part}: {name} is an array, not one coordinate", file, where)
-    from .drivers.base import load_driver
-
     try:
-        driver = load_driver(spec.driver)
+        driver = import_driver(spec.driver)
     except ValueError:
         return  # an unknown driver is refused when the device is served
     for kind, offered in (("joints", getattr(driver, "model_joints", {})), ("poses", getattr(driver, "model_bodies", {}))):
@@ -561,7 +559,7 @@ def _check_sim(spec: DeviceSpec, lines: Mapping[Path_, int], file: str) -> None:
 def import_driver(name: str) -> Any:
     """The object a device file's ``driver:`` names, imported: ``linear_axis`` ->
     ``opcua_skills.drivers.linear_axis.DRIVER``, ``pkg.mod:Class`` for your own. ValueError if
-    the module is missing; ``drivers.base.load_driver`` also checks that it is a Driver."""
+    the module is missing (serving a device also checks that it is a Driver class)."""
     module_name, _, attr = name.partition(":")
     if "." not in module_name:
         module_name = f"opcua_skills.drivers.{module_name}"

@@ -8,6 +8,7 @@ satisfies it; a test may hand in anything else that does.
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Callable, Coroutine
 from typing import Any, Protocol
 
@@ -73,6 +74,10 @@ class ModuleView(Protocol):
 
     def running_nodes(self) -> list[Node]:
         """Every node of every tree the module runs now."""
+        ...
+
+    def spawn(self, work: Coroutine[Any, Any, None], name: str) -> asyncio.Task[None]:
+        """Run ``work`` in the background, owned by the module (awaited, then cancelled, on close)."""
         ...
 
     def run(self, tree: Node, *, blackboard: Any = None) -> Coroutine[Any, Any, RunResult]:
