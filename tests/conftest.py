@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import fcntl
 import json
 import logging
 import os
 import subprocess
 import sys
 import tempfile
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,13 +21,35 @@ from asyncua import Client
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer
 
-# Journals, certificates and users of the suite go to one temporary folder (subprocesses inherit it).
-os.environ.setdefault("OPCUA_SKILLS_STATE_DIR", tempfile.mkdtemp(prefix="opcua-skills-state-"))
+# Journals, certificates and users of the suite go to one temporary folder (subprocesses inherit it),
+# one per parallel worker (pytest -n): two workers serving a device of the same name must never
+# write, or read back, each other's journal.
+_WORKER = os.environ.get("PYTEST_XDIST_WORKER")
+if _WORKER or "OPCUA_SKILLS_STATE_DIR" not in os.environ:
+    os.environ["OPCUA_SKILLS_STATE_DIR"] = tempfile.mkdtemp(prefix=f"opcua-skills-state-{_WORKER or 'main'}-")
 
 DEVICES = Path(__file__).resolve().parent.parent / "opcua_skills" / "devices"
 
 for _name in ("asyncua", "asyncua.server", "asyncua.client", "asyncua.common"):
     logging.getLogger(_name).setLevel(logging.ERROR)
+
+
+# In a parallel run every test holds a shared lock on one file while it runs and an ``exclusive``
+# test holds it alone: a test that saturates the machine or measures a time bound runs by itself.
+if "OPCUA_SKILLS_TEST_LOCK" not in os.environ:
+    os.environ["OPCUA_SKILLS_TEST_LOCK"] = tempfile.mkstemp(prefix="opcua-skills-tests-", suffix=".lock")[1]
+
+
+@pytest.hookimpl(hookwrapper=True, tryfirst=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> Iterator[None]:
+    """Outside the test's timeout: waiting for the machine is not the test's time."""
+    if _WORKER is None:
+        yield
+        return
+    exclusive = item.get_closest_marker("exclusive") is not None
+    with open(os.environ["OPCUA_SKILLS_TEST_LOCK"], "rb") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield
 
 
 @pytest.fixture(scope="session")

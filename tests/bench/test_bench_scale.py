@@ -10,6 +10,7 @@ import pytest
 
 
 @pytest.mark.timeout(200)
+@pytest.mark.exclusive  # its last phase runs two busy loops
 def test_scale_quick_prints_figures_json_and_loses_no_device(bench_quick: Any) -> None:
     run = bench_quick("scale.py", timeout=190)
     figures = run.figures

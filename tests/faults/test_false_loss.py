@@ -26,7 +26,7 @@ from opcua_skills.client import Module
 from opcua_skills.client.connection import LinkState
 from opcua_skills.statemachine import State
 
-pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(120)]
+pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(120), pytest.mark.exclusive]
 
 
 def link_log(module: Module) -> list[tuple[str, LinkState]]:

@@ -26,7 +26,7 @@ import pytest
 from fault_rig import DEVICES, FAILURE_BOUND_S, Served, transitions
 from netns_rig import ip, netns_unavailable, pair
 
-pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(120)]
+pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(120), pytest.mark.exclusive]
 
 HERE = Path(__file__).resolve().parent
 

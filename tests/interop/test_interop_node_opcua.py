@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -37,10 +38,18 @@ def _require_node_opcua() -> str:
     return node
 
 
+def node_env() -> dict[str, str]:
+    """The environment of a node-opcua script: its default PKI folder (made on first use) in this
+    test process's own config folder, so that scripts of parallel test workers never make it at once."""
+    config = Path(os.environ["OPCUA_SKILLS_STATE_DIR"]) / "node-config"
+    config.mkdir(parents=True, exist_ok=True)
+    return {**os.environ, "XDG_CONFIG_HOME": str(config)}
+
+
 async def run_script(script: Path, *args: str) -> dict[str, Any]:
     """Run a node-opcua script of this folder and return the JSON object of its last line."""
     node = _require_node_opcua()
-    proc = await asyncio.create_subprocess_exec(node, str(script), *args, cwd=HERE,
+    proc = await asyncio.create_subprocess_exec(node, str(script), *args, cwd=HERE, env=node_env(),
                                                 stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE)
     try:
         stdout, stderr = await asyncio.wait_for(proc.communicate(), NODE_TIMEOUT)

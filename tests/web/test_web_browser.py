@@ -40,10 +40,10 @@ class DemoRun:
         self.task: asyncio.Task[DemoSummary] = asyncio.create_task(run_demo(options))
 
     async def dashboard(self) -> Dashboard:
-        done, _ = await asyncio.wait({self.ready, self.task}, timeout=30, return_when=asyncio.FIRST_COMPLETED)
+        done, _ = await asyncio.wait({self.ready, self.task}, timeout=60, return_when=asyncio.FIRST_COMPLETED)
         if self.task in done:
             raise AssertionError(f"the demo ended before serving: {self.task.result()!r}\n" + "\n".join(self.lines))
-        assert self.ready in done, "the dashboard did not start within 30 s"
+        assert self.ready in done, "the dashboard did not start within 60 s"
         return self.ready.result()
 
     async def finish(self) -> DemoSummary:
