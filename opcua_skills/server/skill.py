@@ -232,11 +232,6 @@ class SkillRuntime:
                                        [ua.StatusCode(ua.StatusCodes.Good) for _ in args])
         return values
 
-    def _env(self, params: Mapping[str, Any]) -> dict[str, Any]:
-        env = dict(self.host.state.values)
-        env.update({f"{self.name}.{k}": v for k, v in params.items()})
-        return env
-
     def _holds(self, names: list[str], env: Mapping[str, Any]) -> str | None:
         """The first of ``names`` that is false in ``env``, or None if all hold."""
         for cname in names:
@@ -246,13 +241,19 @@ class SkillRuntime:
 
     async def _start(self, args: list[ua.Variant]) -> None:
         params = self.resolve_arguments(args)
-        env = self._env(params)
-        already = bool(self.spec.post) and self._holds(self.spec.post, env) is None
+        latched = {f"{self.name}.{k}": v for k, v in params.items()}
+        state = self.host.state
+        before = {k: state.get(k) for k in latched}
+        # into the state first, so that what a driver derives from them (a deviation from the
+        # target, say) is current when the conditions are judged; a refusal puts them back
+        state.update(latched)
+        already = bool(self.spec.post) and self._holds(self.spec.post, state.values) is None
         if not already:
-            failed = self._holds(self.spec.pre, env)
+            failed = self._holds(self.spec.pre, state.values)
             if failed is not None:
+                state.update(before)
                 raise Refusal(BAD_CONDITION_NOT_SATISFIED, f"precondition {failed} is false")
-        await self.host.latch({f"{self.name}.{k}": v for k, v in params.items()})
+        await self.host.latch(latched)
         self.result, self.failure_reason = "None", ""
         await self._move(self.sm.command(Command.START))
         if already:
