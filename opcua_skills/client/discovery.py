@@ -34,10 +34,11 @@ class DiscoveryServer:
     """An LDS on ``opc.tcp://host:port/`` (port 0: a free one). Async context manager."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 0, expiry: float = 90.0) -> None:
-        from ..server.host import free_port
+        from ..server.host import PortReservation
 
         self.host = host
-        self.port = port or free_port(host)
+        self._reservation = None if port else PortReservation(host)  # held until the server listens
+        self.port = self._reservation.port if self._reservation is not None else port
         self.expiry = expiry
         self.server = Server()
         self._renewed: dict[str, float] = {}  # application URI -> monotonic time of its last registration
@@ -64,7 +65,15 @@ class DiscoveryServer:
         sessions.accept_registrations = True
         bind_sessions(self.server, sessions)
         self._expire_registrations()
-        await self.server.start()
+        try:
+            await self.server.start()
+        finally:
+            self._release_port()
+
+    def _release_port(self) -> None:
+        if self._reservation is not None:
+            self._reservation.release()
+            self._reservation = None
 
     def _expire_registrations(self) -> None:
         iserver = self.server.iserver
@@ -92,6 +101,7 @@ class DiscoveryServer:
         return stale
 
     async def stop(self) -> None:
+        self._release_port()
         await self.server.stop()
 
     def registered(self) -> list[str]:

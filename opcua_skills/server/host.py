@@ -30,7 +30,7 @@ from .refcache import cache_reference_subtypes
 from .sessions import AnonymousUsers, SessionPolicy
 from .typemodel import load_type_model
 
-__all__ = ["ServerHost", "WriteGuard", "free_port"]
+__all__ = ["PortReservation", "ServerHost", "WriteGuard", "free_port"]
 
 log = logging.getLogger(__name__)
 
@@ -38,10 +38,29 @@ WriteGuard = Callable[[ua.Variant, User], Awaitable[ua.StatusCode]]
 
 
 def free_port(host: str = "127.0.0.1") -> int:
-    """A TCP port the OS considers free right now (for servers that need a port before binding)."""
+    """A TCP port the OS considers free right now (for servers that need a port before binding).
+    Another process may be given it before it is bound; a server of ours takes a PortReservation."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind((host, 0))
         return int(s.getsockname()[1])
+
+
+class PortReservation:
+    """A port the OS picked, held for a server that listens on it later (its URL names the port
+    before it binds): bound with SO_REUSEADDR and not listening, so that no other process on the
+    machine is given it meanwhile, while the server's own listening socket may still bind it.
+    ``release()`` once the server listens (or gives up)."""
+
+    def __init__(self, host: str = "127.0.0.1") -> None:
+        self._sock: socket.socket | None = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self._sock.bind((host, 0))
+        self.port = int(self._sock.getsockname()[1])
+
+    def release(self) -> None:
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
 
 
 def _internal(user: User | None) -> bool:
@@ -75,6 +94,7 @@ class ServerHost:
         self.devices: list[Any] = []
         self._initialized = False
         self._started = False
+        self._reservation: PortReservation | None = None  # port 0: held from init() until the server listens
 
     @property
     def endpoint(self) -> str:
@@ -91,7 +111,8 @@ class ServerHost:
             return
         self._initialized = True
         if not self.port:
-            self.port = free_port(self.host)
+            self._reservation = PortReservation(self.host)
+            self.port = self._reservation.port
         await self.server.init()
         cache_reference_subtypes(self.server)
         apply_limits(self.server, self.limits)
@@ -146,13 +167,22 @@ class ServerHost:
             self.sessions.limits = replace(self.limits, max_monitored_items_per_session=(
                 self.limits.max_monitored_items_per_session * len(self.devices)))
         if not self._started:
-            await self.server.start()
+            try:
+                await self.server.start()
+            finally:
+                self._release_port()
             self._started = True
             if self.host not in ("127.0.0.1", "localhost", "::1") and not self.security.secure:
                 log.warning("serving %s without security on %s: use --secure on a plant network",
                             self.name, self.endpoint)
 
+    def _release_port(self) -> None:
+        if self._reservation is not None:
+            self._reservation.release()
+            self._reservation = None
+
     async def stop(self) -> None:
+        self._release_port()
         if self._started:
             self._started = False
             await self.server.stop()
