@@ -15,7 +15,11 @@ port per parameter and an output port per result)::
     refused      FAILURE "<Dev>.<Skill>.Start refused (<StatusCode>): <LastRefusal>"
     lost         connection lost or server restarted (new connection generation) -> FAILURE
     halt         Halt, stay halting until the skill reports Stopped (bounded by halt_timeout),
-                 then Reset; a halt that times out is reported in ``last_halt_reason``
+                 then Reset; a halt that times out is reported in ``last_halt_reason``. No Halt
+                 for a run that ended or is ending (Stopping, Aborting), nor, for up to
+                 ``ends_by_itself_s``, for one its server ends itself (Completing, an invariant
+                 false, every postcondition true: why a reactive parent halts it), so that the
+                 orchestrator's routine halts are never refused
 
 An input port that is not set (``contract.is_unset``: None, or the parameter's ``unset`` value)
 sends a Null argument: the server keeps its ParameterSet value.
@@ -69,6 +73,8 @@ class RemoteSkill(Action):
     handle: ClassVar[SkillHandle]
     live: ClassVar[SkillLive]
     ports: ClassVar[tuple[Port, ...]] = ()
+    #: how long a halt waits for a run the server ends by itself before it sends Halt anyway
+    ends_by_itself_s: ClassVar[float] = 1.0
 
     def __init__(self, name: str | None = None, *, remap: Mapping[str, Any] | None = None,
                  halt_timeout: float | None = 5.0, **kw: Any) -> None:
@@ -217,6 +223,37 @@ class RemoteSkill(Action):
             self._started = True
             self.stamps["start_returned"] = time.perf_counter()
 
+    def _needs_halt(self) -> bool:
+        """Our run is still going on the server: not ended (a final state since our Start) and
+        not ending already (Stopping, Aborting)."""
+        state = self.live.state
+        if self.live.start_epoch == self._epoch0:  # our Start's notifications have not arrived
+            return state not in (State.STOPPING, State.ABORTING)
+        return state not in FINAL_STATES and state not in (State.STOPPING, State.ABORTING)
+
+    def _ends_by_itself(self) -> bool:
+        """The server ends this run itself: it is completing, an invariant is false (the skill's
+        own Skill_BT stops it) or every postcondition holds (it completes) - the reasons a
+        reactive parent halts a leaf, seen by the server at the same moment."""
+        if self.live.state is State.COMPLETING:
+            return True
+        conds = self.handle.conditions
+        inv = [c.value for c in conds["inv"].values()]
+        post = [c.value for c in conds["post"].values()]
+        return any(v is False for v in inv) or (bool(post) and all(v is True for v in post))
+
+    async def _final_within(self, seconds: float) -> bool:
+        """Wait up to ``seconds`` for a final state (or the end of the connection)."""
+        conn, live = self.handle.connection, self.live
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + seconds
+        while conn.connected and conn.generation == self._gen and live.state not in FINAL_STATES:
+            remaining = deadline - loop.time()
+            if remaining <= 0:
+                return False
+            await live.changed(remaining)
+        return True
+
     async def _halt(self) -> None:
         conn = self.handle.connection
         nodes = self.handle.nodes
@@ -225,7 +262,8 @@ class RemoteSkill(Action):
             if self._call is not None and not self._call.done():
                 await asyncio.gather(self._call, return_exceptions=True)
             if self._started and conn.generation == self._gen:
-                if live.state not in FINAL_STATES or live.start_epoch == self._epoch0:
+                if self._needs_halt() and not (self._ends_by_itself()
+                                               and await self._final_within(self.ends_by_itself_s)):
                     with contextlib.suppress(ua.UaStatusCodeError):
                         await conn.call(nodes.root, nodes.methods["Halt"])
                 while conn.connected and conn.generation == self._gen and live.state not in FINAL_STATES:
