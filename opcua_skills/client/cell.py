@@ -16,6 +16,10 @@
   parameter the data flow feeds counts only once this run has fed it (:class:`TaskFactory`);
 - ticks the tree, with the live tree in the terminal, until it ends, times out or ``options.stop``
   is set (the tree is then halted and the halts awaited: ``CellOutcome.interrupted``);
+- with a lingering dashboard (``options.web``), offers a restart there after the task ended
+  (:class:`~opcua_skills.client.control.TaskControl`): the same tree runs again, in the same
+  process, from the current state - what already holds is not redone, no earlier answer is
+  cleared; the outcome is the last run's;
 - writes the final tree as DOT and BehaviorTree.CPP XML, which ``opcua-skills run`` runs again.
 
 Nothing here knows a device by its name: a cell's devices are whatever its servers publish.
@@ -41,6 +45,7 @@ from ..conditions import compile_expression
 from ..model import CellSpec
 from ..planning import PredicateCondition
 from .browse import ConditionHandle, DeviceHandle
+from .control import TaskControl
 from .module import Module
 from .planning import ModuleFactory
 from .remote import RemoteCondition, RemoteSkill
@@ -487,30 +492,42 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
     operators = _Operators(module, o, notify)
     lines = o.status_lines or device_lines
     outcome = CellOutcome(None, tree)
+    control = TaskControl(tree.name)
     try:
         await operators.clear()
         tasks = [asyncio.ensure_future(h(module)) for h in o.helpers]
         tasks.append(asyncio.ensure_future(operators.run()))
         if dashboard is not None:
             dashboard.show(tree)
+            dashboard.offer(control)
             o.say(f"dashboard at {dashboard.url}")
         if o.live:
             view = _LiveView(module, tree, lines, o.say)
             operators.before_prompt = view.paint
             tasks.append(asyncio.ensure_future(view.run(operators)))
         try:
-            outcome.result, outcome.halted = await _run(module, tree, blackboard, o)
-            outcome.interrupted = outcome.result is None
+            while True:
+                control.started()
+                outcome.result, outcome.halted = await _run(module, tree, blackboard, o)
+                outcome.interrupted = outcome.result is None
+                control.ended(outcome.ok, outcome.text())
+                if dashboard is None or o.web is None:
+                    break
+                if not outcome.ok:
+                    dashboard.feed.add("tree", tree.name, outcome.text())
+                if not o.web.linger_s or outcome.interrupted:
+                    break
+                o.say(f"{outcome.text()}; the dashboard stays at {dashboard.url} (Ctrl-C ends; "
+                      "an Operator may restart the task there)")
+                who = await _linger_or_restart(o.web, control)
+                if who is None:
+                    break
+                o.say(f"{who} restarts the task (run {control.runs + 1}) from the current state")
+                tree.reset()  # every node afresh; the conditions that hold skip their steps
         finally:
             for t in tasks:
                 t.cancel()
             await asyncio.gather(*tasks, return_exceptions=True)
-        if dashboard is not None:
-            if not outcome.ok:
-                dashboard.feed.add("tree", tree.name, outcome.text())
-            if o.web is not None and o.web.linger_s and not outcome.interrupted:
-                o.say(f"{outcome.text()}; the dashboard stays at {dashboard.url} (Ctrl-C ends)")
-                await o.web.linger()
     finally:
         if dashboard is not None:
             await dashboard.stop()
@@ -518,6 +535,20 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
     if o.output is not None:
         outcome.files = write_tree_files(tree, module, o.output, o.stem)
     return outcome
+
+
+async def _linger_or_restart(web: WebOptions, control: TaskControl) -> str | None:
+    """Keep the dashboard serving (``web.linger``) until it ends (None) or someone restarts the
+    task there (who)."""
+    linger = asyncio.ensure_future(web.linger())
+    restart = asyncio.ensure_future(control.next_restart())
+    try:
+        await asyncio.wait({linger, restart}, return_when=asyncio.FIRST_COMPLETED)
+    finally:
+        for t in (linger, restart):
+            t.cancel()
+        await asyncio.gather(linger, restart, return_exceptions=True)
+    return restart.result() if restart.done() and not restart.cancelled() else None
 
 
 async def _run(module: Module, tree: Node, blackboard: Blackboard, o: CellRunOptions,

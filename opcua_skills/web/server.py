@@ -9,13 +9,15 @@
 
 HTTP API (JSON; the page in ``static/`` uses nothing else):
 
-- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``alarms``, ``log``, coalesced
+- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``task``, ``alarms``, ``log``, coalesced
   (see feed.py)
 - ``GET /api/state``   the current ``devices``, ``tree``, ``alarms`` and ``log`` at once
 - ``GET /api/session`` ``{secure, user, role, can_stop, can_act, can_engineer}``;
   ``POST /api/login`` ``{name, password}``; ``POST /api/logout``
 - ``POST /api/answer`` ``{device, value}``; ``POST /api/call`` ``{device, method, args}``;
-  ``POST /api/skill`` ``{skill, command}``; ``POST /api/alarm`` ``{id}`` (acknowledge) - 403
+  ``POST /api/skill`` ``{skill, command}``; ``POST /api/alarm`` ``{id}`` (acknowledge);
+  ``POST /api/task`` ``{command: "restart"}`` (run the task again, when its runner offers it:
+  topic ``task``, see ``client/control.py``) - 403
   below the role the action needs (``rights.method_role``: anyone logged in stops, an
   Operator answers, commands, releases and acknowledges, an Engineer calls other methods), 409
   with ``{error, status}`` when the server refuses
@@ -38,6 +40,7 @@ from typing import Any
 from aiohttp import web
 
 from ..bt.core import Node
+from ..client.control import RestartRefused, TaskControl
 from ..client.module import Module
 from ..security.roles import Role
 from .actions import ActionRefused, Actions
@@ -90,6 +93,9 @@ class Dashboard:
         self.alarms = AlarmList(lambda: self.feed.touch("alarms"))
         self._alarm_source = StateAlarmSource(module, self.alarms) if module is not None else None
         self._alarms_off: Any = None
+        self.task: TaskControl | None = None
+        self._task_off: Any = None
+        self.feed.topic("task", lambda: self.task.to_json() if self.task is not None else None)
         self.sessions = Sessions(users, idle_s=session_idle_s)
         self._runner: web.AppRunner | None = None
         self._streams: set[asyncio.Task[Any]] = set()
@@ -116,6 +122,7 @@ class Dashboard:
         app.router.add_post("/api/call", self._call)
         app.router.add_post("/api/skill", self._skill)
         app.router.add_post("/api/alarm", self._alarm)
+        app.router.add_post("/api/task", self._task)
         self.feed.topic("alarms", self.alarms.to_json)
         self.feed.topic("session", lambda: {"secure": self.sessions.secure, "title": self.title})
         self._runner = web.AppRunner(app, access_log=None, handle_signals=False)
@@ -154,6 +161,14 @@ class Dashboard:
     def show(self, tree: Node | None) -> None:
         """Show this tree live (the one the module runs)."""
         self.observer.show(tree)
+
+    def offer(self, control: TaskControl) -> None:
+        """Offer this task's restart on the page, as its runner allows (topic ``task``)."""
+        if self._task_off is not None:
+            self._task_off()
+        self.task = control
+        self._task_off = control.listen(lambda: self.feed.touch("task"))
+        self.feed.touch("task")
 
     # -- plumbing -------------------------------------------------------------------------------
 
@@ -342,4 +357,19 @@ class Dashboard:
             await actions.command(who.user, str(body.get("skill", "")), str(body.get("command", "")))
         except ActionRefused as exc:
             return self._refused(exc)
+        return web.json_response({"ok": True})
+
+    async def _task(self, request: web.Request) -> web.Response:
+        who = self._actor(request, Role.OPERATOR, "restart the task")
+        body = await self._body(request)
+        if body.get("command") != "restart":
+            return web.json_response({"error": "command must be \"restart\""}, status=400)
+        if self.task is None:
+            return web.json_response({"error": "no task runner here offers a restart"}, status=409)
+        try:
+            self.task.request_restart(who.user)
+        except RestartRefused as exc:
+            self.feed.add("refusal", self.task.name, f"restart refused: {exc}", who.user)
+            return web.json_response({"error": str(exc)}, status=409)
+        self.feed.add("action", self.task.name, "restart task (from the current state)", who.user)
         return web.json_response({"ok": True})
