@@ -510,7 +510,7 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
                 control.started()
                 outcome.result, outcome.halted = await _run(module, tree, blackboard, o)
                 outcome.interrupted = outcome.result is None
-                control.ended(outcome.ok, outcome.text())
+                control.ended(outcome.ok, outcome.result.failure_reason if outcome.result else outcome.text())
                 if dashboard is None or o.web is None:
                     break
                 if not outcome.ok:

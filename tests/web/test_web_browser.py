@@ -74,6 +74,39 @@ async def skill_state(page: Any, skill: str) -> str:
     return str(await page.text_content(f'[data-skill-state="{skill}"]'))
 
 
+async def check_the_graph(page: Any) -> None:
+    """The tree is an SVG graph: a box per shown node, an edge to each from its parent, the
+    running path emphasised from the root down, names from the skills' descriptions with the
+    internal name on hover; a subtree closes and opens with a click (or Enter)."""
+    assert await page.locator("#tree svg[role=tree]").count() == 1
+    shown = await page.locator("#tree .node").count()
+    assert shown >= 8 and await page.locator("#tree .edge").count() == shown - 1
+    root = page.locator("#tree .node").first
+    assert "path" in (await root.get_attribute("class") or "")
+    assert await page.locator("#tree .edge.path").count() >= 3
+    leaf = page.locator('#tree .node.path[data-name="HMI.GetAxisPosition"][data-kind=Action]')
+    assert (await leaf.locator("text.name").text_content() or "").lower().startswith("ask the operator")
+    assert "HMI.GetAxisPosition (HMI.GetAxisPosition, Action)" in (await leaf.locator("title").text_content() or "")
+    # a finished subtree starts collapsed and opens; the running one closes and opens again
+    closed = page.locator('#tree .node.parent[data-open="false"]').first
+    key = await closed.get_attribute("data-key")
+    await closed.click()
+    opened = page.locator(f'#tree .node[data-key="{key}"]')
+    assert await opened.get_attribute("data-open") == "true"
+    assert await page.locator("#tree .node").count() > shown
+    await opened.click()
+    assert await page.locator("#tree .node").count() == shown
+    running = page.locator('#tree .node.parent.path[data-open="true"]').last
+    key = await running.get_attribute("data-key")
+    await running.focus()
+    await page.keyboard.press("Enter")
+    assert await page.locator(f'#tree .node[data-key="{key}"]').get_attribute("data-open") == "false"
+    leaf = '#tree .node.path[data-name="HMI.GetAxisPosition"][data-kind=Action]'
+    assert await page.locator(leaf).count() == 0
+    await page.keyboard.press("Enter")
+    await page.wait_for_selector(leaf, timeout=2_000)
+
+
 async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, tmp_path: Path,
                                                                      artifacts: Path) -> None:
     run = DemoRun(tmp_path, fault=True)
@@ -91,7 +124,9 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert "axis target position" in (await page.text_content("#req-prompt") or "").lower()
     assert await page.text_content("#req-unit") == "m"
     assert await page.text_content("#req-range") == "allowed 0 to 1 m"
-    await page.wait_for_selector('.node.path[data-status="RUNNING"] >> text=HMI.GetAxisPosition', timeout=5_000)
+    await page.wait_for_selector('#tree .node.path[data-status="RUNNING"][data-name="HMI.GetAxisPosition"]',
+                                 timeout=5_000)
+    await check_the_graph(page)
     assert await skill_state(page, "HMI.GetAxisPosition") == "Execute"
     updates_before = await page.evaluate("window.dashboard.treeUpdates")
     chain = '#picture polyline[data-var="Robot.JointPositions"]'
@@ -111,7 +146,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     await page.fill("#req-value", "0.45")
     await page.click("#req-confirm")
     await page.wait_for_selector("#request", state="hidden", timeout=5_000)
-    await page.wait_for_selector('.node.path >> text=Axis.MoveAbsolute', timeout=15_000)
+    await page.wait_for_selector('#tree .node.path[data-name="Axis.MoveAbsolute"]', timeout=15_000)
     await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
                                  timeout=40_000)
     assert await page.evaluate("window.dashboard.treeUpdates") > updates_before + 5
@@ -119,6 +154,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert await page.get_attribute(chain, "points") != arm_before
     assert await page.evaluate("window.dashboard.pictureFrames") >= frames_before + 5
     assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0
+    assert await page.locator("#tree .node.path, #tree .edge.path").count() == 0  # nothing runs any more
     assert (await page.text_content("#now") or "").startswith("done: the task succeeded")
     # the drive fault latched an alarm: cleared by the Reset, kept until acknowledged on the banner
     assert "Axis fault" in (await page.text_content("#alarm-text") or "")
@@ -289,3 +325,51 @@ async def test_a_task_that_timed_out_says_so_instead_of_idle(page: Any, tmp_path
     assert await page.get_attribute("#now", "class") == "now bad"
     summary = await run.finish()
     assert summary.outcome == "FAILURE" and "timed out" in summary.failure_reason
+
+
+async def test_an_operator_restarts_a_failed_task_on_the_page_and_it_succeeds(page: Any, tmp_path: Path) -> None:
+    """The operator declines the request: the task fails (red for that failure only). An Observer
+    may not restart it (the button is disabled, the server answers 403); the Operator restarts
+    it on the page, in the same process, is asked again and the task ends at the new answer."""
+    users = UserStore(tmp_path / "users.json")
+    users.add("otto", "operator-pw", Role.OPERATOR)
+    users.add("olga", "observer-pw", Role.OBSERVER)
+    run = DemoRun(tmp_path, fault=False)
+    run.web.users = users
+    dashboard = await run.dashboard()
+    await page.goto(dashboard.url)
+    await login(page, "otto", "operator-pw")
+    await page.wait_for_selector("#request", state="visible", timeout=20_000)
+    assert await page.is_hidden("#task-restart") or await page.is_disabled("#task-restart")  # not while it runs
+    await page.click("#req-cancel")
+    await page.wait_for_selector("#task-restart:not([disabled])", timeout=15_000)
+    assert (await page.text_content("#now") or "").startswith("failed at ")
+    assert await page.locator('#tree .node[data-shown="FAILURE"]').count() >= 1  # the failure that ended it
+    assert await page.text_content("#task-restart") == "Restart task"
+
+    await login(page, "olga", "observer-pw")
+    await page.wait_for_selector("#task-restart", state="visible", timeout=5_000)
+    assert await page.is_disabled("#task-restart")
+    status = await page.evaluate("""fetch('/api/task', {method: 'POST', headers: {'Content-Type':
+        'application/json'}, body: JSON.stringify({command: 'restart'})}).then(r => r.status)""")
+    assert status == 403
+
+    await login(page, "otto", "operator-pw")
+    await page.wait_for_selector("#task-restart:not([disabled])", timeout=5_000)
+    await page.click("#task-restart")
+    await page.wait_for_selector("#request", state="visible", timeout=15_000)
+    assert await page.is_disabled("#task-restart")
+    await page.fill("#req-value", "0.3")
+    await page.click("#req-confirm")
+    await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
+                                 timeout=40_000)
+    assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0  # no red after success
+    assert await page.text_content("#task-runs") == "run 2, restarted by otto"
+    await page.wait_for_selector("#task-restart:not([disabled])", timeout=5_000)
+    assert await page.text_content("#task-restart") == "Run the task again"
+    assert abs(await read_state(dashboard, "Axis", "Position") - 0.3) <= 0.001
+    await page.click("#view")
+    log = await page.inner_text("#log")
+    assert "restart task (from the current state)\totto" in log and "olga (Observer) may not restart the task" in log
+    summary = await run.finish()
+    assert summary.ok, summary.text()

@@ -4,7 +4,7 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const S = { session: null, devices: [], canAct: false, rank: 0, stream: null, treeKey: "", treeEls: [], deviceKeys: new Map(),
+const S = { session: null, devices: [], canAct: false, rank: 0, stream: null, treeKey: "", treeEls: new Map(), followKey: "", fit: null, task: null, deviceKeys: new Map(),
   tree: null, alarms: [], open: new Map(), pictureKey: "" };
 window.dashboard = { treeUpdates: 0, deviceUpdates: 0, logEntries: 0, pictureFrames: 0 };  // for tests and the benchmark  // for tests and the benchmark
 
@@ -160,25 +160,45 @@ function connect() {
     renderTree(JSON.parse(e.data));
     window.dashboard.treeUpdates++;
   });
+  es.addEventListener("task", (e) => renderTask(JSON.parse(e.data)));
   es.addEventListener("alarms", (e) => renderAlarms(JSON.parse(e.data)));
   es.addEventListener("log", (e) => renderLog(JSON.parse(e.data)));
   es.addEventListener("expired", () => { es.close(); S.stream = null; showLogin("your session has expired; log in again"); });
 }
 
-// -- the tree -------------------------------------------------------------------------------
+// -- the tree: a graph (left to right, Groot-like), drawn as SVG here ------------------------
 // Shown status: red (FAILURE) only for the failure that ended the task; a false condition
 // under a running step is "BLOCKED" (amber: what the step is working on), under a finished
 // one "FALSE" (neutral); whatever hangs under an idle or finished-and-left node is "IDLE".
+// A subtree is open when the person opened it, else when it is one of the top two levels, on
+// the running or failed path, or small (a bigger finished or idle subtree is collapsed). The SVG is the
+// accessible view too: a tree of treeitems, focusable, Enter or Space opens and closes.
 
 const MARKS = { SUCCESS: "✓", FAILURE: "✗", RUNNING: "~", IDLE: " ", BLOCKED: "…", FALSE: "·", WAITING: "‖" };
+const SAYS = { SUCCESS: "done", FAILURE: "failed", RUNNING: "running", IDLE: "not active", BLOCKED: "not yet, being worked on",
+  FALSE: "not true", WAITING: "waiting" };
 const WRAPPERS = { Run: "steps", Guarded: "while keeping", Inv: "keeping" };
+const KINDS = { Sequence: "one after another", GoalSequence: "one after another", SequenceWithMemory: "one after another",
+  ReactiveSequence: "all of them, rechecked", Fallback: "the first that works", ReactiveFallback: "done if it holds, else",
+  Parallel: "at the same time", Refinement: "holds, or is achieved", PlanRoot: "the task" };
+const G = { H: 34, DX: 18, DY: 8, MIN: 64, MAX: 190, PAD: 26, SMALL: 3, FIT: 1.25 };
+const SVGNS = "http://www.w3.org/2000/svg";
+
+function svg(tag, attrs, text) {
+  const e = document.createElementNS(SVGNS, tag);
+  for (const [k, v] of Object.entries(attrs || {})) if (v !== undefined && v !== null) e.setAttribute(k, v);
+  if (text !== undefined) e.textContent = text;
+  return e;
+}
 
 function flatten(root) {
   const out = [];
   const walk = (n, parent, depth, key) => {
-    const item = { n, parent, depth, key };
+    const item = { n, parent, depth, key, kids: [], size: 0 };
     out.push(item);
+    if (parent) parent.kids.push(item);
     (n.children || []).forEach((c, i) => walk(c, item, depth + 1, `${key}/${i}:${c.name}`));
+    if (parent) parent.size += item.size + 1;
   };
   if (root) walk(root, null, 0, root.name);
   return out;
@@ -217,110 +237,229 @@ function nodeLabel(n, L) {
   return n.name;
 }
 
-function buildTree(items) {
-  const box = $("tree");
-  box.textContent = "";
-  S.treeEls = [];
-  const lists = new Map();
-  const top = el("ul");
-  box.append(top);
-  for (const item of items) {
-    const hasKids = (item.n.children || []).length > 0;
-    const row = el("div", { class: "node", "data-key": item.key },
-      el("button", { type: "button", class: "fold", hidden: !hasKids, "aria-label": "collapse or expand" }),
-      el("span", { class: "mark" }), el("span", { class: "name" }), el("span", { class: "internal" }),
-      el("span", { class: "reason" }));
-    const li = el("li", {}, row);
-    (item.parent ? lists.get(item.parent) : top).append(li);
-    if (hasKids) {
-      const ul = el("ul");
-      li.append(ul);
-      lists.set(item, ul);
+function subLine(item, L) {  // the second line: why it failed or waits, else what kind of step it is
+  const n = item.n;
+  if (item.shown === "FAILURE" && n.failure_reason) return n.failure_reason;
+  if (n.halt_timed_out) return `halt: ${n.halt_timed_out}`;
+  if (n.halting) return "halting…";
+  if (item.kids.length && !item.open) return `${item.size} more inside`;
+  if (L.skills.has(n.name)) return `skill ${n.name}`;
+  if (n.kind === "Condition") return item.shown === "BLOCKED" ? "not yet: being worked on" : "condition";
+  return KINDS[n.type] || n.kind.toLowerCase();
+}
+
+function openByDefault(item) {
+  return item.depth < 2 || Boolean(item.path) || item.shown === "FAILURE" || item.size <= G.SMALL;
+}
+
+const measure = (() => {  // text widths for the boxes, from a canvas (no layout pass)
+  const ctx = document.createElement("canvas").getContext("2d");
+  return (text, font) => { ctx.font = font; return ctx.measureText(text).width; };
+})();
+const FONT = { name: "600 12px system-ui, sans-serif", sub: "11px system-ui, sans-serif" };
+
+function fit(text, font, width) {  // the text, shortened with "…" to fit width
+  if (measure(text, font) <= width) return text;
+  let lo = 0, hi = text.length;
+  while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (measure(text.slice(0, mid) + "…", font) <= width) lo = mid; else hi = mid - 1; }
+  return text.slice(0, lo) + "…";
+}
+
+function layout(items) {  // visible nodes in pre-order, x by depth (columns as wide as their labels), y by leaf rows
+  const vis = [], widths = [];
+  let row = 0;
+  const place = (item) => {
+    vis.push(item);
+    const want = Math.max(measure(item.label, FONT.name), Math.min(measure(item.sub, FONT.sub), 150)) + G.PAD + 16;
+    widths[item.depth] = Math.max(widths[item.depth] || G.MIN, Math.min(G.MAX, want));
+    const kids = item.open ? item.kids : [];
+    kids.forEach(place);
+    item.y = kids.length ? (kids[0].y + kids[kids.length - 1].y) / 2 : row++ * (G.H + G.DY);
+  };
+  place(items[0]);
+  const xs = [0];
+  widths.forEach((w, d) => { xs[d + 1] = xs[d] + w + G.DX; });
+  for (const item of vis) { item.x = xs[item.depth]; item.w = widths[item.depth]; }
+  return { vis, width: xs[widths.length] - G.DX + 4, height: row * (G.H + G.DY) - G.DY + 4 };
+}
+
+function drawTree(box, shape) {
+  const root = svg("svg", { width: shape.width, height: shape.height, viewBox: `-2 -2 ${shape.width} ${shape.height}`,
+    role: "tree", "aria-label": "behavior tree" });
+  const edges = svg("g", { class: "edges" }), nodes = svg("g", { class: "nodes" });
+  root.append(edges, nodes);
+  S.treeEls = new Map();
+  for (const item of shape.vis) {
+    const p = item.parent;
+    let edge = null;
+    if (p) {
+      const x1 = p.x + p.w, y1 = p.y + G.H / 2, x2 = item.x, y2 = item.y + G.H / 2, mx = (x1 + x2) / 2;
+      edge = svg("path", { class: "edge", d: `M${x1},${y1} C${mx},${y1} ${mx},${y2} ${x2},${y2}` });
+      edges.append(edge);
     }
-    S.treeEls.push(row);
+    const parent = item.kids.length > 0;
+    const g = svg("g", { class: parent ? "node parent" : "node", transform: `translate(${item.x},${item.y})`,
+      "data-key": item.key, "data-name": item.n.name, "data-kind": item.n.kind, "data-open": parent ? String(item.open) : null,
+      role: "treeitem", "aria-level": item.depth + 1, "aria-expanded": parent ? String(item.open) : null,
+      tabindex: parent ? 0 : -1 });
+    const title = svg("title");
+    g.append(title, svg("rect", { class: "box", width: item.w, height: G.H, rx: 5 }),
+      svg("text", { class: "mark", x: 13, y: 15, "text-anchor": "middle" }),
+      svg("text", { class: "name", x: 24, y: 14 }), svg("text", { class: "sub", x: 24, y: 28 }));
+    if (parent) g.append(svg("text", { class: "fold", x: item.w - 9, y: 21, "text-anchor": "middle" }, item.open ? "−" : "+"));
+    nodes.append(g);
+    const [, , mark, name, sub] = g.children;
+    S.treeEls.set(item.key, { g, title, mark, name, sub, edge });
   }
+  box.replaceChildren(root);
+}
+
+function paintNode(item) {
+  const e = S.treeEls.get(item.key), n = item.n, g = e.g;
+  g.dataset.status = n.status;
+  g.dataset.shown = item.shown;
+  g.dataset.reason = n.failure_reason || "";
+  g.dataset.auto = String(item.auto);
+  g.classList.toggle("path", Boolean(item.path));
+  g.classList.toggle("halting", Boolean(n.halting));
+  if (e.edge) e.edge.classList.toggle("path", Boolean(item.path));
+  setText(e.mark, n.halting ? "h" : MARKS[item.shown] || " ");
+  setText(e.name, fit(item.label, FONT.name, item.w - G.PAD - (item.kids.length ? 12 : 0)));
+  setText(e.sub, fit(item.sub, FONT.sub, item.w - G.PAD - (item.kids.length ? 12 : 0)));
+  const kind = `${n.type}${n.kind && n.kind !== n.type ? ", " + n.kind : ""}`;
+  setText(e.title, `${item.label}\n${n.name} (${kind}): ${SAYS[item.shown] || item.shown}` +
+    (n.failure_reason ? `\n${n.failure_reason}` : ""));
+  g.setAttribute("aria-label", `${item.label}: ${SAYS[item.shown] || item.shown}`);
 }
 
 function renderTree(t) {
   S.tree = t;
-  if (t.status === "RUNNING" && !S.ranAt) S.ranAt = t.changed_at;
   $("tree-name").textContent = t.name ? `– ${t.name}` : "";
   const ts = $("tree-status");
   ts.hidden = !t.status;
   ts.textContent = t.status ? `task ${t.status.toLowerCase()}` : "";
   ts.className = "badge " + ({ SUCCESS: "ok", FAILURE: "bad", RUNNING: "run" }[t.status] || "");
   renderNow();
-  if (!t.root) { $("tree").innerHTML = '<p class="muted">no task</p>'; S.treeKey = ""; return; }
-  const items = flatten(t.root);
-  const key = items.map((i) => `${i.depth}:${i.n.name}:${i.n.type}`).join("|");
-  if (key !== S.treeKey) { buildTree(items); S.treeKey = key; }
-  const L = labels();
-  items.forEach((item, i) => {
-    const n = item.n;
+  const box = $("tree");
+  if (!t.root) { box.innerHTML = '<p class="muted">no task</p>'; S.treeKey = ""; return; }
+  const items = flatten(t.root), L = labels();
+  for (const item of items) {
     item.shown = shownStatus(item);
     item.path = ["RUNNING", "WAITING"].includes(item.shown) && (item.parent === null || item.parent.path);
-    const row = S.treeEls[i];
-    const [fold, mark, name, internal, reason] = row.children;
-    row.dataset.status = n.status;
-    row.dataset.shown = item.shown;
-    row.dataset.reason = n.failure_reason || "";
-    row.classList.toggle("path", Boolean(item.path));
-    row.classList.toggle("halting", Boolean(n.halting));
-    setText(mark, n.halting ? "h" : MARKS[item.shown] || " ");
-    setText(name, nodeLabel(n, L));
-    const plain = nodeLabel(n, L) !== n.name;
-    setText(internal, plain ? n.name : "");
-    row.title = `${n.name} (${n.type}${n.kind && n.kind !== n.type ? ", " + n.kind : ""})`;
-    const why = item.shown === "FAILURE" && n.failure_reason ? `– ${n.failure_reason}` : (n.halt_timed_out ? `!! ${n.halt_timed_out}` : "");
-    setText(reason, why);
-    const ul = row.parentElement.querySelector(":scope > ul");
-    if (ul) {  // open: the person's choice, else the running or failed path and the root
-      const open = S.open.has(item.key) ? S.open.get(item.key)
-        : item.parent === null || item.path || item.shown === "FAILURE";
-      ul.hidden = !open;
-      setText(fold, open ? "▾" : "▸");
-    }
-  });
+  }
+  for (const item of items) {
+    item.auto = openByDefault(item);
+    item.open = item.kids.length > 0 && (S.open.has(item.key) ? S.open.get(item.key) : item.auto);
+    item.label = nodeLabel(item.n, L);
+    item.sub = subLine(item, L);
+  }
+  const shape = layout(items);
+  const key = shape.vis.map((i) => `${i.key}${i.open ? "+" : "-"}${i.label}`).join("|") + shape.width;
+  if (key !== S.treeKey) {
+    drawTree(box, shape);
+    S.treeKey = key;
+    const fitted = S.fit === null ? shape.width <= box.clientWidth * G.FIT : S.fit;  // small enough: all of it at once
+    box.classList.toggle("fit", fitted);
+    setText($("tree-fit"), fitted ? "actual size" : "fit");
+  }
+  shape.vis.forEach(paintNode);
+  follow(box, shape.vis);
+}
+
+function follow(box, vis) {  // keep the running step in sight when it changes (the person may pan meanwhile)
+  const now = vis.filter((i) => i.path && !(i.open && i.kids.length)).pop();
+  if (!now || now.key === S.followKey || box.classList.contains("fit")) return;
+  S.followKey = now.key;
+  const right = now.x + now.w + 12, bottom = now.y + G.H + 12;
+  if (right > box.scrollLeft + box.clientWidth || now.x < box.scrollLeft) box.scrollLeft = Math.max(0, right - box.clientWidth);
+  if (bottom > box.scrollTop + box.clientHeight || now.y < box.scrollTop) box.scrollTop = Math.max(0, bottom - box.clientHeight);
+}
+
+function toggleNode(g) {  // the person's choice; back to the default when it agrees with it
+  const open = g.dataset.open !== "true";
+  if (String(open) === g.dataset.auto) S.open.delete(g.dataset.key); else S.open.set(g.dataset.key, open);
+  if (S.tree) renderTree(S.tree);
+  const again = [...$("tree").querySelectorAll(".node")].find((x) => x.dataset.key === g.dataset.key);
+  if (again) again.focus();
 }
 
 $("tree").addEventListener("click", (ev) => {
-  const fold = ev.target.closest("button.fold");
-  if (!fold) return;
-  const row = fold.parentElement;
-  const ul = row.parentElement.querySelector(":scope > ul");
-  S.open.set(row.dataset.key, ul.hidden);
-  if (S.tree) renderTree(S.tree);
+  const g = ev.target.closest(".node.parent");
+  if (g && !S.dragged) toggleNode(g);
+});
+$("tree").addEventListener("keydown", (ev) => {
+  const g = ev.target.closest(".node.parent");
+  if (g && (ev.key === "Enter" || ev.key === " ")) { ev.preventDefault(); toggleNode(g); }
+});
+$("tree").addEventListener("pointerdown", (ev) => {  // drag to pan
+  if (ev.button !== 0) return;
+  const box = $("tree"), start = { x: ev.clientX, y: ev.clientY, left: box.scrollLeft, top: box.scrollTop };
+  S.dragged = false;
+  const move = (e) => {
+    if (Math.abs(e.clientX - start.x) + Math.abs(e.clientY - start.y) > 4) S.dragged = true;
+    box.scrollLeft = start.left - (e.clientX - start.x);
+    box.scrollTop = start.top - (e.clientY - start.y);
+  };
+  const up = () => { window.removeEventListener("pointermove", move); window.removeEventListener("pointerup", up); };
+  window.addEventListener("pointermove", move);
+  window.addEventListener("pointerup", up);
 });
 
 $("tree-all").addEventListener("click", () => {
   const open = $("tree-all").textContent === "expand all";
-  for (const row of S.treeEls) S.open.set(row.dataset.key, open);
+  for (const item of flatten(S.tree && S.tree.root)) if (item.kids.length) S.open.set(item.key, open || item.parent === null);
   $("tree-all").textContent = open ? "collapse all" : "expand all";
   if (S.tree) renderTree(S.tree);
 });
+$("tree-fit").addEventListener("click", () => {  // from now on the person's choice
+  S.fit = $("tree").classList.toggle("fit");
+  $("tree-fit").textContent = S.fit ? "actual size" : "fit";
+  S.followKey = "";
+  if (S.tree) renderTree(S.tree);
+});
 
-// "now: ..." - what the task does this moment, in a person's words
+// -- the task: "now: ..." in a person's words, and the restart an Operator may ask for -------
+
 function renderNow() {
-  const t = S.tree, now = $("now");
+  const t = S.tree, task = S.task, now = $("now");
   let text = "no task", cls = "now muted";
   if (t && t.root) {
     const items = flatten(t.root);
     const waiting = items.find((i) => i.n.waiting_for && i.n.status === "RUNNING");
     const panel = S.devices.find((d) => d.panel && d.panel.waiting);
     const running = items.filter((i) => i.n.status === "RUNNING" && !(i.n.children || []).length);
+    const ended = task && !task.running && task.last && !task.last.ok ? task.last : null;
     if (t.status === "SUCCESS") { text = `done: the task succeeded at ${clock(t.changed_at)}`; cls = "now ok"; }
     else if (t.status === "FAILURE") { text = `failed at ${clock(t.changed_at)}: ${t.root.failure_reason || "see the tree"}`; cls = "now bad"; }
     else if (waiting) { text = `now: waiting for: ${waiting.n.waiting_for}`; cls = "now wait"; }
     else if (panel) { text = `now: waiting for the operator: ${panel.panel.request || "a value"}`; cls = "now wait"; }
     else if (running.length) { text = "now: " + running.map((i) => doing(i.n)).join("; "); cls = "now run"; }
     else if (t.status === "RUNNING") { text = "now: checking"; cls = "now run"; }
-    else if (t.status === "IDLE" && S.ended && S.ended.t >= (S.ranAt || 0)) {  // halted, e.g. timed out
-      text = `ended at ${clock(S.ended.t)}: ${S.ended.text}`; cls = "now bad";
-    } else if (t.status === "IDLE") text = "task not started";
+    else if (ended) { text = `ended at ${clock(ended.t)}: ${ended.text}`; cls = "now bad"; }  // halted, e.g. timed out
+    else if (t.status === "IDLE") text = "task not started";
   }
   setText(now, text);
   now.className = cls;
 }
+
+function renderTask(task) {
+  S.task = task;
+  const b = $("task-restart");
+  b.hidden = !task;
+  if (task) {
+    setText(b, task.last && task.last.ok ? "Run the task again" : "Restart task");
+    b.dataset.blocked = task.can_restart ? "no" : "yes";
+    b.dataset.why = task.can_restart ? "runs the task again from the current state: what already holds is not redone"
+      : task.running ? "the task is running" : "the runner offers no restart now";
+    setText($("task-runs"), task.runs > 1 ? `run ${task.runs}${task.restarted_by ? `, restarted by ${task.restarted_by}` : ""}` : "");
+    applyRights();
+  }
+  renderNow();
+}
+
+$("task-restart").addEventListener("click", () => {
+  act("/api/task", { command: "restart" }, "task restarted").catch(() => {});
+});
 
 function doing(n) {
   const L = labels();
@@ -668,7 +807,6 @@ document.addEventListener("submit", (ev) => {
 function renderLog(entries) {
   const body = $("log").tBodies[0];
   for (const e of entries) {
-    if (e.kind === "tree" && /^(FAILURE|interrupted)/.test(e.text)) { S.ended = e; renderNow(); }
     const t = new Date(e.t * 1000);
     const time = t.toLocaleTimeString([], { hour12: false }) + "." + String(t.getMilliseconds()).padStart(3, "0");
     body.prepend(el("tr", { class: e.kind }, el("td", { text: time }), el("td", { text: e.kind }),
