@@ -19,13 +19,16 @@ import logging
 import os
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .checks import checked_cell, checked_device, is_cell_file
 from .model import CellSpec, DeviceSpec, SpecError
 from .process import PortInUse, ensure_ports_free, run_until_signalled
 from .security import commands as security_commands
 from .security.commands import add_client_args, add_server_args, client_security, server_security
+
+if TYPE_CHECKING:
+    from .web.serve import WebOptions
 
 log = logging.getLogger("opcua_skills")
 
@@ -249,13 +252,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
                           operator_timeout=args.operator_timeout, state_dir=args.state_dir)
     options.groot2, options.btlog = groot2_options(args)
     if args.web:
-        import math
-
-        from .web.command import check_host
-        from .web.serve import WebOptions
-
-        ensure_ports_free([(args.host, args.port)])
-        options.web = WebOptions(host=args.host, port=args.port, allow_remote=check_host(args.host), linger_s=math.inf)
+        options.web = web_options(args)
         if args.secure:  # the page's logins: the users of `opcua-skills user add` (the demo's own are temporary)
             from .security.config import SecurityConfig
             from .security.users import UserStore
@@ -263,6 +260,25 @@ def cmd_demo(args: argparse.Namespace) -> int:
             security_commands.apply_state_dir(args)
             options.web.users = UserStore(SecurityConfig().users_path)
     return main(options)
+
+
+def web_options(args: argparse.Namespace) -> WebOptions:
+    """``--web``: the dashboard at ``--host``/``--port``, kept serving after the task until Ctrl-C
+    (an Operator may restart the task there)."""
+    import math
+
+    from .web.command import check_host
+    from .web.serve import WebOptions
+
+    ensure_ports_free([(args.host, args.port)])
+    return WebOptions(host=args.host, port=args.port, allow_remote=check_host(args.host), linger_s=math.inf)
+
+
+def _web_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--web", action="store_true", help="serve the dashboard; the operator answers on the page, "
+                   "which stays after the task (an Operator may restart it there) until Ctrl-C")
+    p.add_argument("--host", default="127.0.0.1", help="with --web: address to bind (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8080, help="with --web: port (default 8080; 0: the OS chooses)")
 
 
 def cmd_dashboard(args: argparse.Namespace) -> int:
@@ -291,11 +307,18 @@ def cmd_cell_run(args: argparse.Namespace) -> int:
                          "the cell file")
     groot2, btlog = groot2_options(args)
 
+    security = client_security(args, cell.secure)
+    web = web_options(args) if args.web else None
+    if web is not None and security.secure:  # the page's logins: the cell's users, as the servers have them
+        from .security.users import UserStore
+
+        web.users = UserStore(security.users_path)
+
     async def main(stop: asyncio.Event) -> int:
-        options = CellRunOptions(operator_value=args.operator_value, live=not args.no_live,
-                                 interactive=args.operator_value is None and sys.stdin.isatty(),
+        options = CellRunOptions(operator_value=args.operator_value, live=not args.no_live and web is None,
+                                 interactive=args.operator_value is None and web is None and sys.stdin.isatty(),
                                  operator_timeout=args.operator_timeout, timeout=args.timeout,
-                                 output=Path(args.output), security=client_security(args, cell.secure), stop=stop,
+                                 output=Path(args.output), security=security, stop=stop, web=web,
                                  groot2=groot2, btlog=btlog, grace=args.grace, adopt=True)
         outcome = await run_cell(endpoints, cell, args.cell, options)
         print(outcome.text())
@@ -503,9 +526,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "120; with --web or --interactive: no limit)")
     p.add_argument("--operator-timeout", type=float, metavar="S", help="with --web or --interactive: cancel the "
                    "operator's request after S seconds without an answer (default: wait)")
-    p.add_argument("--web", action="store_true", help="serve the dashboard; the operator answers on the page")
-    p.add_argument("--host", default="127.0.0.1", help="with --web: address to bind (default 127.0.0.1)")
-    p.add_argument("--port", type=int, default=8080, help="with --web: port (default 8080; 0: the OS chooses)")
+    _web_args(p)
     p.add_argument("--secure", action="store_true", help="secure mode; users and certificates in a temporary "
                    "state folder unless --state-dir is given")
     p.add_argument("--state-dir", metavar="DIR", help="state root for --secure (users, certificates, journals)")
@@ -546,6 +567,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-live", action="store_true", help="no live tree view, only the outcome")
     _groot2_args(run)
     _grace_arg(run)
+    _web_args(run)
     add_client_args(run)
     run.set_defaults(fn=cmd_cell_run)
     from .containers.command import add_compose_parser

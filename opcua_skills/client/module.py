@@ -287,11 +287,12 @@ class Module:
         Cancelling the call halts the tree (waiting for remote halts) before it re-raises.
         """
         bb = blackboard if isinstance(blackboard, Blackboard) or blackboard is None else Blackboard(blackboard)
-        if grace > 0 or adopt:
-            from .ridethrough import RideThrough
-
-            tree = RideThrough(self, tree, grace, adopt)
         async with contextlib.AsyncExitStack() as stack:
+            if grace > 0 or adopt:
+                from .ridethrough import RideThrough
+
+                own, tree = tree, RideThrough(self, tree, grace, adopt)
+                stack.callback(tree.remove_child, own)  # the tree can run again (a restart)
             watchers: list[Callable[[Node], None]] = []
             if groot2 is not None:
                 publisher = await stack.enter_async_context(

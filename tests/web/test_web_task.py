@@ -65,7 +65,8 @@ async def test_a_failed_task_is_restarted_by_an_operator_not_an_observer(station
     async with Module.connect([station.endpoint], name="TaskCell") as module:
         tree = ReactiveSequence("Task", [module.condition("Station.NoError"),
                                          module.skill("Station.Count", Duration=0.3)])
-        options = CellRunOptions(live=False, output=None, say=lambda _: None, web=web, timeout=10.0)
+        options = CellRunOptions(live=False, output=None, say=lambda _: None, web=web, timeout=10.0,
+                                 adopt=True)  # as `cell run`: the tree runs inside a RideThrough, twice
         run = asyncio.create_task(run_tree(module, tree, Blackboard(), options))
         dashboard = await asyncio.wait_for(ready, 10)
         url = dashboard.url
