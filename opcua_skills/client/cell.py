@@ -508,14 +508,16 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
         try:
             while True:
                 control.started()
-                outcome.result, outcome.halted = await _run(module, tree, blackboard, o)
+                outcome.result, outcome.halted = await _run(module, tree, blackboard, o, control.stop_requested)
                 outcome.interrupted = outcome.result is None
-                control.ended(outcome.ok, outcome.result.failure_reason if outcome.result else outcome.text())
+                by_page = outcome.interrupted and control.stop_requested.is_set()
+                control.ended(outcome.ok, outcome.result.failure_reason if outcome.result else
+                              f"stopped by {control.stopped_by}: " + outcome.text() if by_page else outcome.text())
                 if dashboard is None or o.web is None:
                     break
                 if not outcome.ok:
-                    dashboard.feed.add("tree", tree.name, outcome.text())
-                if not o.web.linger_s or outcome.interrupted:
+                    dashboard.feed.add("tree", tree.name, control.last.text if control.last else outcome.text())
+                if not o.web.linger_s or (outcome.interrupted and not by_page):
                     break
                 o.say(f"{outcome.text()}; the dashboard stays at {dashboard.url} (Ctrl-C ends; "
                       "an Operator may restart the task there)")
@@ -552,18 +554,20 @@ async def _linger_or_restart(web: WebOptions, control: TaskControl) -> str | Non
 
 
 async def _run(module: Module, tree: Node, blackboard: Blackboard, o: CellRunOptions,
-               ) -> tuple[RunResult | None, list[str]]:
-    """The run's result, or None and the halted skills when ``o.stop`` was set first."""
+               halt: asyncio.Event | None = None) -> tuple[RunResult | None, list[str]]:
+    """The run's result, or None and the halted skills when ``o.stop`` (or ``halt``) was set first."""
     run = asyncio.ensure_future(module.run(
         tree, blackboard=blackboard, timeout=o.timeout, groot2=o.groot2, btlog=o.btlog, grace=o.grace, adopt=o.adopt,
         on_groot2=lambda port: o.say(f"Groot2 can attach: 127.0.0.1, server port {port}, publisher port {port + 1}")))
-    if o.stop is None:
+    events = [e for e in (o.stop, halt) if e is not None]
+    if not events:
         return await run, []
-    stop = asyncio.ensure_future(o.stop.wait())
+    stops = [asyncio.ensure_future(e.wait()) for e in events]
     try:
-        await asyncio.wait({run, stop}, return_when=asyncio.FIRST_COMPLETED)
+        await asyncio.wait({run, *stops}, return_when=asyncio.FIRST_COMPLETED)
     finally:
-        stop.cancel()
+        for stop in stops:
+            stop.cancel()
     if run.done():
         return run.result(), []
     halted = [n.name for n in tree.iterate() if isinstance(n, RemoteSkill) and n.status is RUNNING]

@@ -1,9 +1,11 @@
-"""TaskControl: whether a task runs, and a person's request to run it again (restart).
+"""TaskControl: whether a task runs, and a person's requests to stop it or run it again.
 
-The cell runner owns one per task: it says when a run starts and ends, and between runs waits
-for a restart with :meth:`TaskControl.next_restart` (that is when a restart is *offered*).
-Whoever offers the control to a person (the dashboard) asks :meth:`request_restart`, which
-refuses with :class:`RestartRefused` while the task runs or while no runner waits::
+The cell runner owns one per task: it says when a run starts and ends, halts the run when
+:attr:`TaskControl.stop_requested` is set (the run then ends *interrupted*), and between runs
+waits for a restart with :meth:`TaskControl.next_restart` (that is when a restart is *offered*).
+Whoever offers the control to a person (the dashboard) asks :meth:`request_stop` (refused while
+the task does not run) or :meth:`request_restart` (refused while it runs or while no runner
+waits), both with :class:`RestartRefused`::
 
     control = TaskControl("PaperModule")
     control.started()
@@ -26,7 +28,7 @@ __all__ = ["RestartRefused", "TaskControl"]
 
 
 class RestartRefused(Exception):
-    """The task cannot be restarted now (the message says why)."""
+    """The task cannot be stopped or restarted now (the message says why)."""
 
 
 @dataclass
@@ -45,6 +47,8 @@ class TaskControl:
         self.runs = 0
         self.last: _End | None = None
         self.restarted_by: str | None = None
+        self.stopped_by: str | None = None
+        self.stop_requested = asyncio.Event()
         self._waiter: asyncio.Future[str] | None = None
         self._listeners: list[Callable[[], None]] = []
 
@@ -53,6 +57,8 @@ class TaskControl:
     def started(self) -> None:
         self.running = True
         self.runs += 1
+        self.stop_requested.clear()
+        self.stopped_by = None
         self._changed()
 
     def ended(self, ok: bool, text: str) -> None:
@@ -75,6 +81,16 @@ class TaskControl:
     @property
     def can_restart(self) -> bool:
         return not self.running and self._waiter is not None and not self._waiter.done()
+
+    def request_stop(self, user: str) -> None:
+        """Ask the runner to halt the running task (RestartRefused if it does not run)."""
+        if not self.running:
+            raise RestartRefused(f"{self.name} is not running")
+        if self.stop_requested.is_set():
+            raise RestartRefused(f"{self.name} is stopping already (asked by {self.stopped_by})")
+        self.stopped_by = user
+        self.stop_requested.set()
+        self._changed()
 
     def request_restart(self, user: str) -> None:
         """Ask the waiting runner to run the task again (RestartRefused if it cannot now)."""
@@ -100,5 +116,6 @@ class TaskControl:
     def to_json(self) -> dict[str, Any]:
         last = self.last
         return {"name": self.name, "running": self.running, "runs": self.runs, "can_restart": self.can_restart,
-                "restarted_by": self.restarted_by,
+                "restarted_by": self.restarted_by, "stopping": self.stop_requested.is_set(),
+                "stopped_by": self.stopped_by,
                 "last": None if last is None else {"ok": last.ok, "text": last.text, "t": last.t}}

@@ -16,8 +16,8 @@ HTTP API (JSON; the page in ``static/`` uses nothing else):
   ``POST /api/login`` ``{name, password}``; ``POST /api/logout``
 - ``POST /api/answer`` ``{device, value}``; ``POST /api/call`` ``{device, method, args}``;
   ``POST /api/skill`` ``{skill, command}``; ``POST /api/alarm`` ``{id}`` (acknowledge);
-  ``POST /api/task`` ``{command: "restart"}`` (run the task again, when its runner offers it:
-  topic ``task``, see ``client/control.py``) - 403
+  ``POST /api/task`` ``{command: "stop" | "restart"}`` (halt the running task; run it again when
+  its runner offers it: topic ``task``, see ``client/control.py``) - 403
   below the role the action needs (``rights.method_role``: anyone logged in stops, an
   Operator answers, commands, releases and acknowledges, an Engineer calls other methods), 409
   with ``{error, status}`` when the server refuses
@@ -360,16 +360,21 @@ class Dashboard:
         return web.json_response({"ok": True})
 
     async def _task(self, request: web.Request) -> web.Response:
-        who = self._actor(request, Role.OPERATOR, "restart the task")
         body = await self._body(request)
-        if body.get("command") != "restart":
-            return web.json_response({"error": "command must be \"restart\""}, status=400)
+        command = body.get("command")
+        if command not in ("restart", "stop"):
+            return web.json_response({"error": 'command must be "restart" or "stop"'}, status=400)
+        who = self._actor(request, Role.OPERATOR, f"{command} the task")
         if self.task is None:
-            return web.json_response({"error": "no task runner here offers a restart"}, status=409)
+            return web.json_response({"error": "no task runner here offers that"}, status=409)
         try:
-            self.task.request_restart(who.user)
+            if command == "stop":
+                self.task.request_stop(who.user)
+            else:
+                self.task.request_restart(who.user)
         except RestartRefused as exc:
-            self.feed.add("refusal", self.task.name, f"restart refused: {exc}", who.user)
+            self.feed.add("refusal", self.task.name, f"{command} refused: {exc}", who.user)
             return web.json_response({"error": str(exc)}, status=409)
-        self.feed.add("action", self.task.name, "restart task (from the current state)", who.user)
+        what = "stop task (halt it)" if command == "stop" else "restart task (from the current state)"
+        self.feed.add("action", self.task.name, what, who.user)
         return web.json_response({"ok": True})

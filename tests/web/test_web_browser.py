@@ -340,9 +340,10 @@ async def test_an_operator_restarts_a_failed_task_on_the_page_and_it_succeeds(pa
     await page.goto(dashboard.url)
     await login(page, "otto", "operator-pw")
     await page.wait_for_selector("#request", state="visible", timeout=20_000)
-    assert await page.is_hidden("#task-restart") or await page.is_disabled("#task-restart")  # not while it runs
+    assert await page.is_disabled("#task-restart") and not await page.is_disabled("#task-stop")  # it runs
     await page.click("#req-cancel")
     await page.wait_for_selector("#task-restart:not([disabled])", timeout=15_000)
+    assert await page.is_disabled("#task-stop")
     assert (await page.text_content("#now") or "").startswith("failed at ")
     assert await page.locator('#tree .node[data-shown="FAILURE"]').count() >= 1  # the failure that ended it
     assert await page.text_content("#task-restart") == "Restart task"

@@ -429,7 +429,8 @@ function renderNow() {
     const panel = S.devices.find((d) => d.panel && d.panel.waiting);
     const running = items.filter((i) => i.n.status === "RUNNING" && !(i.n.children || []).length);
     const ended = task && !task.running && task.last && !task.last.ok ? task.last : null;
-    if (t.status === "SUCCESS") { text = `done: the task succeeded at ${clock(t.changed_at)}`; cls = "now ok"; }
+    if (task && task.running && task.stopping) { text = `now: stopping the task (asked by ${task.stopped_by})`; cls = "now wait"; }
+    else if (t.status === "SUCCESS") { text = `done: the task succeeded at ${clock(t.changed_at)}`; cls = "now ok"; }
     else if (t.status === "FAILURE") { text = `failed at ${clock(t.changed_at)}: ${t.root.failure_reason || "see the tree"}`; cls = "now bad"; }
     else if (waiting) { text = `now: waiting for: ${waiting.n.waiting_for}`; cls = "now wait"; }
     else if (panel) { text = `now: waiting for the operator: ${panel.panel.request || "a value"}`; cls = "now wait"; }
@@ -444,9 +445,11 @@ function renderNow() {
 
 function renderTask(task) {
   S.task = task;
-  const b = $("task-restart");
-  b.hidden = !task;
+  const b = $("task-restart"), stop = $("task-stop");
+  b.hidden = stop.hidden = !task;
   if (task) {
+    stop.dataset.blocked = task.running && !task.stopping ? "no" : "yes";
+    stop.dataset.why = task.running ? (task.stopping ? `stopping (asked by ${task.stopped_by})` : "") : "the task is not running";
     setText(b, task.last && task.last.ok ? "Run the task again" : "Restart task");
     b.dataset.blocked = task.can_restart ? "no" : "yes";
     b.dataset.why = task.can_restart ? "runs the task again from the current state: what already holds is not redone"
@@ -459,6 +462,9 @@ function renderTask(task) {
 
 $("task-restart").addEventListener("click", () => {
   act("/api/task", { command: "restart" }, "task restarted").catch(() => {});
+});
+$("task-stop").addEventListener("click", () => {
+  act("/api/task", { command: "stop" }, "task stopped").catch(() => {});
 });
 
 function doing(n) {
