@@ -173,6 +173,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert "Axis.MoveAbsolute" in log and "Execute → Completing" in log
     assert "Axis.ErrorText" in log  # the injected drive fault
     assert "state\tAxis.Error\tTrue" in log and "state\tAxis.Error\tFalse" in log  # the fault, then Reset
+    assert "is not allowed in state" not in log  # no routine Halt of a skill that had ended (or was ending)
     await page.screenshot(path=str(artifacts / "dashboard.png"), full_page=True)
     summary = await run.finish()
     assert summary.ok, summary.text()
@@ -257,6 +258,7 @@ async def test_after_estop_release_the_same_task_resumes_and_ends_at_the_operato
     log = await page.inner_text("#log")
     assert "TriggerEmergencyStop()\tolga" in log and "ReleaseEmergencyStop()\totto" in log
     assert "olga (Observer) may not" not in log  # the page never offered her what she may not do
+    assert "is not allowed in state" not in log  # the stop ended the move: the orchestrator sent no Halt
     summary = await run.finish()
     assert summary.ok, summary.text()
     assert abs(float(summary.final["axis position"].split()[0]) - 0.9) <= 0.001
