@@ -252,17 +252,38 @@ function openByDefault(item) {
   return item.depth < 2 || Boolean(item.path) || item.shown === "FAILURE" || item.size <= G.SMALL;
 }
 
-const measure = (() => {  // text widths for the boxes, from a canvas (no layout pass)
-  const ctx = document.createElement("canvas").getContext("2d");
-  return (text, font) => { ctx.font = font; return ctx.measureText(text).width; };
+const measure = (() => {  // text widths for the boxes, from a canvas (no layout pass), remembered
+  const ctx = document.createElement("canvas").getContext("2d"), seen = new Map();
+  return (text, font) => {
+    const key = font + "|" + text;
+    let w = seen.get(key);
+    if (w === undefined) {
+      ctx.font = font;
+      w = ctx.measureText(text).width;
+      if (seen.size > 5000) seen.clear();
+      seen.set(key, w);
+    }
+    return w;
+  };
 })();
 const FONT = { name: "600 12px system-ui, sans-serif", sub: "11px system-ui, sans-serif" };
 
-function fit(text, font, width) {  // the text, shortened with "…" to fit width
-  if (measure(text, font) <= width) return text;
-  let lo = 0, hi = text.length;
-  while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (measure(text.slice(0, mid) + "…", font) <= width) lo = mid; else hi = mid - 1; }
-  return text.slice(0, lo) + "…";
+const FITTED = new Map();
+
+function fit(text, font, width) {  // the text, shortened with "…" to fit width (remembered: labels repeat)
+  const key = `${font}|${width}|${text}`;
+  let out = FITTED.get(key);
+  if (out === undefined) {
+    out = text;
+    if (measure(text, font) > width) {
+      let lo = 0, hi = text.length;
+      while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (measure(text.slice(0, mid) + "…", font) <= width) lo = mid; else hi = mid - 1; }
+      out = text.slice(0, lo) + "…";
+    }
+    if (FITTED.size > 5000) FITTED.clear();
+    FITTED.set(key, out);
+  }
+  return out;
 }
 
 function layout(items) {  // visible nodes in pre-order, x by depth (columns as wide as their labels), y by leaf rows
