@@ -3,13 +3,16 @@
 Two runs of the paper's cell with ``DemoOptions(web=...)``: the operator answers on the page (an
 out-of-range value first, refused with the server's reason) and the axis moves to the answer,
 read back over OPC UA; then, in secure mode (secure servers, an operator logged in on the
-page), the emergency stop button stops the running move. Last, the login of an observer who
-sees and an operator who acts.
+page), the emergency stop button stops the running move. Then the login of an observer who
+sees and an operator who acts, and the cell runner's own dashboard, where an Operator restarts
+a failed task. The tree is checked as the graph it is drawn as (boxes, edges, the running path,
+collapse and expand).
 """
 
 from __future__ import annotations
 
 import asyncio
+import math
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
@@ -17,8 +20,11 @@ from typing import Any
 import pytest
 import pytest_asyncio
 
+from opcua_skills.bt import Blackboard, Sequence
 from opcua_skills.client import Module
+from opcua_skills.client.cell import CellRunOptions, run_tree
 from opcua_skills.demo import DemoOptions, DemoSummary, run_demo
+from opcua_skills.model import load_device
 from opcua_skills.security.config import SecurityConfig
 from opcua_skills.security.roles import Role
 from opcua_skills.security.users import UserStore
@@ -329,50 +335,65 @@ async def test_a_task_that_timed_out_says_so_instead_of_idle(page: Any, tmp_path
     assert summary.outcome == "FAILURE" and "timed out" in summary.failure_reason
 
 
-async def test_an_operator_restarts_a_failed_task_on_the_page_and_it_succeeds(page: Any, tmp_path: Path) -> None:
-    """The operator declines the request: the task fails (red for that failure only). An Observer
-    may not restart it (the button is disabled, the server answers 403); the Operator restarts
-    it on the page, in the same process, is asked again and the task ends at the new answer."""
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def hmi(devices_dir: Path) -> AsyncIterator[DeviceServer]:
+    async with DeviceServer(load_device(devices_dir / "hmi.yaml"), journal=None) as server:
+        yield server
+
+
+async def test_an_operator_restarts_a_failed_task_on_the_page_and_it_succeeds(
+        page: Any, station: DeviceServer, hmi: DeviceServer, tmp_path: Path) -> None:
+    """The cell runner's own dashboard (``run_tree``, as ``cell run --web``): the operator
+    declines the request, the task fails (red for that failure only). An Observer may not
+    restart it (the button is disabled, the server answers 403); the Operator restarts it on the
+    page, in the same process, is asked again, and the answer reaches the next skill."""
     users = UserStore(tmp_path / "users.json")
     users.add("otto", "operator-pw", Role.OPERATOR)
     users.add("olga", "observer-pw", Role.OBSERVER)
-    run = DemoRun(tmp_path, fault=False)
-    run.web.users = users
-    dashboard = await run.dashboard()
-    await page.goto(dashboard.url)
-    await login(page, "otto", "operator-pw")
-    await page.wait_for_selector("#request", state="visible", timeout=20_000)
-    assert await page.is_disabled("#task-restart") and not await page.is_disabled("#task-stop")  # it runs
-    await page.click("#req-cancel")
-    await page.wait_for_selector("#task-restart:not([disabled])", timeout=15_000)
-    assert await page.is_disabled("#task-stop")
-    assert (await page.text_content("#now") or "").startswith("failed at ")
-    assert await page.locator('#tree .node[data-shown="FAILURE"]').count() >= 1  # the failure that ended it
-    assert await page.text_content("#task-restart") == "Restart task"
+    ready: asyncio.Future[Dashboard] = asyncio.get_running_loop().create_future()
+    web = WebOptions(port=0, users=users, linger_s=math.inf, ready=ready.set_result)
+    async with Module.connect([station.endpoint, hmi.endpoint], name="RestartCell") as module:
+        tree = Sequence("Task", [module.skill("HMI.GetAxisPosition", Position="{target}"),
+                                 module.skill("Station.Move", Target="{target}", Duration=0.1)])
+        options = CellRunOptions(live=False, output=None, say=lambda _: None, web=web, timeout=30.0)
+        run = asyncio.create_task(run_tree(module, tree, Blackboard({"target": -1.0}), options))
+        dashboard = await asyncio.wait_for(ready, 10)
+        await page.goto(dashboard.url)
+        await login(page, "otto", "operator-pw")
+        await page.wait_for_selector("#request", state="visible", timeout=10_000)
+        assert await page.is_disabled("#task-restart") and not await page.is_disabled("#task-stop")  # it runs
+        await page.click("#req-cancel")
+        await page.wait_for_selector("#task-restart:not([disabled])", timeout=10_000)
+        assert await page.is_disabled("#task-stop")
+        assert (await page.text_content("#now") or "").startswith("failed at ")
+        assert await page.locator('#tree .node[data-shown="FAILURE"]').count() >= 1  # the failure that ended it
+        assert await page.text_content("#task-restart") == "Restart task"
 
-    await login(page, "olga", "observer-pw")
-    await page.wait_for_selector("#task-restart", state="visible", timeout=5_000)
-    assert await page.is_disabled("#task-restart")
-    status = await page.evaluate("""fetch('/api/task', {method: 'POST', headers: {'Content-Type':
-        'application/json'}, body: JSON.stringify({command: 'restart'})}).then(r => r.status)""")
-    assert status == 403
+        await login(page, "olga", "observer-pw")
+        await page.wait_for_selector("#task-restart", state="visible", timeout=5_000)
+        assert await page.is_disabled("#task-restart")
+        status = await page.evaluate("""fetch('/api/task', {method: 'POST', headers: {'Content-Type':
+            'application/json'}, body: JSON.stringify({command: 'restart'})}).then(r => r.status)""")
+        assert status == 403
 
-    await login(page, "otto", "operator-pw")
-    await page.wait_for_selector("#task-restart:not([disabled])", timeout=5_000)
-    await page.click("#task-restart")
-    await page.wait_for_selector("#request", state="visible", timeout=15_000)
-    assert await page.is_disabled("#task-restart")
-    await page.fill("#req-value", "0.3")
-    await page.click("#req-confirm")
-    await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
-                                 timeout=40_000)
-    assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0  # no red after success
-    assert await page.text_content("#task-runs") == "run 2, restarted by otto"
-    await page.wait_for_selector("#task-restart:not([disabled])", timeout=5_000)
-    assert await page.text_content("#task-restart") == "Run the task again"
-    assert abs(await read_state(dashboard, "Axis", "Position") - 0.3) <= 0.001
-    await page.click("#view")
-    log = await page.inner_text("#log")
-    assert "restart task (from the current state)\totto" in log and "olga (Observer) may not restart the task" in log
-    summary = await run.finish()
-    assert summary.ok, summary.text()
+        await login(page, "otto", "operator-pw")
+        await page.wait_for_selector("#task-restart:not([disabled])", timeout=5_000)
+        await page.click("#task-restart")
+        await page.wait_for_selector("#request", state="visible", timeout=10_000)
+        assert await page.is_disabled("#task-restart")
+        await page.fill("#req-value", "0.5")
+        await page.click("#req-confirm")
+        await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
+                                     timeout=10_000)
+        assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0  # no red after success
+        assert await page.text_content("#task-runs") == "run 2, restarted by otto"
+        await page.wait_for_selector("#task-restart:not([disabled])", timeout=5_000)
+        assert await page.text_content("#task-restart") == "Run the task again"
+        assert station.state["Position"] == 0.5  # the answer of the restarted run
+        await page.click("#view")
+        log = await page.inner_text("#log")
+        assert "restart task (from the current state)\totto" in log and "olga (Observer) may not restart the task" in log
+        web.release()
+        outcome = await asyncio.wait_for(run, 10)
+    assert outcome.ok, outcome.text()
