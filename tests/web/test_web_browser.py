@@ -93,6 +93,9 @@ async def check_the_graph(page: Any) -> None:
     leaf = page.locator('#tree .node.path[data-name="HMI.GetAxisPosition"][data-kind=Action]')
     assert (await leaf.locator("text.name").text_content() or "").lower().startswith("ask the operator")
     assert "HMI.GetAxisPosition (HMI.GetAxisPosition, Action)" in (await leaf.locator("title").text_content() or "")
+    box, seen = await page.locator("#tree").bounding_box(), await leaf.bounding_box()
+    assert box["x"] <= seen["x"] and seen["x"] + seen["width"] <= box["x"] + box["width"] + 1  # kept in sight
+    assert box["y"] <= seen["y"] and seen["y"] + seen["height"] <= box["y"] + box["height"] + 1
     # a finished subtree starts collapsed and opens; the running one closes and opens again
     closed = page.locator('#tree .node.parent[data-open="false"]').first
     key = await closed.get_attribute("data-key")
