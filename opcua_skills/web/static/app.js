@@ -4,8 +4,8 @@
 "use strict";
 
 const $ = (id) => document.getElementById(id);
-const S = { session: null, devices: [], canAct: false, rank: 0, stream: null, treeKey: "", treeEls: new Map(), followKey: "", fit: null, task: null, deviceKeys: new Map(),
-  tree: null, alarms: [], open: new Map(), pictureKey: "" };
+const S = { session: null, devices: [], canAct: false, rank: 0, stream: null, treeKey: "", treeEls: new Map(), deviceKeys: new Map(),
+  tree: null, alarms: [], open: new Map(), pictureKey: "", followKey: "", fit: null, task: null };
 window.dashboard = { treeUpdates: 0, deviceUpdates: 0, logEntries: 0, pictureFrames: 0 };  // for tests and the benchmark  // for tests and the benchmark
 
 function el(tag, attrs, ...children) {
