@@ -16,6 +16,10 @@
   parameter the data flow feeds counts only once this run has fed it (:class:`TaskFactory`);
 - ticks the tree, with the live tree in the terminal, until it ends, times out or ``options.stop``
   is set (the tree is then halted and the halts awaited: ``CellOutcome.interrupted``);
+- with a lingering dashboard (``options.web``), offers a restart there after the task ended
+  (:class:`~opcua_skills.client.control.TaskControl`): the same tree runs again, in the same
+  process, from the current state - what already holds is not redone, no earlier answer is
+  cleared; the outcome is the last run's;
 - writes the final tree as DOT and BehaviorTree.CPP XML, which ``opcua-skills run`` runs again.
 
 Nothing here knows a device by its name: a cell's devices are whatever its servers publish.
@@ -41,6 +45,7 @@ from ..conditions import compile_expression
 from ..model import CellSpec
 from ..planning import PredicateCondition
 from .browse import ConditionHandle, DeviceHandle
+from .control import TaskControl
 from .module import Module
 from .planning import ModuleFactory
 from .remote import RemoteCondition, RemoteSkill
@@ -487,30 +492,44 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
     operators = _Operators(module, o, notify)
     lines = o.status_lines or device_lines
     outcome = CellOutcome(None, tree)
+    control = TaskControl(tree.name)
     try:
         await operators.clear()
         tasks = [asyncio.ensure_future(h(module)) for h in o.helpers]
         tasks.append(asyncio.ensure_future(operators.run()))
         if dashboard is not None:
             dashboard.show(tree)
+            dashboard.offer(control)
             o.say(f"dashboard at {dashboard.url}")
         if o.live:
             view = _LiveView(module, tree, lines, o.say)
             operators.before_prompt = view.paint
             tasks.append(asyncio.ensure_future(view.run(operators)))
         try:
-            outcome.result, outcome.halted = await _run(module, tree, blackboard, o)
-            outcome.interrupted = outcome.result is None
+            while True:
+                control.started()
+                outcome.result, outcome.halted = await _run(module, tree, blackboard, o, control.stop_requested)
+                outcome.interrupted = outcome.result is None
+                by_page = outcome.interrupted and control.stop_requested.is_set()
+                control.ended(outcome.ok, outcome.result.failure_reason if outcome.result else
+                              f"stopped by {control.stopped_by}: " + outcome.text() if by_page else outcome.text())
+                if dashboard is None or o.web is None:
+                    break
+                if not outcome.ok:
+                    dashboard.feed.add("tree", tree.name, control.last.text if control.last else outcome.text())
+                if not o.web.linger_s or (outcome.interrupted and not by_page):
+                    break
+                o.say(f"{outcome.text()}; the dashboard stays at {dashboard.url} (Ctrl-C ends; "
+                      "an Operator may restart the task there)")
+                who = await _linger_or_restart(o.web, control)
+                if who is None:
+                    break
+                o.say(f"{who} restarts the task (run {control.runs + 1}) from the current state")
+                tree.reset()  # every node afresh; the conditions that hold skip their steps
         finally:
             for t in tasks:
                 t.cancel()
             await asyncio.gather(*tasks, return_exceptions=True)
-        if dashboard is not None:
-            if not outcome.ok:
-                dashboard.feed.add("tree", tree.name, outcome.text())
-            if o.web is not None and o.web.linger_s and not outcome.interrupted:
-                o.say(f"{outcome.text()}; the dashboard stays at {dashboard.url} (Ctrl-C ends)")
-                await o.web.linger()
     finally:
         if dashboard is not None:
             await dashboard.stop()
@@ -520,19 +539,35 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
     return outcome
 
 
+async def _linger_or_restart(web: WebOptions, control: TaskControl) -> str | None:
+    """Keep the dashboard serving (``web.linger``) until it ends (None) or someone restarts the
+    task there (who)."""
+    linger = asyncio.ensure_future(web.linger())
+    restart = asyncio.ensure_future(control.next_restart())
+    try:
+        await asyncio.wait({linger, restart}, return_when=asyncio.FIRST_COMPLETED)
+    finally:
+        for t in (linger, restart):
+            t.cancel()
+        await asyncio.gather(linger, restart, return_exceptions=True)
+    return restart.result() if restart.done() and not restart.cancelled() else None
+
+
 async def _run(module: Module, tree: Node, blackboard: Blackboard, o: CellRunOptions,
-               ) -> tuple[RunResult | None, list[str]]:
-    """The run's result, or None and the halted skills when ``o.stop`` was set first."""
+               halt: asyncio.Event | None = None) -> tuple[RunResult | None, list[str]]:
+    """The run's result, or None and the halted skills when ``o.stop`` (or ``halt``) was set first."""
     run = asyncio.ensure_future(module.run(
         tree, blackboard=blackboard, timeout=o.timeout, groot2=o.groot2, btlog=o.btlog, grace=o.grace, adopt=o.adopt,
         on_groot2=lambda port: o.say(f"Groot2 can attach: 127.0.0.1, server port {port}, publisher port {port + 1}")))
-    if o.stop is None:
+    events = [e for e in (o.stop, halt) if e is not None]
+    if not events:
         return await run, []
-    stop = asyncio.ensure_future(o.stop.wait())
+    stops = [asyncio.ensure_future(e.wait()) for e in events]
     try:
-        await asyncio.wait({run, stop}, return_when=asyncio.FIRST_COMPLETED)
+        await asyncio.wait({run, *stops}, return_when=asyncio.FIRST_COMPLETED)
     finally:
-        stop.cancel()
+        for stop in stops:
+            stop.cancel()
     if run.done():
         return run.result(), []
     halted = [n.name for n in tree.iterate() if isinstance(n, RemoteSkill) and n.status is RUNNING]

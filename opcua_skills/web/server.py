@@ -9,7 +9,8 @@
 
 HTTP API (JSON; the page in ``static/`` uses nothing else):
 
-- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``alarms``, ``picture``, ``log``, coalesced
+- ``GET /api/events``  server-sent events ``devices``, ``tree``, ``task``, ``alarms``, ``picture``, ``log``,
+  coalesced
   (see feed.py)
 - ``GET /api/state``   the current ``devices``, ``tree``, ``alarms`` and ``log`` at once
 - ``GET /api/picture`` the rendered picture of the cell (PNG, the latest frame; 404 before the
@@ -18,7 +19,9 @@ HTTP API (JSON; the page in ``static/`` uses nothing else):
   ``POST /api/login`` ``{name, password}``; ``POST /api/logout``
 - ``POST /api/answer`` ``{device, value}``; ``POST /api/call`` ``{device, method, args}``;
   ``POST /api/skill`` ``{skill, command}``; ``POST /api/alarm`` ``{id}`` (acknowledge the OPC UA
-  alarm, and confirm it once cleared, see alarms.py) - 403
+  alarm, and confirm it once cleared, see alarms.py);
+  ``POST /api/task`` ``{command: "stop" | "restart"}`` (halt the running task; run it again when
+  its runner offers it: topic ``task``, see ``client/control.py``) - 403
   below the role the action needs (``rights.method_role``: anyone logged in stops, an
   Operator answers, commands, releases and acknowledges, an Engineer calls other methods), 409
   with ``{error, status}`` when the server refuses
@@ -44,6 +47,7 @@ from asyncua import ua
 
 from ..bt.core import Node
 from ..client.connection import ConnectionLost
+from ..client.control import RestartRefused, TaskControl
 from ..client.module import Module
 from ..security.roles import Role
 from .actions import ActionRefused, Actions, refusal
@@ -99,6 +103,9 @@ class Dashboard:
         self.alarms = AlarmList(lambda: self.feed.touch("alarms"))
         self._alarm_source = OpcUaAlarmSource(module, self.alarms) if module is not None else None
         self._alarms_off: Any = None
+        self.task: TaskControl | None = None
+        self._task_off: Any = None
+        self.feed.topic("task", lambda: self.task.to_json() if self.task is not None else None)
         self.sessions = Sessions(users, idle_s=session_idle_s)
         self.picture = LivePicture(module, picture, self.feed, max_fps=picture_fps) \
             if module is not None and picture else None
@@ -131,6 +138,7 @@ class Dashboard:
         app.router.add_post("/api/call", self._call)
         app.router.add_post("/api/skill", self._skill)
         app.router.add_post("/api/alarm", self._alarm)
+        app.router.add_post("/api/task", self._task)
         self.feed.topic("alarms", self.alarms.to_json)
         self.feed.topic("session", lambda: {"secure": self.sessions.secure, "title": self.title})
         self._runner = web.AppRunner(app, access_log=None, handle_signals=False)
@@ -178,6 +186,14 @@ class Dashboard:
     def show(self, tree: Node | None) -> None:
         """Show this tree live (the one the module runs)."""
         self.observer.show(tree)
+
+    def offer(self, control: TaskControl) -> None:
+        """Offer this task's restart on the page, as its runner allows (topic ``task``)."""
+        if self._task_off is not None:
+            self._task_off()
+        self.task = control
+        self._task_off = control.listen(lambda: self.feed.touch("task"))
+        self.feed.touch("task")
 
     # -- plumbing -------------------------------------------------------------------------------
 
@@ -382,4 +398,24 @@ class Dashboard:
             await actions.command(who.user, str(body.get("skill", "")), str(body.get("command", "")))
         except ActionRefused as exc:
             return self._refused(exc)
+        return web.json_response({"ok": True})
+
+    async def _task(self, request: web.Request) -> web.Response:
+        body = await self._body(request)
+        command = body.get("command")
+        if command not in ("restart", "stop"):
+            return web.json_response({"error": 'command must be "restart" or "stop"'}, status=400)
+        who = self._actor(request, Role.OPERATOR, f"{command} the task")
+        if self.task is None:
+            return web.json_response({"error": "no task runner here offers that"}, status=409)
+        try:
+            if command == "stop":
+                self.task.request_stop(who.user)
+            else:
+                self.task.request_restart(who.user)
+        except RestartRefused as exc:
+            self.feed.add("refusal", self.task.name, f"{command} refused: {exc}", who.user)
+            return web.json_response({"error": str(exc)}, status=409)
+        what = "stop task (halt it)" if command == "stop" else "restart task (from the current state)"
+        self.feed.add("action", self.task.name, what, who.user)
         return web.json_response({"ok": True})

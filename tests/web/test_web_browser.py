@@ -3,13 +3,16 @@
 Two runs of the paper's cell with ``DemoOptions(web=...)``: the operator answers on the page (an
 out-of-range value first, refused with the server's reason) and the axis moves to the answer,
 read back over OPC UA; then, in secure mode (secure servers, an operator logged in on the
-page), the emergency stop button stops the running move. Last, the login of an observer who
-sees and an operator who acts.
+page), the emergency stop button stops the running move. Then the login of an observer who
+sees and an operator who acts, and the cell runner's own dashboard, where an Operator restarts
+a failed task. The tree is checked as the graph it is drawn as (boxes, edges, the running path,
+collapse and expand).
 """
 
 from __future__ import annotations
 
 import asyncio
+import math
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
@@ -17,8 +20,11 @@ from typing import Any
 import pytest
 import pytest_asyncio
 
+from opcua_skills.bt import Blackboard, Sequence
 from opcua_skills.client import Module
+from opcua_skills.client.cell import CellRunOptions, run_tree
 from opcua_skills.demo import DemoOptions, DemoSummary, run_demo
+from opcua_skills.model import load_device
 from opcua_skills.security.config import SecurityConfig
 from opcua_skills.security.roles import Role
 from opcua_skills.security.users import UserStore
@@ -74,6 +80,42 @@ async def skill_state(page: Any, skill: str) -> str:
     return str(await page.text_content(f'[data-skill-state="{skill}"]'))
 
 
+async def check_the_graph(page: Any) -> None:
+    """The tree is an SVG graph: a box per shown node, an edge to each from its parent, the
+    running path emphasised from the root down, names from the skills' descriptions with the
+    internal name on hover; a subtree closes and opens with a click (or Enter)."""
+    assert await page.locator("#tree svg[role=tree]").count() == 1
+    shown = await page.locator("#tree .node").count()
+    assert shown >= 8 and await page.locator("#tree .edge").count() == shown - 1
+    root = page.locator("#tree .node").first
+    assert "path" in (await root.get_attribute("class") or "")
+    assert await page.locator("#tree .edge.path").count() >= 3
+    leaf = page.locator('#tree .node.path[data-name="HMI.GetAxisPosition"][data-kind=Action]')
+    assert (await leaf.locator("text.name").text_content() or "").lower().startswith("ask the operator")
+    assert "HMI.GetAxisPosition (HMI.GetAxisPosition, Action)" in (await leaf.locator("title").text_content() or "")
+    box, seen = await page.locator("#tree").bounding_box(), await leaf.bounding_box()
+    assert box["x"] <= seen["x"] and seen["x"] + seen["width"] <= box["x"] + box["width"] + 1  # kept in sight
+    assert box["y"] <= seen["y"] and seen["y"] + seen["height"] <= box["y"] + box["height"] + 1
+    # a finished subtree starts collapsed and opens; the running one closes and opens again
+    closed = page.locator('#tree .node.parent[data-open="false"]').first
+    key = await closed.get_attribute("data-key")
+    await closed.click()
+    opened = page.locator(f'#tree .node[data-key="{key}"]')
+    assert await opened.get_attribute("data-open") == "true"
+    assert await page.locator("#tree .node").count() > shown
+    await opened.click()
+    assert await page.locator("#tree .node").count() == shown
+    running = page.locator('#tree .node.parent.path[data-open="true"]').last
+    key = await running.get_attribute("data-key")
+    await running.focus()
+    await page.keyboard.press("Enter")
+    assert await page.locator(f'#tree .node[data-key="{key}"]').get_attribute("data-open") == "false"
+    leaf = '#tree .node.path[data-name="HMI.GetAxisPosition"][data-kind=Action]'
+    assert await page.locator(leaf).count() == 0
+    await page.keyboard.press("Enter")
+    await page.wait_for_selector(leaf, timeout=2_000)
+
+
 async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, tmp_path: Path,
                                                                      artifacts: Path) -> None:
     run = DemoRun(tmp_path, fault=True)
@@ -91,7 +133,9 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert "axis target position" in (await page.text_content("#req-prompt") or "").lower()
     assert await page.text_content("#req-unit") == "m"
     assert await page.text_content("#req-range") == "allowed 0 to 1 m"
-    await page.wait_for_selector('.node.path[data-status="RUNNING"] >> text=HMI.GetAxisPosition', timeout=5_000)
+    await page.wait_for_selector('#tree .node.path[data-status="RUNNING"][data-name="HMI.GetAxisPosition"]',
+                                 timeout=5_000)
+    await check_the_graph(page)
     assert await skill_state(page, "HMI.GetAxisPosition") == "Execute"
     updates_before = await page.evaluate("window.dashboard.treeUpdates")
     await page.wait_for_selector("#picture-img[data-frame]", timeout=20_000)  # the rendered picture of the cell
@@ -110,13 +154,14 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     await page.fill("#req-value", "0.45")
     await page.click("#req-confirm")
     await page.wait_for_selector("#request", state="hidden", timeout=5_000)
-    await page.wait_for_selector('.node.path >> text=Axis.MoveAbsolute', timeout=15_000)
+    await page.wait_for_selector('#tree .node.path[data-name="Axis.MoveAbsolute"]', timeout=15_000)
     await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
                                  timeout=40_000)
     assert await page.evaluate("window.dashboard.treeUpdates") > updates_before + 5
     # the picture followed the published axis and joints; a finished run shows no red, says it is done
     assert await page.evaluate("window.dashboard.renderFrames") >= frames_before + 5
     assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0
+    assert await page.locator("#tree .node.path, #tree .edge.path").count() == 0  # nothing runs any more
     assert (await page.text_content("#now") or "").startswith("done: the task succeeded")
     # the Axis server's DriveFault alarm latched: cleared by the Reset, kept until acknowledged on
     # the banner, which acknowledges and confirms the OPC UA condition (no longer retained)
@@ -138,6 +183,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     assert "Axis.MoveAbsolute" in log and "Execute → Completing" in log
     assert "Axis.ErrorText" in log  # the injected drive fault
     assert "state\tAxis.Error\tTrue" in log and "state\tAxis.Error\tFalse" in log  # the fault, then Reset
+    assert "is not allowed in state" not in log  # no routine Halt of a skill that had ended (or was ending)
     await page.screenshot(path=str(artifacts / "dashboard.png"), full_page=True)
     summary = await run.finish()
     assert summary.ok, summary.text()
@@ -223,6 +269,7 @@ async def test_after_estop_release_the_same_task_resumes_and_ends_at_the_operato
     log = await page.inner_text("#log")
     assert "TriggerEmergencyStop()\tolga" in log and "ReleaseEmergencyStop()\totto" in log
     assert "olga (Observer) may not" not in log  # the page never offered her what she may not do
+    assert "is not allowed in state" not in log  # the stop ended the move: the orchestrator sent no Halt
     summary = await run.finish()
     assert summary.ok, summary.text()
     assert abs(float(summary.final["axis position"].split()[0]) - 0.9) <= 0.001
@@ -291,3 +338,67 @@ async def test_a_task_that_timed_out_says_so_instead_of_idle(page: Any, tmp_path
     assert await page.get_attribute("#now", "class") == "now bad"
     summary = await run.finish()
     assert summary.outcome == "FAILURE" and "timed out" in summary.failure_reason
+
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def hmi(devices_dir: Path) -> AsyncIterator[DeviceServer]:
+    async with DeviceServer(load_device(devices_dir / "hmi.yaml"), journal=None) as server:
+        yield server
+
+
+async def test_an_operator_restarts_a_failed_task_on_the_page_and_it_succeeds(
+        page: Any, station: DeviceServer, hmi: DeviceServer, tmp_path: Path) -> None:
+    """The cell runner's own dashboard (``run_tree``, as ``cell run --web``): the operator
+    declines the request, the task fails (red for that failure only). An Observer may not
+    restart it (the button is disabled, the server answers 403); the Operator restarts it on the
+    page, in the same process, is asked again, and the answer reaches the next skill."""
+    users = UserStore(tmp_path / "users.json")
+    users.add("otto", "operator-pw", Role.OPERATOR)
+    users.add("olga", "observer-pw", Role.OBSERVER)
+    ready: asyncio.Future[Dashboard] = asyncio.get_running_loop().create_future()
+    web = WebOptions(port=0, users=users, linger_s=math.inf, ready=ready.set_result)
+    async with Module.connect([station.endpoint, hmi.endpoint], name="RestartCell") as module:
+        tree = Sequence("Task", [module.skill("HMI.GetAxisPosition", Position="{target}"),
+                                 module.skill("Station.Move", Target="{target}", Duration=0.1)])
+        options = CellRunOptions(live=False, output=None, say=lambda _: None, web=web, timeout=30.0)
+        run = asyncio.create_task(run_tree(module, tree, Blackboard({"target": -1.0}), options))
+        dashboard = await asyncio.wait_for(ready, 10)
+        await page.goto(dashboard.url)
+        await login(page, "otto", "operator-pw")
+        await page.wait_for_selector("#request", state="visible", timeout=10_000)
+        assert await page.is_disabled("#task-restart") and not await page.is_disabled("#task-stop")  # it runs
+        await page.click("#req-cancel")
+        await page.wait_for_selector("#task-restart:not([disabled])", timeout=10_000)
+        assert await page.is_disabled("#task-stop")
+        assert (await page.text_content("#now") or "").startswith("failed at ")
+        assert await page.locator('#tree .node[data-shown="FAILURE"]').count() >= 1  # the failure that ended it
+        assert await page.text_content("#task-restart") == "Restart task"
+
+        await login(page, "olga", "observer-pw")
+        await page.wait_for_selector("#task-restart", state="visible", timeout=5_000)
+        assert await page.is_disabled("#task-restart")
+        status = await page.evaluate("""fetch('/api/task', {method: 'POST', headers: {'Content-Type':
+            'application/json'}, body: JSON.stringify({command: 'restart'})}).then(r => r.status)""")
+        assert status == 403
+
+        await login(page, "otto", "operator-pw")
+        await page.wait_for_selector("#task-restart:not([disabled])", timeout=5_000)
+        await page.click("#task-restart")
+        await page.wait_for_selector("#request", state="visible", timeout=10_000)
+        assert await page.is_disabled("#task-restart")
+        await page.fill("#req-value", "0.5")
+        await page.click("#req-confirm")
+        await page.wait_for_function("document.querySelector('#tree .node').dataset.status === 'SUCCESS'",
+                                     timeout=10_000)
+        assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0  # no red after success
+        assert await page.text_content("#task-runs") == "run 2, restarted by otto"
+        await page.wait_for_selector("#task-restart:not([disabled])", timeout=5_000)
+        assert await page.text_content("#task-restart") == "Run the task again"
+        assert station.state["Position"] == 0.5  # the answer of the restarted run
+        await page.click("#view")
+        log = await page.inner_text("#log")
+        assert "restart task (from the current state)\totto" in log and "olga (Observer) may not restart the task" in log
+        web.release()
+        outcome = await asyncio.wait_for(run, 10)
+    assert outcome.ok, outcome.text()
