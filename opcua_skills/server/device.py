@@ -49,6 +49,7 @@ from .host import ServerHost
 from .journal import Journal
 from .machinery import MachineryItemState, present_as_machine
 from .skill import SkillRuntime
+from .valuewriter import ValueWriter
 
 __all__ = ["DeviceServer"]
 
@@ -86,6 +87,7 @@ class DeviceServer:
             security = SecurityConfig(secure=True)
         self.host = shared or ServerHost(spec.device, host, port, security)
         self._owns_host = shared is None
+        self._writer = ValueWriter(self.host.server)  # our values, each written once per change
         self.conditions = spec.compiled_conditions()
         self.condition_values: dict[str, bool] = {}
         self.halt_timeout = float(spec.options.get("halt_timeout", 5.0))
@@ -95,7 +97,6 @@ class DeviceServer:
         self.nodes = DeviceNodes(ua.NodeId(spec.device))  # where everything is, once built
         self._value_nodes: dict[str, ua.NodeId] = {}
         self._condition_nodes: dict[str, list[ua.NodeId]] = {}
-        self._published: dict[ua.NodeId, Any] = {}
         self._pending: set[str] = set()
         self._refusals: dict[ua.NodeId, str] = {}
         self._dirty = asyncio.Event()
@@ -360,17 +361,15 @@ class DeviceServer:
 
     async def write_many(self, writes: list[tuple[ua.NodeId, ua.Variant]], now: datetime) -> None:
         """Write values that changed since the last write (server side, no session)."""
+        write = self._writer.write
         for nid, value in writes:
-            if self._published.get(nid) == value.Value and nid in self._published:
-                continue
-            self._published[nid] = value.Value
-            await self.server.write_attribute_value(nid, ua.DataValue(value, SourceTimestamp=now))
+            await write(nid, value, source_timestamp=now)
 
     async def write_executable(self, method: ua.NodeId, allowed: bool) -> None:
         """Publish a method's Executable and UserExecutable."""
-        dv = ua.DataValue(ua.Variant(allowed, ua.VariantType.Boolean))
-        await self.server.write_attribute_value(method, dv, ua.AttributeIds.Executable)
-        await self.server.write_attribute_value(method, dv, ua.AttributeIds.UserExecutable)
+        value = ua.Variant(allowed, ua.VariantType.Boolean)
+        await self._writer.write(method, value, attr=ua.AttributeIds.Executable)
+        await self._writer.write(method, value, attr=ua.AttributeIds.UserExecutable)
 
     async def latch(self, values: Mapping[str, Any]) -> None:
         """Start latched these parameter values: into the state (conditions) and ParameterSet."""
@@ -396,7 +395,8 @@ class DeviceServer:
         return status
 
     def transition_done(self, skill: SkillRuntime, transition: Transition) -> None:
-        self._dirty.set()  # the publish loop brings MachineryItemState up to date
+        if transition.source.is_active is not transition.target.is_active:
+            self._dirty.set()  # the publish loop brings MachineryItemState up to date
         for listener in self.transition_listeners:
             listener(skill, transition)
 

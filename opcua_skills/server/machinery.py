@@ -59,10 +59,15 @@ async def _namespaces(device: DeviceServer) -> tuple[int, int]:
 
 
 class MachineryItemState:
-    """The device's MachineryItemState; ``follow`` publishes the state the device is in now."""
+    """The device's MachineryItemState; ``follow`` publishes the state the device is in now.
 
-    def __init__(self, device: DeviceServer, node: Node, machinery_ns: int) -> None:
+    ``current_state`` and ``current_state_id``: its ``CurrentState`` and ``CurrentState/Id``
+    variables, browsed once, so that following a change is two writes."""
+
+    def __init__(self, device: DeviceServer, node: Node, machinery_ns: int, current_state: ua.NodeId,
+                 current_state_id: ua.NodeId) -> None:
         self.device, self.node, self.ns = device, node, machinery_ns
+        self.current_state, self.current_state_id = current_state, current_state_id
         self.current: str | None = None
 
     def state_now(self) -> str:
@@ -78,10 +83,9 @@ class MachineryItemState:
             return
         self.current = state
         server = self.device.server
-        current = await self.node.get_child("0:CurrentState")
-        await server.write_attribute_value(current.nodeid, ua.DataValue(
+        await server.write_attribute_value(self.current_state, ua.DataValue(
             ua.Variant(ua.LocalizedText(state), ua.VariantType.LocalizedText)))
-        await server.write_attribute_value((await current.get_child("0:Id")).nodeid, ua.DataValue(
+        await server.write_attribute_value(self.current_state_id, ua.DataValue(
             ua.Variant(ua.NodeId(ITEM_STATES[state], self.ns), ua.VariantType.NodeId)))
 
 
@@ -115,6 +119,7 @@ async def present_as_machine(device: DeviceServer) -> MachineryItemState:
     state_node = await root.add_object(ua.NodeId(f"{device.name}.MachineryItemState", device.idx),
                                        ua.QualifiedName("MachineryItemState", machinery),
                                        objecttype=ua.NodeId(_ITEM_STATE_TYPE, machinery), instantiate_optional=False)
-    state = MachineryItemState(device, state_node, machinery)
+    current = await state_node.get_child("0:CurrentState")
+    state = MachineryItemState(device, state_node, machinery, current.nodeid, (await current.get_child("0:Id")).nodeid)
     await state.follow()
     return state

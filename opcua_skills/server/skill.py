@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import logging
 from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
@@ -40,9 +41,9 @@ from ..drivers.base import DeviceState, Driver, SkillClock, SkillContext, SkillF
 from ..model import SkillSpec
 from ..security.server import current_caller
 from ..statemachine import (
+    COMMAND_TABLE,
     METHOD_COMMANDS,
     Command,
-    Part10,
     SkillStateMachine,
     State,
     Transition,
@@ -54,6 +55,15 @@ from .typemodel import state_node_id, transition_node_id
 __all__ = ["SkillHost", "SkillRuntime"]
 
 log = logging.getLogger(__name__)
+
+#: SkillTransitionEventType's fields as the event generator's ``add_property`` registers them
+_EVENT_FIELD_TYPES = {
+    "FromState": ua.VariantType.LocalizedText, "FromState/Id": ua.VariantType.NodeId,
+    "ToState": ua.VariantType.LocalizedText, "ToState/Id": ua.VariantType.NodeId,
+    "Transition": ua.VariantType.LocalizedText, "Transition/Id": ua.VariantType.NodeId,
+    "FromStateCur": ua.VariantType.UInt32, "ToStateCur": ua.VariantType.UInt32,
+    "SkillName": ua.VariantType.String, "IntermediateResult": ua.VariantType.String,
+}
 
 PART10_TRANSITION_NUMBERS = {
     "HaltedToReady": (1, ua.ObjectIds.ProgramStateMachineType_HaltedToReady),
@@ -133,7 +143,8 @@ class SkillRuntime:
             *(self._conditions[c].names for c in (*spec.pre, *spec.inv, *spec.post)))
         self._executable: dict[str, bool] = {}
         self._state_variants: dict[State, list[tuple[ua.NodeId, ua.Variant]]] = {}
-        self._event_fields: dict[Transition, list[tuple[str, Any, ua.VariantType]]] = {}
+        self._part10_variants: dict[str, list[tuple[ua.NodeId, ua.Variant]]] = {}
+        self._event_fields: dict[Transition, dict[str, Any]] = {}
 
     # -- state -------------------------------------------------------------------------------
 
@@ -409,39 +420,38 @@ class SkillRuntime:
                 extra["results"] = self.last_results
         journal.transition(self.name, transition.source.label, target, transition.cause, **extra)
 
-    def _transition_event_fields(self, transition: Transition) -> list[tuple[str, Any, ua.VariantType]]:
+    def _transition_event_fields(self, transition: Transition) -> dict[str, Any]:
         """A transition's SkillTransitionEventType fields but IntermediateResult, made once per transition."""
         fields = self._event_fields.get(transition)
         if fields is None:
             types = self.host.types_idx
             source, target = transition.source, transition.target
-            fields = self._event_fields[transition] = [
-                ("FromState", ua.LocalizedText(source.label), ua.VariantType.LocalizedText),
-                ("FromState/Id", state_node_id(types, source), ua.VariantType.NodeId),
-                ("ToState", ua.LocalizedText(target.label), ua.VariantType.LocalizedText),
-                ("ToState/Id", state_node_id(types, target), ua.VariantType.NodeId),
-                ("Transition", ua.LocalizedText(transition.name), ua.VariantType.LocalizedText),
-                ("Transition/Id", transition_node_id(types, source, target), ua.VariantType.NodeId),
-                ("FromStateCur", int(source), ua.VariantType.UInt32),
-                ("ToStateCur", int(target), ua.VariantType.UInt32),
-                ("SkillName", self.name, ua.VariantType.String),
-            ]
+            fields = self._event_fields[transition] = {
+                "SourceNode": self.nodes.root,
+                "SourceName": f"{self.host.name}.{self.name}",
+                "Message": ua.LocalizedText(f"{self.host.name}.{self.name}: {transition.name}"),
+                "Severity": 100,
+                "FromState": ua.LocalizedText(source.label),
+                "FromState/Id": state_node_id(types, source),
+                "ToState": ua.LocalizedText(target.label),
+                "ToState/Id": state_node_id(types, target),
+                "Transition": ua.LocalizedText(transition.name),
+                "Transition/Id": transition_node_id(types, source, target),
+                "FromStateCur": int(source),
+                "ToStateCur": int(target),
+                "SkillName": self.name,
+            }
         return fields
 
     async def _fire_event(self, transition: Transition) -> None:
         """Fire SkillTransitionEventType from the skill; the notifiers above it (``also_reported_by``,
         the Server object) report the same occurrence: one EventId, one Time."""
         fields = self._transition_event_fields(transition)
-        message = ua.LocalizedText(f"{self.host.name}.{self.name}: {transition.name}")
         for gen in self.event_generators:
             ev = gen.event
-            ev.SourceNode = self.nodes.root
-            ev.SourceName = f"{self.host.name}.{self.name}"
-            ev.Message = message
-            ev.Severity = 100
-            for key, value, vtype in fields:
-                ev.add_property(key, value, vtype)
-            ev.add_property("IntermediateResult", self.result, ua.VariantType.String)
+            ev.data_types.update(_EVENT_FIELD_TYPES)  # what add_property would register
+            vars(ev).update(fields)
+            ev.IntermediateResult = self.result
             await gen.trigger()
             source = ev.emitting_node
             try:
@@ -452,58 +462,58 @@ class SkillRuntime:
                 ev.emitting_node = source
 
     def _state_writes(self, state: State) -> list[tuple[ua.NodeId, ua.Variant]]:
-        """The writes that publish ``state`` (harmonized, MTP, CommandEn), made once per state."""
+        """The writes that publish ``state`` (harmonized, MTP, CommandEn; Part 10's state), made once per state."""
         writes = self._state_variants.get(state)
         if writes is None:
             n = self.nodes
+            part10 = state.part10
             writes = self._state_variants[state] = [
                 (n.command_en, ua.Variant(command_enable(state), ua.VariantType.UInt32)),
                 (n.exec_state, ua.Variant(ua.LocalizedText(state.label), ua.VariantType.LocalizedText)),
                 (n.exec_state_id, ua.Variant(state_node_id(self.host.types_idx, state), ua.VariantType.NodeId)),
                 (n.exec_state_number, ua.Variant(int(state), ua.VariantType.UInt32)),
                 (n.state_cur, ua.Variant(int(state), ua.VariantType.UInt32)),
+                (n.current_state, ua.Variant(ua.LocalizedText(part10.label), ua.VariantType.LocalizedText)),
+                (n.current_state_id, ua.Variant(ua.NodeId(part10.value), ua.VariantType.NodeId)),
+                (n.current_state_number, ua.Variant(part10.number, ua.VariantType.UInt32)),
             ]
         return writes
 
-    def _part10_writes(self, part10: Part10) -> list[tuple[ua.NodeId, ua.Variant]]:
-        n = self.nodes
-        return [
-            (n.current_state, ua.Variant(ua.LocalizedText(part10.label), ua.VariantType.LocalizedText)),
-            (n.current_state_id, ua.Variant(ua.NodeId(part10.value), ua.VariantType.NodeId)),
-            (n.current_state_number, ua.Variant(part10.number, ua.VariantType.UInt32)),
-        ]
+    def _last_transition_writes(self, part10: str) -> list[tuple[ua.NodeId, ua.Variant]]:
+        """LastTransition's writes for a Part 10 transition, but its TransitionTime, made once per transition."""
+        writes = self._part10_variants.get(part10)
+        if writes is None:
+            n = self.nodes
+            number, nid = PART10_TRANSITION_NUMBERS[part10]
+            writes = self._part10_variants[part10] = [
+                (n.last_transition, ua.Variant(ua.LocalizedText(part10), ua.VariantType.LocalizedText)),
+                (n.last_transition_id, ua.Variant(ua.NodeId(nid), ua.VariantType.NodeId)),
+                (n.last_transition_number, ua.Variant(number, ua.VariantType.UInt32)),
+            ]
+        return writes
 
     async def _write_state(self, transition: Transition | None) -> None:
         n = self.nodes
-        state = self.state
         now = datetime.now(UTC)
         # Result and FailureReason first: a client that reacts to the state finds them current
         writes: list[tuple[ua.NodeId, ua.Variant]] = [
             (n.result, ua.Variant(self.result, ua.VariantType.String)),
             (n.failure_reason, ua.Variant(self.failure_reason, ua.VariantType.String)),
-            *self._state_writes(state),
+            *self._state_writes(self.state),  # Part 10's CurrentState is written only when it changed
         ]
         part10 = None if transition is None else transition.part10_name
-        if transition is None or part10 is not None:
-            writes += self._part10_writes(state.part10)
         if part10 in PART10_TRANSITION_NUMBERS:
-            number, nid = PART10_TRANSITION_NUMBERS[part10]
-            writes += [
-                (n.last_transition, ua.Variant(ua.LocalizedText(part10), ua.VariantType.LocalizedText)),
-                (n.last_transition_id, ua.Variant(ua.NodeId(nid), ua.VariantType.NodeId)),
-                (n.last_transition_number, ua.Variant(number, ua.VariantType.UInt32)),
-                (n.last_transition_time, ua.Variant(now, ua.VariantType.DateTime)),
-            ]
+            writes += self._last_transition_writes(part10)
+            writes.append((n.last_transition_time, ua.Variant(now, ua.VariantType.DateTime)))
         await self.host.write_many(writes, now)
         await self._write_executable()
 
     async def _write_executable(self) -> None:
-        for method, command in METHOD_COMMANDS.items():
-            allowed = self.sm.allows(command)
-            if self._executable.get(method) is allowed:
-                continue
-            self._executable[method] = allowed
-            await self.host.write_executable(self.nodes.methods[method], allowed)
+        executable = self._executable
+        for method, allowed in _methods_allowed(self.state):
+            if executable.get(method) is not allowed:
+                executable[method] = allowed
+                await self.host.write_executable(self.nodes.methods[method], allowed)
 
     def accept_parameter_write(self, name: str, value: ua.Variant) -> Any:
         """A client writes ParameterSet/<name>: return the checked value (now written) or raise Refusal."""
@@ -526,6 +536,12 @@ class SkillRuntime:
         self.last_results = dict(results)
         await self.host.write_many(writes, datetime.now(UTC))
 
+
+
+@functools.cache
+def _methods_allowed(state: State) -> tuple[tuple[str, bool], ...]:
+    """Which of the skill's methods can be called in ``state`` (their Executable)."""
+    return tuple((method, (state, command) in COMMAND_TABLE) for method, command in METHOD_COMMANDS.items())
 
 
 def install_wake(tree: Node, wake: Callable[[], None]) -> None:

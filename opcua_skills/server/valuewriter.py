@@ -1,0 +1,64 @@
+"""Server-side writes of a device's own values, each published once and only when it changed.
+
+A skill transition publishes a dozen variables (docs/wire-contract.md: the harmonized and the
+Part 10 state, CommandEn, Result, the methods' Executable, ...), most of which no client watches.
+asyncua 2.1.0's ``write_attribute_value`` costs about as much for an unwatched node as the rest
+of the transition, so ``ValueWriter`` keeps, per attribute it has written, asyncua's
+``AttributeValue`` and the value last written:
+
+- an unchanged value is not written again (no notification, no new SourceTimestamp);
+- an attribute with no data-change callback (nobody subscribes to it, it is not historized), no
+  value callback or setter, whose value has the new value's VariantType, gets its new
+  ``DataValue`` in place - exactly what asyncua's write stores after its checks;
+- any other attribute goes through asyncua's ``write_attribute_value``, so monitored items,
+  history and its type check see every change as before.
+
+Readers (Read, a new monitored item's first value) find the same ``DataValue`` either way.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from asyncua import ua
+
+__all__ = ["ValueWriter"]
+
+_UNWRITTEN = object()
+
+
+class ValueWriter:
+    """Writes values into one asyncua server's address space (see the module docstring)."""
+
+    def __init__(self, server: Any) -> None:
+        self._aspace = server.iserver.aspace
+        #: (node, attribute) -> [asyncua's AttributeValue, the value last written]
+        self._slots: dict[tuple[ua.NodeId, ua.AttributeIds], list[Any]] = {}
+
+    async def write(self, nid: ua.NodeId, value: ua.Variant, *, source_timestamp: Any = None,
+                    attr: ua.AttributeIds = ua.AttributeIds.Value) -> bool:
+        """Write ``value`` unless it is the one last written here; True if it was written."""
+        key = (nid, attr)
+        slot = self._slots.get(key)
+        if slot is None:
+            node = self._aspace.get(nid)
+            attval = None if node is None else node.attributes.get(attr)
+            slot = self._slots[key] = [attval, _UNWRITTEN]
+        elif slot[1] == value.Value:
+            return False
+        slot[1] = value.Value
+        attval = slot[0]
+        dv = ua.DataValue(value, SourceTimestamp=source_timestamp)
+        if attval is not None and _in_place(attval, value):
+            attval.value = dv
+        else:
+            await self._aspace.write_attribute_value(nid, attr, dv)
+        return True
+
+
+def _in_place(attval: Any, value: ua.Variant) -> bool:
+    """Whether asyncua's write would only store a new (Good) DataValue of ``value`` in ``attval``."""
+    if attval.datachange_callbacks or attval.value_callback is not None or attval.value_setter is not None:
+        return False
+    old = attval.value
+    return old is not None and old.Value is not None and old.Value.VariantType is value.VariantType
