@@ -18,6 +18,10 @@ interleaved rounds, so that machine noise hits all alike:
   a second session on the same server: what asyncua itself costs for the same two calls and six
   notifications. Target: at most 1.5 floors.
 - **raw_call_ms**: a raw asyncua method call round trip to a trivial async method.
+- **skill_cycle_no_fsync_ms**: the skill cycle less the time the server spent in ``fsync`` during
+  it (the server process times every ``os.fsync`` call, wall and thread CPU; a bench method reads
+  the totals between blocks): the cycle's CPU-bound part, journal written on the same disk but its
+  wait for the disk left out. Baseline: the floor.
 - a row for reading the figures: the same cycle on a second Station in the same process with
   no journal, so that the journal's share (its fsync at Completed, on this disk) shows apart.
 - **server_cpu_ms_per_cycle**: the server process's CPU time (user + system, ``/proc/<pid>/stat``)
@@ -99,6 +103,32 @@ def subscription_parameters() -> ua.CreateSubscriptionParameters:
 
 async def noop(parent: ua.NodeId) -> list[ua.Variant]:
     return []
+
+
+class FsyncMeter:
+    """Times every ``os.fsync`` of this process (wall and the calling thread's CPU), on any thread."""
+
+    def __init__(self) -> None:
+        self.count, self.wall_s, self.cpu_s = 0, 0.0, 0.0
+
+    def install(self) -> None:
+        real = os.fsync
+
+        def fsync(fd: int) -> None:
+            t, c = time.perf_counter(), time.thread_time()
+            try:
+                real(fd)
+            finally:
+                self.count += 1
+                self.wall_s += time.perf_counter() - t
+                self.cpu_s += time.thread_time() - c
+
+        os.fsync = fsync
+
+    async def totals(self, parent: ua.NodeId) -> list[ua.Variant]:
+        """The bench method: [count, wall seconds, CPU seconds] so far."""
+        return [ua.Variant(self.count, ua.VariantType.UInt32), ua.Variant(self.wall_s, ua.VariantType.Double),
+                ua.Variant(self.cpu_s, ua.VariantType.Double)]
 
 
 async def add_baseline_method(device: DeviceServer) -> ua.NodeId:
@@ -189,12 +219,18 @@ async def serve(state_dir: str) -> None:
     """The server process: Station (journal in ``state_dir``) plus the two baselines, and the same
     Station without a journal on a second server; prints their NodeIds, serves until stdin closes."""
     spec = load_device(STATION)
+    meter = FsyncMeter()
+    meter.install()
     async with DeviceServer(spec, journal=Path(state_dir) / "journal.jsonl") as device, \
             DeviceServer(load_device(STATION), journal=None) as unjournalled:
         noop_id = await add_baseline_method(device)
+        fsync_id = ua.NodeId("Bench.FsyncTotals", device.idx)
+        await device.server.nodes.objects.add_method(fsync_id, ua.QualifiedName("BenchFsyncTotals", device.idx),
+                                                     meter.totals, [], [ua.VariantType.UInt32, ua.VariantType.Double,
+                                                                        ua.VariantType.Double])
         floor_state, floor_start, floor_reset = await add_floor_skill(device)
         n, u = device.skills["Count"].nodes, unjournalled.skills["Count"].nodes
-        ids = {"endpoint": device.endpoint, "noop": noop_id, "floor_state": floor_state, "floor_start": floor_start,
+        ids = {"endpoint": device.endpoint, "noop": noop_id, "fsync": fsync_id, "floor_state": floor_state, "floor_start": floor_start,
                "floor_reset": floor_reset, "root": n.root, "start": n.methods["Start"], "reset": n.methods["Reset"],
                "state_cur": n.state_cur, "bare_endpoint": unjournalled.endpoint, "bare_root": u.root,
                "bare_start": u.methods["Start"], "bare_reset": u.methods["Reset"], "bare_state_cur": u.state_cur}
@@ -214,30 +250,45 @@ async def measure_cycles(server_pid: int, ids: dict[str, str], *, rounds: int, p
         for cycler in (ours, floor, bare):
             await cycler.open()
 
+        fsync_node = client.get_node(nid["fsync"])
+
         async def call() -> None:
             await objects.call_method(noop_node)
 
-        async def block(fn: Any) -> tuple[float, int, float]:
+        async def fsync_totals() -> tuple[int, float, float]:
+            count, wall, cpu = await objects.call_method(fsync_node)
+            return int(count), float(wall), float(cpu)
+
+        async def block(fn: Any) -> tuple[float, int, float, tuple[int, float, float]]:
+            before = await fsync_totals()
             n, cpu0, t0 = 0, cpu_seconds(server_pid), time.perf_counter()
             while (elapsed := time.perf_counter() - t0) < per_round_s:
                 await fn()
                 n += 1
-            return elapsed / n, n, cpu_seconds(server_pid) - cpu0
+            used = cpu_seconds(server_pid) - cpu0
+            after = await fsync_totals()
+            return elapsed / n, n, used, tuple(a - b for a, b in zip(after, before, strict=True))  # type: ignore[return-value]
 
         for _ in range(20):  # warm-up
             await ours.cycle()
             await floor.cycle()
             await bare.cycle()
             await call()
-        per_op: dict[str, list[float]] = {"raw": [], "cycle": [], "floor": [], "bare": []}
+        per_op: dict[str, list[float]] = {"raw": [], "cycle": [], "floor": [], "bare": [], "nofsync": []}
         count = dict.fromkeys(per_op, 0)
         cpu = dict.fromkeys(per_op, 0.0)
+        fsyncs, fsync_wall, fsync_cpu = 0, 0.0, 0.0
         for _ in range(rounds):
             for key, fn in (("raw", call), ("cycle", ours.cycle), ("floor", floor.cycle), ("bare", bare.cycle)):
-                per, n, used = await block(fn)
+                per, n, used, (f_n, f_wall, f_cpu) = await block(fn)
                 per_op[key].append(per * 1e3)
                 count[key] += n
                 cpu[key] += used
+                if key == "cycle":  # the same block less its fsync time: the cycle's CPU-bound part
+                    fsyncs, fsync_wall, fsync_cpu = fsyncs + f_n, fsync_wall + f_wall, fsync_cpu + f_cpu
+                    per_op["nofsync"].append((per - f_wall / n) * 1e3)
+                    count["nofsync"] += n
+                    cpu["nofsync"] += used - f_cpu
         for cycler in (ours, floor, bare):
             await cycler.close()
     out: dict[str, Any] = {"rounds": rounds}
@@ -246,6 +297,9 @@ async def measure_cycles(server_pid: int, ids: dict[str, str], *, rounds: int, p
         out[f"{key}_n"] = count[key]
         out[f"{key}_spread"] = (min(values), max(values))
         out[f"{key}_cpu_ms"] = cpu[key] / count[key] * 1e3
+    out["fsyncs_per_cycle"] = fsyncs / count["cycle"]
+    out["fsync_ms_per_cycle"] = fsync_wall / count["cycle"] * 1e3
+    out["fsync_cpu_ms_per_cycle"] = fsync_cpu / count["cycle"] * 1e3
     return out
 
 
@@ -326,7 +380,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"skill_cycle bench ({'quick' if args.quick else 'full'}): Station.Count, Duration 0, server in its own "
           f"process, one client per row, {cyc['rounds']} interleaved rounds, medians")
     print(f"{'measure':34} {'ms/op':>9} {'ops/s':>9} {'n':>7}  {'server CPU ms/op':>16}  spread (ms)")
-    for key, label in (("cycle", "skill cycle (Start..Idle)"), ("bare", "the same cycle, no journal"),
+    for key, label in (("cycle", "skill cycle (Start..Idle)"), ("nofsync", "the skill cycle less its fsync time"),
+                       ("bare", "the same cycle, no journal"),
                        ("floor", "asyncua floor (2 calls, 6 notifs)"), ("raw", "raw asyncua call (round trip)")):
         print(f"{label:34} {cyc[key + '_ms']:9.3f} {1e3 / cyc[key + '_ms']:9.1f} {cyc[key + '_n']:7d}  "
               f"{cyc[key + '_cpu_ms']:16.3f}  {cyc[key + '_spread'][0]:.3f}..{cyc[key + '_spread'][1]:.3f}")
@@ -335,11 +390,16 @@ def main(argv: list[str] | None = None) -> int:
           f"{cyc['cycle_ms'] / cyc['raw_ms']:.1f} raw calls; server CPU per cycle "
           f"{cyc['cycle_cpu_ms'] / cyc['floor_cpu_ms']:.2f} floors; without the journal (its fsync at Completed) "
           f"{cyc['bare_ms'] / cyc['floor_ms']:.2f} floors, CPU {cyc['bare_cpu_ms'] / cyc['floor_cpu_ms']:.2f}")
+    print(f"fsync: {cyc['fsyncs_per_cycle']:.2f} per skill cycle, {cyc['fsync_ms_per_cycle']:.3f} ms of the cycle "
+          f"({cyc['fsync_cpu_ms_per_cycle']:.3f} ms CPU); the cycle less its fsync time = "
+          f"{cyc['nofsync_ms'] / cyc['floor_ms']:.2f} floors, CPU {cyc['nofsync_cpu_ms'] / cyc['floor_cpu_ms']:.2f}")
     print(f"server RSS: {rss['mb_per_device']:.2f} MB per device (VmRSS {rss['rss_before_kb']} -> "
           f"{rss['rss_after_kb']} kB for {rss['devices']} more Station DeviceServers in a fresh process, "
           f"after one warm-up device)")
     emit("skill_cycle", [
         figure("skill_cycle_ms", cyc["cycle_ms"], "ms", baseline=cyc["floor_ms"], baseline_name="asyncua floor"),
+        figure("skill_cycle_no_fsync_ms", cyc["nofsync_ms"], "ms", baseline=cyc["floor_ms"],
+               baseline_name="asyncua floor"),
         figure("raw_call_ms", cyc["raw_ms"], "ms"),
         figure("server_cpu_ms_per_cycle", cyc["cycle_cpu_ms"], "ms", baseline=cyc["floor_cpu_ms"],
                baseline_name="asyncua floor"),

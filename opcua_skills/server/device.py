@@ -361,15 +361,13 @@ class DeviceServer:
 
     async def write_many(self, writes: list[tuple[ua.NodeId, ua.Variant]], now: datetime) -> None:
         """Write values that changed since the last write (server side, no session)."""
-        write = self._writer.write
-        for nid, value in writes:
-            await write(nid, value, source_timestamp=now)
+        await self._writer.write(writes, source_timestamp=now)
 
     async def write_executable(self, method: ua.NodeId, allowed: bool) -> None:
         """Publish a method's Executable and UserExecutable."""
-        value = ua.Variant(allowed, ua.VariantType.Boolean)
-        await self._writer.write(method, value, attr=ua.AttributeIds.Executable)
-        await self._writer.write(method, value, attr=ua.AttributeIds.UserExecutable)
+        value = [(method, ua.Variant(allowed, ua.VariantType.Boolean))]
+        await self._writer.write(value, attr=ua.AttributeIds.Executable)
+        await self._writer.write(value, attr=ua.AttributeIds.UserExecutable)
 
     async def latch(self, values: Mapping[str, Any]) -> None:
         """Start latched these parameter values: into the state (conditions) and ParameterSet."""

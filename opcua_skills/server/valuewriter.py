@@ -18,6 +18,7 @@ Readers (Read, a new monitored item's first value) find the same ``DataValue`` e
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any
 
 from asyncua import ua
@@ -35,25 +36,24 @@ class ValueWriter:
         #: (node, attribute) -> [asyncua's AttributeValue, the value last written]
         self._slots: dict[tuple[ua.NodeId, ua.AttributeIds], list[Any]] = {}
 
-    async def write(self, nid: ua.NodeId, value: ua.Variant, *, source_timestamp: Any = None,
-                    attr: ua.AttributeIds = ua.AttributeIds.Value) -> bool:
-        """Write ``value`` unless it is the one last written here; True if it was written."""
-        key = (nid, attr)
-        slot = self._slots.get(key)
-        if slot is None:
-            node = self._aspace.get(nid)
-            attval = None if node is None else node.attributes.get(attr)
-            slot = self._slots[key] = [attval, _UNWRITTEN]
-        elif slot[1] == value.Value:
-            return False
-        slot[1] = value.Value
-        attval = slot[0]
-        dv = ua.DataValue(value, SourceTimestamp=source_timestamp)
-        if attval is not None and _in_place(attval, value):
-            attval.value = dv
-        else:
-            await self._aspace.write_attribute_value(nid, attr, dv)
-        return True
+    async def write(self, writes: Iterable[tuple[ua.NodeId, ua.Variant]], *, source_timestamp: Any = None,
+                    attr: ua.AttributeIds = ua.AttributeIds.Value) -> None:
+        """Write each ``(node, value)`` unless its value is the one last written here."""
+        slots = self._slots
+        for nid, value in writes:
+            slot = slots.get((nid, attr))
+            if slot is None:
+                node = self._aspace.get(nid)
+                slot = slots[(nid, attr)] = [None if node is None else node.attributes.get(attr), _UNWRITTEN]
+            elif slot[1] == value.Value:
+                continue
+            slot[1] = value.Value
+            attval = slot[0]
+            dv = ua.DataValue(value, SourceTimestamp=source_timestamp)
+            if attval is not None and _in_place(attval, value):
+                attval.value = dv
+            else:
+                await self._aspace.write_attribute_value(nid, attr, dv)
 
 
 def _in_place(attval: Any, value: ua.Variant) -> bool:
