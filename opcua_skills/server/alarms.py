@@ -23,7 +23,7 @@ import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from asyncua import Node, Server, ua
 
@@ -31,9 +31,7 @@ from ..conditions import CompiledExpression
 from ..model import AlarmSpec
 from ..security.roles import Permission
 from ..security.server import current_caller
-
-if TYPE_CHECKING:
-    from .device import DeviceServer
+from .hosted import HostedDevice
 
 __all__ = ["ALARM_TYPES", "DeviceAlarms"]
 
@@ -86,7 +84,7 @@ _REGISTRIES: weakref.WeakKeyDictionary[Any, _Registry] = weakref.WeakKeyDictiona
 class DeviceAlarms:
     """The alarms of one device; ``update`` after its values change."""
 
-    def __init__(self, device: DeviceServer) -> None:
+    def __init__(self, device: HostedDevice) -> None:
         self.device = device
         self.alarms: dict[str, Alarm] = {}
         self.compiled = device.spec.compiled_alarms()

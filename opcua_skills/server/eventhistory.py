@@ -20,18 +20,16 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from asyncua import ua
 from asyncua.common.events import Event
 from asyncua.server.history import HistoryStorageInterface
 
 from ..statemachine import State
+from .hosted import HostedDevice
 from .journal import format_line, read_journal
 from .typemodel import state_node_id, transition_node_id
-
-if TYPE_CHECKING:
-    from .device import DeviceServer
 
 __all__ = ["JournalHistory", "serve_journal_history"]
 
@@ -41,7 +39,7 @@ _NOTIFIER = (1 << ua.EventNotifier.SubscribeToEvents) | (1 << ua.EventNotifier.H
 
 @dataclass
 class _Source:
-    device: DeviceServer
+    device: HostedDevice
     skill: str | None  # None: every skill of the device
 
 
@@ -118,7 +116,7 @@ def _events(source: _Source) -> list[Event]:
     return found
 
 
-def _event(device: DeviceServer, root: ua.NodeId, entry: dict[str, Any], source: State, target: State) -> Event:
+def _event(device: HostedDevice, root: ua.NodeId, entry: dict[str, Any], source: State, target: State) -> Event:
     types = device.types_idx
     time = datetime.fromisoformat(str(entry["time"]).replace("Z", "+00:00"))
     ev = Event()
@@ -148,7 +146,7 @@ def _event(device: DeviceServer, root: ua.NodeId, entry: dict[str, Any], source:
     return ev
 
 
-async def serve_journal_history(device: DeviceServer) -> None:
+async def serve_journal_history(device: HostedDevice) -> None:
     """Serve the device's journal through HistoryRead (see the module docstring)."""
     server = device.server
     manager = server.iserver.history_manager

@@ -17,14 +17,11 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from asyncua import Node, ua
 
 from .. import __version__
-
-if TYPE_CHECKING:
-    from .device import DeviceServer
+from .hosted import HostedDevice
 
 __all__ = ["DI_URI", "MACHINERY_URI", "MachineryItemState", "present_as_machine"]
 
@@ -49,7 +46,7 @@ class _QuietImport(logging.Filter):
 logging.getLogger("asyncua.common.xmlimporter").addFilter(_QuietImport())
 
 
-async def _namespaces(device: DeviceServer) -> tuple[int, int]:
+async def _namespaces(device: HostedDevice) -> tuple[int, int]:
     """(DI, Machinery) namespace indexes, importing the NodeSets the first time on this server."""
     server = device.server
     if MACHINERY_URI not in await server.get_namespace_array():
@@ -64,7 +61,7 @@ class MachineryItemState:
     ``current_state`` and ``current_state_id``: its ``CurrentState`` and ``CurrentState/Id``
     variables, browsed once, so that following a change is two writes."""
 
-    def __init__(self, device: DeviceServer, node: Node, machinery_ns: int, current_state: ua.NodeId,
+    def __init__(self, device: HostedDevice, node: Node, machinery_ns: int, current_state: ua.NodeId,
                  current_state_id: ua.NodeId) -> None:
         self.device, self.node, self.ns = device, node, machinery_ns
         self.current_state, self.current_state_id = current_state, current_state_id
@@ -89,7 +86,7 @@ class MachineryItemState:
             ua.Variant(ua.NodeId(ITEM_STATES[state], self.ns), ua.VariantType.NodeId)))
 
 
-async def present_as_machine(device: DeviceServer) -> MachineryItemState:
+async def present_as_machine(device: HostedDevice) -> MachineryItemState:
     """Add the device's Machinery and DI presentation (see the module docstring)."""
     server, spec = device.server, device.spec
     di, machinery = await _namespaces(device)
