@@ -17,14 +17,11 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from asyncua import Node, ua
 
 from .. import __version__
-
-if TYPE_CHECKING:
-    from .device import DeviceServer
+from .hosted import HostedDevice
 
 __all__ = ["DI_URI", "MACHINERY_URI", "MachineryItemState", "present_as_machine"]
 
@@ -49,7 +46,7 @@ class _QuietImport(logging.Filter):
 logging.getLogger("asyncua.common.xmlimporter").addFilter(_QuietImport())
 
 
-async def _namespaces(device: DeviceServer) -> tuple[int, int]:
+async def _namespaces(device: HostedDevice) -> tuple[int, int]:
     """(DI, Machinery) namespace indexes, importing the NodeSets the first time on this server."""
     server = device.server
     if MACHINERY_URI not in await server.get_namespace_array():
@@ -59,10 +56,15 @@ async def _namespaces(device: DeviceServer) -> tuple[int, int]:
 
 
 class MachineryItemState:
-    """The device's MachineryItemState; ``follow`` publishes the state the device is in now."""
+    """The device's MachineryItemState; ``follow`` publishes the state the device is in now.
 
-    def __init__(self, device: DeviceServer, node: Node, machinery_ns: int) -> None:
+    ``current_state`` and ``current_state_id``: its ``CurrentState`` and ``CurrentState/Id``
+    variables, browsed once, so that following a change is two writes."""
+
+    def __init__(self, device: HostedDevice, node: Node, machinery_ns: int, current_state: ua.NodeId,
+                 current_state_id: ua.NodeId) -> None:
         self.device, self.node, self.ns = device, node, machinery_ns
+        self.current_state, self.current_state_id = current_state, current_state_id
         self.current: str | None = None
 
     def state_now(self) -> str:
@@ -78,14 +80,13 @@ class MachineryItemState:
             return
         self.current = state
         server = self.device.server
-        current = await self.node.get_child("0:CurrentState")
-        await server.write_attribute_value(current.nodeid, ua.DataValue(
+        await server.write_attribute_value(self.current_state, ua.DataValue(
             ua.Variant(ua.LocalizedText(state), ua.VariantType.LocalizedText)))
-        await server.write_attribute_value((await current.get_child("0:Id")).nodeid, ua.DataValue(
+        await server.write_attribute_value(self.current_state_id, ua.DataValue(
             ua.Variant(ua.NodeId(ITEM_STATES[state], self.ns), ua.VariantType.NodeId)))
 
 
-async def present_as_machine(device: DeviceServer) -> MachineryItemState:
+async def present_as_machine(device: HostedDevice) -> MachineryItemState:
     """Add the device's Machinery and DI presentation (see the module docstring)."""
     server, spec = device.server, device.spec
     di, machinery = await _namespaces(device)
@@ -115,6 +116,7 @@ async def present_as_machine(device: DeviceServer) -> MachineryItemState:
     state_node = await root.add_object(ua.NodeId(f"{device.name}.MachineryItemState", device.idx),
                                        ua.QualifiedName("MachineryItemState", machinery),
                                        objecttype=ua.NodeId(_ITEM_STATE_TYPE, machinery), instantiate_optional=False)
-    state = MachineryItemState(device, state_node, machinery)
+    current = await state_node.get_child("0:CurrentState")
+    state = MachineryItemState(device, state_node, machinery, current.nodeid, (await current.get_child("0:Id")).nodeid)
     await state.follow()
     return state

@@ -159,7 +159,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
                                  timeout=40_000)
     assert await page.evaluate("window.dashboard.treeUpdates") > updates_before + 5
     # the picture followed the published axis and joints; a finished run shows no red, says it is done
-    assert await page.evaluate("window.dashboard.renderFrames") >= frames_before + 5
+    assert await page.evaluate("window.dashboard.renderFrames") >= frames_before + 2  # the moves are accelerated: a few frames (the rate is measured in bench/dashboard.py)
     assert await page.locator('#tree .node[data-shown="FAILURE"]').count() == 0
     assert await page.locator("#tree .node.path, #tree .edge.path").count() == 0  # nothing runs any more
     assert (await page.text_content("#now") or "").startswith("done: the task succeeded")
