@@ -18,6 +18,10 @@ buffer left behind), so a SIGKILL of the process loses nothing; at every termina
 (Completed, Stopped, Aborted - a failure ends in Stopped) the file is also ``fsync``'ed, so only
 a power loss can cost the non-terminal lines since the last terminal one. The line is written
 *before* the state is published, so no client can see a transition the journal does not hold.
+A server's skills use group commit (``transition(..., sync=False)`` then ``await commit()``
+before publishing): the fsync runs in a worker thread, the event loop serves everyone else
+meanwhile, and one fsync covers every line written before it started - many skills ending at
+once cost a few fsyncs, not one each on the loop.
 
 On open the journal reads its file: the sequence number continues, a line cut short by a crash
 is closed with a newline (``opcua-skills journal`` warns about it), and every skill whose last
@@ -30,6 +34,7 @@ One server per device name and state directory: two servers of the same name wou
 
 from __future__ import annotations
 
+import asyncio
 import json
 import logging
 import os
@@ -102,6 +107,8 @@ class Journal:
         self.states: dict[str, str] = {}  # the last state journalled per skill
         self.interrupted: dict[str, str] = {}  # what the previous run left active: skill -> state
         self._fd: int | None = None
+        self._synced_seq = 0  # every line up to this one is on the disk
+        self._syncing: asyncio.Future[None] | None = None  # the group commit in flight
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -157,16 +164,37 @@ class Journal:
 
     # -- writing -----------------------------------------------------------------------------
 
-    def transition(self, skill: str, source: str, target: str, cause: str, **extra: Any) -> None:
-        """Journal one transition; ``extra``: parameters (at Start), result, failure_reason, results."""
+    def transition(self, skill: str, source: str, target: str, cause: str, *, sync: bool = True,
+                   **extra: Any) -> None:
+        """Journal one transition; ``extra``: parameters (at Start), result, failure_reason, results.
+
+        A terminal line is fsync'ed here, or with ``sync=False`` by the caller's ``await commit()``."""
         entry = {"skill": skill, "from": source, "to": target, "transition": f"{source}To{target}", "cause": cause}
         entry.update({k: _plain(v) for k, v in extra.items()})
         self.states[skill] = target
         self._append(entry)
-        if target in TERMINAL:
+        if target in TERMINAL and sync:
             self.sync()
-            if self.max_bytes and self._size() > self.max_bytes:
-                self._rotate()
+            self._rotate_if_full()
+
+    async def commit(self) -> None:
+        """Return once every line written so far is on the disk (group commit, module docstring).
+
+        The fsync runs in a worker thread on a duplicate of the file descriptor, so closing or
+        rotating the journal meanwhile is safe; an fsync error is raised to every waiter."""
+        wanted = self.seq
+        while self._synced_seq < wanted and self._fd is not None:
+            if self._syncing is None:
+                self._syncing = asyncio.ensure_future(self._sync_in_thread(os.dup(self._fd), self.seq))
+            await asyncio.shield(self._syncing)
+        self._rotate_if_full()
+
+    async def _sync_in_thread(self, fd: int, upto: int) -> None:
+        try:
+            await asyncio.to_thread(_fsync_and_close, fd)
+            self._synced_seq = max(self._synced_seq, upto)
+        finally:
+            self._syncing = None
 
     def note(self, event: str, **fields: Any) -> None:
         """A line that is not a transition (started, restarted, rotated)."""
@@ -176,6 +204,11 @@ class Journal:
         """Force what was written onto the disk."""
         if self._fd is not None:
             os.fsync(self._fd)
+            self._synced_seq = self.seq
+
+    def _rotate_if_full(self) -> None:
+        if self.max_bytes and self._syncing is None and self._size() > self.max_bytes:
+            self._rotate()
 
     def _append(self, entry: dict[str, Any]) -> None:
         if self._fd is None:
@@ -203,6 +236,13 @@ class Journal:
         self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o600)
         self.note("rotated", states=dict(self.states))
         self.sync()
+
+
+def _fsync_and_close(fd: int) -> None:
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def format_line(entry: Mapping[str, Any]) -> str:

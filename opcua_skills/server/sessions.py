@@ -18,6 +18,9 @@ behaviour named on each line:
 - session and subscription caps are global (1000 each), so one client at the cap refuses everyone:
   ours are per connection and per user (``ServerLimits``), the global caps above every client at
   its quota; a session never activated is closed after ``activation_timeout_s``;
+- a subscription publishing at once (interval 0) expires after a burst of changes between two
+  Publish requests: ours lives on, and a change is not deep-copied per monitored item
+  (``server/publishing.py``);
 - ConditionRefresh (a method, Part 9) refreshes any subscription id it is given: ours only the
   caller's own (``BadSubscriptionIdInvalid``);
 - node management (AddNodes, DeleteNodes, AddReferences, DeleteReferences) is open to asyncua's
@@ -47,6 +50,7 @@ from asyncua.server.internal_session import InternalSession, SessionState
 from cryptography import x509
 
 from .limits import ServerLimits
+from .publishing import serve_subscription
 
 if TYPE_CHECKING:
     from ..security.pki import TrustList
@@ -264,7 +268,9 @@ class SkillSession(InternalSession):
                                   request_callback: Callable[..., Any] | None = None
                                   ) -> ua.CreateSubscriptionResult:
         self._check_subscription_quota()
-        return await super().create_subscription(params, callback, request_callback)
+        result = await super().create_subscription(params, callback, request_callback)
+        serve_subscription(self.subscription_service.subscriptions[result.SubscriptionId])
+        return result
 
     def modify_subscription(self, params: ua.ModifySubscriptionParameters) -> ua.ModifySubscriptionResult:
         self._own(params.SubscriptionId)

@@ -386,12 +386,15 @@ class SkillRuntime:
     async def _move(self, transition: Transition) -> None:
         """Journal the transition, then publish it, then announce it (its events, the listeners)."""
         self._journal(transition)
+        journal = self.host.journal
+        if journal is not None and transition.target.is_final:
+            await journal.commit()  # a final state is on the disk before anyone can see it
         await self._write_state(transition)
         await self._fire_event(transition)
         self.host.transition_done(self, transition)
 
     def _journal(self, transition: Transition) -> None:
-        """The transition's journal line, written (and at a terminal state synced) before it is published."""
+        """The transition's journal line, written before it is published (a final one synced by ``_move``)."""
         journal = self.host.journal
         if journal is None:
             return
@@ -407,7 +410,7 @@ class SkillRuntime:
             extra["failure_reason"] = self.failure_reason
             if target == "Completed" and self.last_results:
                 extra["results"] = self.last_results
-        journal.transition(self.name, transition.source.label, target, transition.cause, **extra)
+        journal.transition(self.name, transition.source.label, target, transition.cause, sync=False, **extra)
 
     def _transition_event_fields(self, transition: Transition) -> list[tuple[str, Any, ua.VariantType]]:
         """A transition's SkillTransitionEventType fields but IntermediateResult, made once per transition."""

@@ -12,8 +12,10 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -256,3 +258,33 @@ async def test_journal_defaults_to_the_state_directory_and_can_be_switched_off(
             assert dev.journal is None
             assert (await dev.skills["Count"].command(Command.START, [d(0.0)])).is_good()
     assert not (tmp_path / "Station" / "journal.jsonl").exists()
+
+
+async def test_group_commit_one_fsync_in_a_thread_covers_every_final_line_written_before_it(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    synced: list[bool] = []  # per fsync: whether it ran off the event loop's thread
+    loop_thread = threading.get_ident()
+    real = os.fsync
+    with Journal(tmp_path / "j.jsonl", "Cell") as j:
+        monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(threading.get_ident() != loop_thread), real(fd)))
+        for i in range(10):  # ten skills end at once
+            j.transition(f"S{i}", "Completing", "Completed", "StateComplete", sync=False)
+        await asyncio.gather(*(j.commit() for _ in range(10)))
+        assert synced == [True]
+        j.transition("S0", "Completed", "Resetting", "Reset", sync=False)
+        await j.commit()  # a line written after the last fsync: one more
+        assert synced == [True, True]
+        await j.commit()  # nothing new: none
+        assert synced == [True, True]
+    assert [e.entry["to"] for e in read_journal(tmp_path / "j.jsonl") if e.entry and "to" in e.entry] == \
+        ["Completed"] * 10 + ["Resetting"]
+
+
+async def test_group_commit_still_rotates_past_the_cap(tmp_path: Path) -> None:
+    path = tmp_path / "j.jsonl"
+    with Journal(path, "Axis", max_bytes=2000, keep=1) as j:
+        for _ in range(20):
+            j.transition("Home", "Completing", "Completed", "StateComplete", sync=False)
+            await j.commit()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["j.jsonl", "j.jsonl.1"]
+    assert path.stat().st_size < 2000 + 500

@@ -9,6 +9,8 @@
 4. A transition is one event: the skill and the Server object report the same EventId and Time.
 5. Queued Publish requests are answered (BadNoSubscription) once the last subscription is gone.
 6. LastRefusal is empty before any refusal and reads ``<StatusCode>: <reason>`` for calls and writes.
+7. A subscription publishing at once (interval 0) outlives a burst of more changed items than its
+   LifetimeCount between two Publish requests (asyncua expired it, then recursed).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from xml.etree import ElementTree
 import pytest
 from asyncua import Client, Node, ua
 
+from opcua_skills.client.connection import subscription_parameters
 from opcua_skills.server import DeviceServer
 from opcua_skills.server.typemodel import NODESET_PATH, harmonized_transitions, state_node_id
 from opcua_skills.statemachine import State
@@ -246,3 +249,48 @@ async def test_finding_5_publish_is_answered_once_the_last_subscription_is_delet
         await asyncio.wait_for(asyncio.shield(publishing), 3)  # the queued Publish got its answer
     assert "BadNoSubscription received" in caplog.text
     assert "unknown subscription" not in caplog.text
+
+
+# -- 7 ----------------------------------------------------------------------------------------
+
+
+class Changes:
+    def __init__(self) -> None:
+        self.values: dict[ua.NodeId, Any] = {}
+        self.statuses: list[ua.StatusCode] = []
+        self.changed = asyncio.Event()
+
+    def datachange_notification(self, node: Node, val: Any, data: Any) -> None:
+        self.values[node.nodeid] = val
+        self.changed.set()
+
+    def status_change_notification(self, status: ua.StatusChangeNotification) -> None:
+        self.statuses.append(status.Status)
+
+    async def until(self, wanted: dict[ua.NodeId, Any]) -> None:
+        async with asyncio.timeout(5):
+            while any(self.values.get(n) != v for n, v in wanted.items()):
+                self.changed.clear()
+                await self.changed.wait()
+
+
+async def test_finding_7_an_immediate_subscription_outlives_a_burst_of_more_changes_than_its_lifetime(
+        station: DeviceServer, client: Client) -> None:
+    nodes = [n for s in station.skills.values() for n in (s.nodes.result, s.nodes.failure_reason,
+                                                           s.nodes.last_refusal)]
+    before = {n: await client.get_node(n).read_value() for n in nodes}
+    assert len(nodes) > 3
+    seen = Changes()
+    sub = await client.create_subscription(subscription_parameters(0, keepalive_count=1, lifetime_count=3), seen)
+    try:
+        await sub.subscribe_data_change([client.get_node(n) for n in nodes])
+        await seen.until(before)
+        burst = {n: f"burst {i}" for i, n in enumerate(nodes)}
+        for n, text in burst.items():  # server side, in one go: no Publish request arrives in between
+            await station.server.write_attribute_value(n, ua.DataValue(ua.Variant(text, ua.VariantType.String)))
+        await seen.until(burst)  # asyncua expired the subscription after 3 of them
+        assert seen.statuses == []
+    finally:
+        for n, value in before.items():  # what the device last published, as it remembers it
+            await station.server.write_attribute_value(n, ua.DataValue(ua.Variant(value, ua.VariantType.String)))
+        await sub.delete()
