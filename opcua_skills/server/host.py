@@ -26,6 +26,7 @@ from ..security.config import SecurityConfig
 from ..security.server import Authorizer, acting_as, secure_server
 from .channels import bind_sessions
 from .limits import DEFAULT_LIMITS, ServerLimits, apply_limits
+from .nodestore import slim_node_store
 from .refcache import cache_reference_subtypes
 from .sessions import AnonymousUsers, SessionPolicy
 from .typemodel import load_type_model
@@ -92,6 +93,7 @@ class ServerHost:
         self._initialized = True
         if not self.port:
             self.port = free_port(self.host)
+        slim_node_store()  # before the standard address space is built
         await self.server.init()
         cache_reference_subtypes(self.server)
         apply_limits(self.server, self.limits)

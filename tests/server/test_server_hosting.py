@@ -6,7 +6,7 @@ import asyncio
 from pathlib import Path
 
 import pytest
-from asyncua import Client
+from asyncua import Client, ua
 
 from opcua_skills.model import DeviceSpec, load_device
 from opcua_skills.server import DeviceServer, ServerHost
@@ -61,7 +61,21 @@ async def test_devices_share_one_server_with_a_namespace_each() -> None:
             assert "urn:opcua-skills:StationA" in uris and "urn:opcua-skills:StationB" in uris
             assert await count_runs(c, "StationA") == 1
             assert await count_runs(c, "StationB") == 1
+            await constants_are_shared_and_a_write_changes_its_own_node_only(host, a, b, c)
     finally:
         await a.stop()
         await b.stop()
         await host.stop()
+
+
+async def constants_are_shared_and_a_write_changes_its_own_node_only(host: ServerHost, a: DeviceServer,
+                                                                     b: DeviceServer, client: Client) -> None:
+    """server/nodestore.py: both devices' Priority properties hold one DataValue per constant
+    attribute (WriteMask, DataType, DisplayName); a write changes that node only."""
+    pa, pb = (ua.NodeId(f"{d.name}.Skills.Count.Priority", d.idx) for d in (a, b))
+    nodes = host.server.iserver.aspace._nodes
+    attrs = (ua.AttributeIds.WriteMask, ua.AttributeIds.DataType, ua.AttributeIds.DisplayName)
+    assert all(nodes[pa].attributes[at].value is nodes[pb].attributes[at].value for at in attrs)
+    await host.server.write_attribute_value(pa, ua.DataValue(ua.Variant(ua.LocalizedText("P"))),
+                                            ua.AttributeIds.DisplayName)
+    assert [(await client.get_node(n).read_display_name()).Text for n in (pa, pb)] == ["P", "Priority"]
