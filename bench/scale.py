@@ -14,10 +14,15 @@ cell of the same run:
 - ``scale_reaction_p99_ms_n100``: ``ReactiveSequence(Dev0.NoError, Dev<N-1>.S0)``: Dev0's Error
   set by a plain asyncua client, until the orchestrator sees Dev<N-1>.S0 in Stopping;
 - ``scale_false_losses``: devices declared lost while the N = 100 cell runs its skills for 60 s
-  beside two busy-looping processes.
+  beside two busy-looping processes;
+- ``scale_tick_p99_ms_10_running_n100``: the tick with 10 skills running on the N = 100 cell
+  (beside the N = 1 cell's 10): the tick grows with the running leaves, not the known skills;
+- ``scale_server_mb_per_device``: one server process, RSS per extra device from 1 to 11 devices,
+  beside the same server on asyncua's own node store (``server/nodestore.py`` switched off).
 
-Prints a table, then as its LAST line one JSON object (DESIGN section 11). ``--quick``: N = 1, 3
-(and 3 over 2 processes), short runs - a smoke test, not a measurement.
+Prints a table (with the machine's load average when the run began and ended), then as its LAST
+line one JSON object (DESIGN section 11). ``--quick``: N = 1, 3 (and 3 over 2 processes), short
+runs - a smoke test, not a measurement.
 """
 
 from __future__ import annotations
@@ -144,6 +149,7 @@ class Figures:
     first_tick_ms: float = 0.0
     tick_p50_ms: float = 0.0
     tick_p99_ms: float = 0.0
+    tick10_p99_ms: float = 0.0
     reaction_p99_ms: float = 0.0
     false_losses: int = 0
     unsure: int = 0
@@ -215,6 +221,10 @@ async def measure(n: int, processes: int, *, run_s: float, trials: int, busy_s: 
                 figures.first_tick_ms = ticks[0]
                 figures.tick_p50_ms, figures.tick_p99_ms = pct(ticks[1:], 50), pct(ticks[1:], 99)
                 figures.rss_mb = cell.rss_mb()
+                ten = [module.skill(f"Dev{n - 1}.S{s}", Duration=run_s) for s in range(10)]
+                result = await module.run(Parallel("Ten", ten, success_threshold=-1, failure_threshold=1),
+                                          timeout=run_s + 120, trace=False)
+                figures.tick10_p99_ms = pct([t * 1000 for t in result.tick_durations[1:]], 99)
                 figures.reaction_p99_ms = pct(await reaction(module, cell.endpoints[0], n - 1, trials), 99)
                 if busy_s:
                     figures.false_losses = figures.unsure = 0
@@ -222,6 +232,53 @@ async def measure(n: int, processes: int, *, run_s: float, trials: int, busy_s: 
         finally:
             await cell.down()
     return figures
+
+
+MEMORY_PROBE = """
+import asyncio, gc, sys, tempfile
+from pathlib import Path
+sys.path.insert(0, {bench!r})
+from scale import device_file, rss_mb
+import opcua_skills.server.host as host_module
+from opcua_skills.model import load_device
+from opcua_skills.server import DeviceServer, ServerHost
+if {plain!r}:
+    host_module.slim_node_store = lambda: None  # asyncua's own node store
+
+async def main() -> None:
+    tmp = Path(tempfile.mkdtemp())
+    host = ServerHost("Devices")
+    def device(i):
+        (tmp / f"d{{i}}.yaml").write_text(device_file(f"Dev{{i}}"))
+        return DeviceServer(load_device(tmp / f"d{{i}}.yaml"), shared=host, journal=tmp / f"j{{i}}.jsonl")
+    await device(0).start()
+    gc.collect()
+    before = rss_mb()
+    for i in range(1, {extra} + 1):
+        await device(i).start()
+    gc.collect()
+    print((rss_mb() - before) / {extra})
+
+asyncio.run(main())
+"""
+
+
+async def server_mb_per_device(plain: bool, extra: int) -> float:
+    """RSS per extra device of one shared server process (devices built, no client)."""
+    code = MEMORY_PROBE.format(bench=str(Path(__file__).resolve().parent), plain=plain, extra=extra)
+    proc = await asyncio.create_subprocess_exec(sys.executable, "-c", code, stdout=asyncio.subprocess.PIPE,
+                                                stderr=asyncio.subprocess.DEVNULL)
+    out, _ = await proc.communicate()
+    if proc.returncode:
+        raise RuntimeError(f"memory probe failed (exit {proc.returncode})")
+    return float(out.decode().split()[-1])
+
+
+def load_average() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:
+        return "?"
 
 
 async def beside_busy_loops(module: Module, n: int, seconds: float) -> None:
@@ -241,14 +298,18 @@ async def beside_busy_loops(module: Module, n: int, seconds: float) -> None:
 async def main(quick: bool) -> None:
     logging.basicConfig(level=logging.ERROR)
     logging.getLogger("asyncua").setLevel(logging.CRITICAL)
+    load_before = load_average()
     big = 3 if quick else 100
     plan = [(1, 1), (3 if quick else 10, 1), (big, 1), (big, 2)]
     plan = list(dict.fromkeys(plan))
     measured = {}
+    busy_s = 1.0 if quick else 60.0
     for n, processes in plan:
         measured[(n, processes)] = await measure(
-            n, processes, run_s=1.0 if quick else 5.0, trials=3 if quick else 30,
-            busy_s=(2.0 if quick else 60.0) if (n, processes) == (big, 1) else 0.0)
+            n, processes, run_s=0.5 if quick else 5.0, trials=3 if quick else 30,
+            busy_s=busy_s if (n, processes) == (big, 1) else 0.0)
+    extra = 1 if quick else 10
+    ours_mb, plain_mb = await asyncio.gather(server_mb_per_device(False, extra), server_mb_per_device(True, extra))
     one = measured[(1, 1)]
     top = measured[(big, 1)]
     suffix = f"_n{big}"
@@ -262,16 +323,23 @@ async def main(quick: bool) -> None:
         figure(f"scale_reaction_p99_ms{suffix}", top.reaction_p99_ms, "ms", baseline=one.reaction_p99_ms,
                baseline_name=n1, digits=3),
         figure("scale_false_losses", top.false_losses, "devices", digits=0),
+        figure(f"scale_tick_p99_ms_10_running{suffix}", top.tick10_p99_ms, "ms", baseline=one.tick_p99_ms,
+               baseline_name=f"{n1} (its 10 skills running)", digits=3),
+        figure("scale_server_mb_per_device", ours_mb, "MB", baseline=plain_mb,
+               baseline_name="asyncua's own node store, same run", digits=3),
     ]
     print(f"scale: generated cells of N devices x 10 skills, serve --shared; python {platform.python_version()}, "
-          f"{os.cpu_count()} cpus" + (" (quick run: not a measurement)" if quick else ""))
+          f"{os.cpu_count()} cpus, load average {load_before} at the start, {load_average()} at the end"
+          + (" (quick run: not a measurement)" if quick else ""))
     print(f"  {'N':>4} {'procs':>5} {'conns':>5} {'items':>6} {'start s':>8} {'rss MB':>8} {'1st tick ms':>11} "
-          f"{'tick p50':>9} {'tick p99':>9} {'react p99':>9} {'unsure':>6} {'lost':>5}")
+          f"{'tick p50':>9} {'tick p99':>9} {'10 run p99':>10} {'react p99':>9} {'unsure':>6} {'lost':>5}")
     for f in measured.values():
         print(f"  {f.n:>4} {f.processes:>5} {f.connections:>5} {f.monitored:>6} {f.start_s:>8.2f} {f.rss_mb:>8.1f} "
-              f"{f.first_tick_ms:>11.1f} {f.tick_p50_ms:>9.2f} {f.tick_p99_ms:>9.2f} {f.reaction_p99_ms:>9.2f} "
-              f"{f.unsure:>6} {f.false_losses:>5}")
-    print(f"  false losses: N = {big} running short skills for {2.0 if quick else 60.0:g} s beside two busy loops")
+              f"{f.first_tick_ms:>11.1f} {f.tick_p50_ms:>9.2f} {f.tick_p99_ms:>9.2f} {f.tick10_p99_ms:>10.2f} "
+              f"{f.reaction_p99_ms:>9.2f} {f.unsure:>6} {f.false_losses:>5}")
+    print(f"  false losses: N = {big} running short skills for {busy_s:g} s beside two busy loops")
+    print(f"  one server process, RSS per extra device (1 -> {1 + extra} devices): {ours_mb:.2f} MB, "
+          f"{plain_mb:.2f} MB on asyncua's own node store")
     print_figures(figures)
     emit("scale", figures)
 

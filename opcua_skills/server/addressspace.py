@@ -17,12 +17,12 @@ from datetime import UTC, datetime
 from typing import Any
 
 from asyncua import Node, Server, ua
-from asyncua.common.instantiate_util import instantiate
 
 from ..codec import DeviceNodes, SkillNodes, argument, data_type_id, eu_information, eu_range, variant
 from ..contract import CONDITION_FOLDERS, REQUIRED_PROPERTY, UNSET_PROPERTY
 from ..model import DeviceSpec, ParameterSpec, RangedSpec, SkillSpec, ValueSpec
 from ..statemachine import State
+from .templates import instantiate
 from .typemodel import harmonized_transitions, state_node_id, transition_node_id
 
 __all__ = ["build_address_space"]
@@ -74,8 +74,8 @@ class _Builder:
 
     async def build(self, software_revision: str) -> DeviceNodes:
         server, spec = self.server, self.spec
-        root = await server.nodes.objects.add_object(self.nid(""), self.qn(self.name),
-                                                     objecttype=self.type_node("DeviceType"), instantiate_optional=False)
+        root = server.get_node(await instantiate(server, server.nodes.objects, server.get_node(
+            self.type_node("DeviceType")), self.nid(""), self.qn(self.name)))
         nodes = DeviceNodes(root.nodeid, self.nid("LastRefusal"), self.nid("Methods"))
         await self.write(self.nid("LastRefusal"), ua.Variant("", ua.VariantType.String))
         ident = spec.identification
@@ -93,9 +93,9 @@ class _Builder:
         for sname, sspec in spec.skills.items():
             nodes.skills[sname] = await self.skill(sname, sspec)
         for capname, cap in spec.capabilities.items():
-            cnode = await server.get_node(self.nid("Capabilities")).add_object(
-                self.nid(f"Capabilities.{capname}"), self.qn(capname), objecttype=self.type_node("CapabilityType"),
-                instantiate_optional=False)
+            cnode = server.get_node(await instantiate(
+                server, server.get_node(self.nid("Capabilities")), server.get_node(self.type_node("CapabilityType")),
+                self.nid(f"Capabilities.{capname}"), self.qn(capname)))
             await self.write(self.nid(f"Capabilities.{capname}.Description"),
                              ua.Variant(cap.description, ua.VariantType.String))
             for sname in cap.realized_by:
@@ -141,8 +141,9 @@ class _Builder:
                                     variant(spec, spec.unset), datatype=data_type_id(spec))
 
     async def condition(self, parent: Node, path: str, cname: str) -> ua.NodeId:
-        node, *_ = await instantiate(parent, self.server.get_node(self.type_node("ConditionVariableType")),
-                                     nodeid=self.nid(path), bname=self.qn(cname), instantiate_optional=False)
+        node = self.server.get_node(await instantiate(
+            self.server, parent, self.server.get_node(self.type_node("ConditionVariableType")), self.nid(path),
+            self.qn(cname)))
         cond = self.spec.conditions[cname]
         await self.write(node.nodeid, ua.Variant(False, ua.VariantType.Boolean))
         for prop, value in (("Expression", cond.expr), ("Predicate", self.spec.predicate(cname))):
@@ -153,8 +154,8 @@ class _Builder:
     async def skill(self, sname: str, sspec: SkillSpec) -> SkillNodes:
         server = self.server
         root = self.nid(f"Skills.{sname}")
-        await instantiate(server.get_node(self.nid("Skills")), server.get_node(self.type_node("SkillType")), nodeid=root,
-                          bname=self.qn(sname), instantiate_optional=False)
+        await instantiate(server, server.get_node(self.nid("Skills")), server.get_node(self.type_node("SkillType")),
+                          root, self.qn(sname))
         await self.describe(server.get_node(root), sspec.description)
         await self.write(self.nid(f"Skills.{sname}.Priority"), ua.Variant(sspec.priority, ua.VariantType.Int32))
         await self.write(self.nid(f"Skills.{sname}.Cost"), ua.Variant(float(sspec.cost), ua.VariantType.Double))

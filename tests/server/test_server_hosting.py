@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 from pathlib import Path
+from typing import Any
 
 import pytest
 from asyncua import Client, ua
@@ -79,3 +80,47 @@ async def constants_are_shared_and_a_write_changes_its_own_node_only(host: Serve
     await host.server.write_attribute_value(pa, ua.DataValue(ua.Variant(ua.LocalizedText("P"))),
                                             ua.AttributeIds.DisplayName)
     assert [(await client.get_node(n).read_display_name()).Text for n in (pa, pb)] == ["P", "Priority"]
+
+
+async def subtree(host: ServerHost, root: ua.NodeId) -> dict[str, Any]:
+    """Every node under ``root`` by its id relative to root: attributes (but NodeId and the root's
+    BrowseName, without timestamps) and references."""
+    nodes = host.server.iserver.aspace._nodes
+    prefix = str(root.Identifier)
+
+    def rel(nid: ua.NodeId) -> Any:
+        ident = nid.Identifier
+        return ident[len(prefix):] if isinstance(ident, str) and ident.startswith(prefix) else nid
+
+    out: dict[str, Any] = {}
+    for nid, data in nodes.items():
+        if isinstance(nid.Identifier, str) and (nid == root or nid.Identifier.startswith(prefix + ".")):
+            attrs = {a: (av.value.Value, av.value.StatusCode) for a, av in data.attributes.items()  # not the times
+                     if a != ua.AttributeIds.NodeId and not (nid == root and a == ua.AttributeIds.BrowseName)}
+            refs = sorted((str(r.ReferenceTypeId), str(rel(r.NodeId)), r.IsForward,
+                           "root" if r.NodeId == root else str(r.BrowseName)) for r in data.references)
+            out[rel(nid)] = (attrs, refs)
+    return out
+
+
+async def test_an_instance_from_a_recorded_template_equals_asyncuas_own() -> None:
+    from asyncua.common.instantiate_util import instantiate as asyncua_instantiate
+
+    from opcua_skills.server.templates import instantiate
+
+    host = ServerHost("Templates")
+    await host.init()
+    server = host.server
+    idx = await server.register_namespace("urn:test:templates")
+    skill_type = server.get_node(ua.NodeId("SkillType", host.types_idx))
+    objects = server.nodes.objects
+    ids = [ua.NodeId(f"T{i}", idx) for i in range(3)]
+    await asyncua_instantiate(objects, skill_type, nodeid=ids[0], bname=ua.QualifiedName("T0", idx),
+                              instantiate_optional=False)
+    for i in (1, 2):  # the first is made by asyncua and recorded, the second from the template
+        await instantiate(server, objects, skill_type, ids[i], ua.QualifiedName(f"T{i}", idx))
+    trees = [await subtree(host, nid) for nid in ids]
+    assert len(trees[0]) > 30
+    assert trees[0] == trees[1] == trees[2]
+    names = {str(r.BrowseName) for r in server.iserver.aspace._nodes[objects.nodeid].references}
+    assert {f"QualifiedName(NamespaceIndex={idx}, Name='T{i}')" for i in range(3)} <= names
