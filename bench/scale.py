@@ -305,14 +305,11 @@ async def main(quick: bool) -> None:
     measured = {}
     busy_s = 1.0 if quick else 60.0
     extra = 1 if quick else 10
-    probes = [server_mb_per_device(False, extra), server_mb_per_device(True, extra)]
-    # a quick run probes memory beside the cells (it measures nothing); a full run after them, alone
-    probed = asyncio.gather(*probes) if quick else None
     for n, processes in plan:
         measured[(n, processes)] = await measure(
             n, processes, run_s=0.5 if quick else 5.0, trials=2 if quick else 30,
             busy_s=busy_s if (n, processes) == (big, 1) else 0.0)
-    ours_mb, plain_mb = await (probed if probed is not None else asyncio.gather(*probes))
+    ours_mb, plain_mb = await asyncio.gather(server_mb_per_device(False, extra), server_mb_per_device(True, extra))
     one = measured[(1, 1)]
     top = measured[(big, 1)]
     suffix = f"_n{big}"
