@@ -14,6 +14,7 @@ from the NodeSet, before any device is built).
 
 from __future__ import annotations
 
+import asyncio
 import copy
 from typing import Any
 
@@ -25,10 +26,13 @@ __all__ = ["instantiate"]
 _ATTR = "_opcua_skills_templates"
 
 
-def _templates(server: Server) -> dict[ua.NodeId, tuple[ua.NodeId, list[ua.AddNodesItem]]]:
-    found: dict[ua.NodeId, tuple[ua.NodeId, list[ua.AddNodesItem]]] | None = getattr(server, _ATTR, None)
+Templates = dict[ua.NodeId, tuple[ua.NodeId, list[ua.AddNodesItem]]]
+
+
+def _templates(server: Server) -> tuple[Templates, asyncio.Lock]:
+    found: tuple[Templates, asyncio.Lock] | None = getattr(server, _ATTR, None)
     if found is None:
-        found = {}
+        found = ({}, asyncio.Lock())
         setattr(server, _ATTR, found)
     return found
 
@@ -36,10 +40,11 @@ def _templates(server: Server) -> dict[ua.NodeId, tuple[ua.NodeId, list[ua.AddNo
 async def instantiate(server: Server, parent: Node, type_node: Node, nodeid: ua.NodeId,
                       bname: ua.QualifiedName) -> ua.NodeId:
     """An instance of ``type_node`` (mandatory children only) under ``parent``; returns ``nodeid``."""
-    templates = _templates(server)
+    templates, recording = _templates(server)
     template = templates.get(type_node.nodeid)
     if template is None or not isinstance(nodeid.Identifier, str):
-        return await _record(server, parent, type_node, nodeid, bname, templates)
+        async with recording:  # one recording at a time: each wraps the session's add_nodes
+            return await _record(parent, type_node, nodeid, bname, templates)
     root, items = template
     prefix, new_prefix = str(root.Identifier), nodeid.Identifier
 
@@ -77,26 +82,33 @@ def _attributes(attrs: Any) -> Any:
     return new
 
 
-async def _record(server: Server, parent: Node, type_node: Node, nodeid: ua.NodeId, bname: ua.QualifiedName,
-                  templates: dict[ua.NodeId, tuple[ua.NodeId, list[ua.AddNodesItem]]]) -> ua.NodeId:
-    """asyncua's instantiate, its AddNodes items kept as the type's template."""
+async def _record(parent: Node, type_node: Node, nodeid: ua.NodeId, bname: ua.QualifiedName,
+                  templates: Templates) -> ua.NodeId:
+    """asyncua's instantiate, its AddNodes items kept as the type's template (only the instance's
+    own: anything else added meanwhile, by another task, is not part of it)."""
     session: Any = parent.session
     add_nodes = session.add_nodes
     recorded: list[ua.AddNodesItem] = []
+    prefix = f"{nodeid.Identifier}."
+
+    def ours(item: ua.AddNodesItem) -> bool:
+        nid = item.RequestedNewNodeId
+        return nid == nodeid or (nid.NamespaceIndex == nodeid.NamespaceIndex and isinstance(nid.Identifier, str)
+                                 and nid.Identifier.startswith(prefix))
 
     async def recording(items: list[ua.AddNodesItem]) -> list[ua.AddNodesResult]:
-        recorded.extend(copy.deepcopy(items))
+        recorded.extend(copy.deepcopy(item) for item in items if ours(item))
         return await add_nodes(items)  # type: ignore[no-any-return]
 
-    own = vars(session).get("add_nodes")  # a wrapper someone installed on this session, if any
+    installed = vars(session).get("add_nodes")  # a wrapper someone installed on this session, if any
     session.add_nodes = recording
     try:
         await instantiate_util.instantiate(parent, type_node, nodeid=nodeid, bname=bname, instantiate_optional=False)
     finally:
-        if own is None:
+        if installed is None:
             del session.add_nodes
         else:
-            session.add_nodes = own
+            session.add_nodes = installed
     if isinstance(nodeid.Identifier, str) and type_node.nodeid not in templates:
         templates[type_node.nodeid] = (nodeid, recorded)
     return nodeid
