@@ -288,3 +288,31 @@ async def test_group_commit_still_rotates_past_the_cap(tmp_path: Path) -> None:
             await j.commit()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["j.jsonl", "j.jsonl.1"]
     assert path.stat().st_size < 2000 + 500
+
+
+async def test_a_final_state_is_published_after_its_fsync_and_the_loop_serves_others_meanwhile(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    path = tmp_path / "j.jsonl"
+    async with DeviceServer(load_device(DEVICES / "station.yaml"), journal=path) as dev:
+        count = dev.skills["Count"]
+        state_cur = count.nodes.state_cur
+        gate = threading.Event()
+        real = os.fsync
+
+        def slow_fsync(fd: int) -> None:  # a slow disk: this fsync ends when the test lets it
+            gate.wait(10)
+            real(fd)
+
+        monkeypatch.setattr(os, "fsync", slow_fsync)
+        assert (await count.command(Command.START, [d(0.0)])).is_good()
+        async with asyncio.timeout(10):
+            while '"to": "Completed"' not in path.read_text():
+                await asyncio.sleep(0.005)  # the loop runs while the fsync waits in its thread
+        await asyncio.sleep(0.05)
+        published = dev.server.get_node(state_cur)
+        assert await published.read_value() != int(State.COMPLETED)  # written, not yet on the disk
+        gate.set()
+        async with asyncio.timeout(10):
+            while await published.read_value() != int(State.COMPLETED):
+                await asyncio.sleep(0.005)
+        monkeypatch.setattr(os, "fsync", real)
