@@ -26,6 +26,7 @@ from ..security.config import SecurityConfig
 from ..security.server import Authorizer, acting_as, secure_server
 from .channels import bind_sessions
 from .limits import DEFAULT_LIMITS, ServerLimits, apply_limits
+from .nodestore import slim_node_store
 from .refcache import cache_reference_subtypes
 from .sessions import AnonymousUsers, SessionPolicy
 from .typemodel import load_type_model
@@ -113,6 +114,7 @@ class ServerHost:
         if not self.port:
             self._reservation = PortReservation(self.host)
             self.port = self._reservation.port
+        slim_node_store()  # before the standard address space is built
         await self.server.init()
         cache_reference_subtypes(self.server)
         apply_limits(self.server, self.limits)
