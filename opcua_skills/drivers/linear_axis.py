@@ -31,7 +31,6 @@ from pydantic import Field
 
 from ..contract import is_unset
 from ..model import DeviceSpec
-from ..sim.clock import CONTROL, SAMPLE
 from ..sim.models import AxisModel, DeviceModel, build_linear_axis
 from ..sim.profile import Ramp
 from ..sim.world import SimWorld
@@ -87,7 +86,6 @@ class LinearAxis(SimulatedDriver):
         self.homing_velocity = opts.homing_velocity_m_s
         self.power_on_s = opts.power_on_s
         self.reset_s = opts.reset_s
-        self.sample_period = opts.sample_period_s
         self.initial_position = opts.initial_position_m
         self.ramp = Ramp(self.initial_position, self.max_velocity, self.max_acceleration)
         self.model: AxisModel | None = None
@@ -108,17 +106,11 @@ class LinearAxis(SimulatedDriver):
         axis = cls.build_axis(world, sim)
         return DeviceModel(joints={"slide": (axis.body, [axis.joint])})
 
-    async def start(self) -> None:
-        world = self.runtime.open_world()
+    def build(self, world: SimWorld) -> None:
         self.model = self.build_axis(world, self.sim)
         self.ramp.reset(self.initial_position)
-        self.runtime.every_step(self._control, CONTROL)
-        self.runtime.every(self.sample_period, self.sample, SAMPLE)
-        self.sample()
-        self.runtime.start()
 
-    async def stop(self) -> None:
-        await self.runtime.stop()
+    def unbuild(self) -> None:
         self.model = None
 
     # -- the control law and the sampler (every step / every sample period) ----------------
@@ -155,12 +147,6 @@ class LinearAxis(SimulatedDriver):
             "Command": round(self.ramp.position, 7),
             "Moving": abs(v) >= 1e-3 or not self.ramp.done,
         })
-
-    def _publish(self, values: dict[str, Any]) -> None:
-        current = self.state.values
-        changed = {k: v for k, v in values.items() if current.get(k) != v}
-        if changed:
-            self.state.update(changed)
 
     # -- faults (Python API and device methods) ----------------------------------------------
 

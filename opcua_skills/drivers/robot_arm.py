@@ -29,7 +29,6 @@ from typing import Any, ClassVar
 from pydantic import Field
 
 from ..model import DeviceSpec
-from ..sim.clock import CONTROL, SAMPLE
 from ..sim.kinematics import IkSolver
 from ..sim.models import ArmModel, DeviceModel, load_arm
 from ..sim.profile import Ramp
@@ -79,7 +78,6 @@ class RobotArm(SimulatedDriver):
         self.tcp_tolerance = opts.tcp_tolerance_m
         self.joint_tolerance = opts.joint_tolerance_rad
         self.settle_timeout = opts.settle_timeout_s
-        self.sample_period = opts.sample_period_s
         self.arm: ArmModel | None = None
         self.ik: IkSolver | None = None
         self._q = list(self.home_pose)
@@ -98,22 +96,19 @@ class RobotArm(SimulatedDriver):
         arm = load_arm(world, list(sim.home_pose_rad))
         return DeviceModel(joints={"arm": (arm.body, list(arm.joints))})
 
-    async def start(self) -> None:
-        world = self.runtime.open_world()
+    def build(self, world: SimWorld) -> None:
         self.arm = load_arm(world, self.home_pose)
         self.ik = IkSolver(self.home_pose, tolerance=self.ik_tolerance)
         self._read()
-        self.runtime.every_step(self._control, CONTROL)
-        self.runtime.every(self.sample_period, self.sample, SAMPLE)
         self._unlisten = self.state.listen(self._on_change)
-        self.sample()
-        self.runtime.start()
 
     async def stop(self) -> None:
-        if self._unlisten is not None:
+        if self._unlisten is not None:  # before the world goes: no JointsError from a dead arm
             self._unlisten()
             self._unlisten = None
-        await self.runtime.stop()
+        await super().stop()
+
+    def unbuild(self) -> None:
         if self.ik is not None:
             self.ik.close()
             self.ik = None
@@ -171,12 +166,6 @@ class RobotArm(SimulatedDriver):
             "HomeError": round(self._deviation(self.home_pose), 7),
             "JointsError": round(min(self._joints_error(), 1e3), 7),
         })
-
-    def _publish(self, values: dict[str, Any]) -> None:
-        current = self.state.values
-        changed = {k: v for k, v in values.items() if current.get(k) != v}
-        if changed:
-            self.state.update(changed)
 
     def _on_change(self, names: frozenset[str]) -> None:
         if "MoveJoints.Joints" in names:

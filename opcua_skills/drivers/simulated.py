@@ -8,6 +8,11 @@ block against it, so a misspelled key fails at load with the file and line; the 
 ``build_model(world, sim)`` builds the device's bodies in a world the way ``start`` does and
 names the parts a device file's ``picture:`` block may drive (``model_joints``,
 ``model_bodies``); the dashboard's picture (``web/render.py``) calls it on a world of its own.
+
+Lifecycle: ``start()`` opens the device's world, lets the driver ``build`` its bodies in it,
+runs ``_control`` every simulation step and ``sample`` every ``sample_period`` (seconds of
+simulated time), publishes a first sample and acquires the clock; ``stop()`` undoes that and
+calls ``unbuild``. A driver overrides those four hooks, not ``start``/``stop``.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from typing import Any, ClassVar
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from ..model import DeviceSpec
-from ..sim.clock import parse_speed
+from ..sim.clock import CONTROL, SAMPLE, parse_speed
 from ..sim.models import DeviceModel
 from ..sim.runtime import SimRuntime
 from ..sim.world import SimWorld
@@ -75,3 +80,39 @@ class SimulatedDriver(Driver):
         self.runtime = SimRuntime(self.sim.model_dump(), clock)
         self.sim_clock = self.runtime.clock  # typed as SimClock (dt, lag), the same as self.clock
         self.clock = self.sim_clock
+        self.sample_period: float = self.sim.sample_period_s
+
+    # -- lifecycle (the hooks below are what a driver overrides) -----------------------------
+
+    async def start(self) -> None:
+        """Open the world, ``build`` in it, schedule ``_control`` and ``sample``, sample once,
+        acquire the clock."""
+        self.build(self.runtime.open_world())
+        self.runtime.every_step(self._control, CONTROL)
+        self.runtime.every(self.sample_period, self.sample, SAMPLE)
+        self.sample()
+        self.runtime.start()
+
+    async def stop(self) -> None:
+        """Remove the step callbacks, disconnect the world, release the clock, then ``unbuild``."""
+        await self.runtime.stop()
+        self.unbuild()
+
+    def build(self, world: SimWorld) -> None:
+        """Build the device's bodies in ``world`` and keep what the driver needs of them."""
+
+    def unbuild(self) -> None:
+        """Forget what ``build`` kept (the world is gone)."""
+
+    def _control(self) -> None:
+        """Every simulation step, before the world steps: command the device."""
+
+    def sample(self) -> None:
+        """Every ``sample_period``: publish the measured values to the state."""
+
+    def _publish(self, values: Mapping[str, Any]) -> None:
+        """Update the state with those of ``values`` that differ from it (listeners hear once)."""
+        current = self.state.values
+        changed = {k: v for k, v in values.items() if current.get(k) != v}
+        if changed:
+            self.state.update(changed)

@@ -29,7 +29,6 @@ from typing import Any, ClassVar
 from pydantic import Field
 
 from ..model import DeviceSpec
-from ..sim.clock import CONTROL, SAMPLE
 from ..sim.models import DeviceModel
 from ..sim.world import SimWorld, pb
 from .base import DeviceState, SkillContext, SkillFailure
@@ -93,7 +92,7 @@ class VacuumGripper(SimulatedDriver):
         self.pick, self.place = list(self.sim.pick_station), list(self.sim.place_station)
         self.box_size, self.box_mass = self.sim.box_size_m, self.sim.box_mass_kg
         self.contact, self.cup_velocity = self.sim.contact_m, self.sim.cup_velocity_m_s
-        self.sample_period, self.settle_s = self.sim.sample_period_s, self.sim.settle_s
+        self.settle_s = self.sim.settle_s
         self.world: SimWorld | None = None
         self.box = self.cup = self.pick_top = self.place_top = -1
         self.constraint: int | None = None
@@ -124,17 +123,12 @@ class VacuumGripper(SimulatedDriver):
         bodies = cls.build_world(world, sim)
         return DeviceModel(bodies={"box": bodies.box, "cup": bodies.cup})
 
-    async def start(self) -> None:
-        w = self.world = self.runtime.open_world()
-        built = self.build_world(w, self.sim)
+    def build(self, world: SimWorld) -> None:
+        self.world = world
+        built = self.build_world(world, self.sim)
         self.pick_top, self.place_top, self.box, self.cup = built.pick_top, built.place_top, built.box, built.cup
-        self.runtime.every_step(self._control, CONTROL)
-        self.runtime.every(self.sample_period, self.sample, SAMPLE)
-        self.sample()
-        self.runtime.start()
 
-    async def stop(self) -> None:
-        await self.runtime.stop()
+    def unbuild(self) -> None:
         self.world = None
 
     def _on(self, station: Sequence[float]) -> list[float]:
@@ -183,9 +177,7 @@ class VacuumGripper(SimulatedDriver):
             "BoxOnPick": self._touching(self.box, self.pick_top, 0.001),
             "BoxOnPlace": self._touching(self.box, self.place_top, 0.001),
         }
-        changed = {k: v for k, v in values.items() if self.state.values.get(k) != v}
-        if changed:
-            self.state.update(changed)
+        self._publish(values)
 
     # -- skills ------------------------------------------------------------------------------
 
