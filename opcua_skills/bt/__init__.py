@@ -7,62 +7,15 @@ node, SKIPPED), SubTree, :func:`skill_bt`, a typed blackboard with ports, the :c
 traces, rendering and BehaviorTree.CPP v4 XML. Extension contract: docs/bt.md.
 """
 
-from .actions import Script, ScriptCondition, SetBlackboard, Sleep, UnsetBlackboard, WasEntryUpdated
+# actions, composites, core and decorators are re-exported whole (their ``__all__``), the
+# other modules in part.
+from . import actions, composites, core, decorators
+from .actions import *  # noqa: F403
 from .blackboard import MISSING, Blackboard, InOutPort, InputPort, OutputPort, Port
 from .clock import WALL_CLOCK, Clock, ManualClock, WallClock
-from .composites import (
-    AsyncFallback,
-    AsyncSequence,
-    Composite,
-    Fallback,
-    IfThenElse,
-    Parallel,
-    ParallelAll,
-    ReactiveFallback,
-    ReactiveSequence,
-    Selector,
-    Sequence,
-    SequenceWithMemory,
-    Switch2,
-    Switch3,
-    Switch4,
-    Switch5,
-    Switch6,
-    TryCatch,
-    WhileDoElse,
-)
-from .core import (
-    Action,
-    AlwaysFailure,
-    AlwaysRunning,
-    AlwaysSuccess,
-    AsyncAction,
-    Branch,
-    Condition,
-    ExpressionCondition,
-    Node,
-    Status,
-    SyncAction,
-)
-from .decorators import (
-    Decorator,
-    Delay,
-    ForceFailure,
-    ForceSuccess,
-    Inverter,
-    KeepRunningUntilFailure,
-    LoopBool,
-    LoopDouble,
-    LoopInt,
-    LoopString,
-    Precondition,
-    Repeat,
-    Retry,
-    RunOnce,
-    SkipUnlessUpdated,
-    Timeout,
-    WaitValueUpdate,
-)
+from .composites import *  # noqa: F403
+from .core import *  # noqa: F403
+from .decorators import *  # noqa: F403
 from .errors import BlackboardError, BTError, ScriptError, XMLTreeError
 from .render import render_dot, render_text, snapshot
 from .runner import Runner
@@ -73,83 +26,19 @@ from .trace import TraceRecorder, replay
 from .xml import NodeRegistry, dump_xml, load_xml
 
 __all__ = [
-    "MISSING",
-    "WALL_CLOCK",
-    "Action",
-    "AlwaysFailure",
-    "AlwaysRunning",
-    "AlwaysSuccess",
-    "AsyncAction",
-    "AsyncFallback",
-    "AsyncSequence",
-    "BTError",
-    "Blackboard",
-    "BlackboardError",
-    "Branch",
-    "Clock",
-    "Composite",
-    "Condition",
-    "Decorator",
-    "Delay",
-    "ExpressionCondition",
-    "Fallback",
-    "ForceFailure",
-    "ForceSuccess",
-    "IfThenElse",
-    "InOutPort",
-    "InputPort",
-    "Inverter",
-    "KeepRunningUntilFailure",
-    "LoopBool",
-    "LoopDouble",
-    "LoopInt",
-    "LoopString",
-    "ManualClock",
-    "Node",
-    "NodeRegistry",
-    "OutputPort",
-    "Parallel",
-    "ParallelAll",
-    "Port",
-    "Precondition",
-    "ReactiveFallback",
-    "ReactiveSequence",
-    "Repeat",
-    "Retry",
-    "RunOnce",
+    "MISSING", "Blackboard", "InOutPort", "InputPort", "OutputPort", "Port",
+    "WALL_CLOCK", "Clock", "ManualClock", "WallClock",
+    "BTError", "BlackboardError", "ScriptError", "XMLTreeError",
+    "render_dot", "render_text", "snapshot",
     "Runner",
-    "Script",
-    "ScriptCondition",
-    "ScriptError",
-    "Selector",
-    "Sequence",
-    "SequenceWithMemory",
-    "SetBlackboard",
-    "SkipUnlessUpdated",
-    "Sleep",
-    "Status",
-    "SubTree",
-    "Switch2",
-    "Switch3",
-    "Switch4",
-    "Switch5",
-    "Switch6",
-    "SyncAction",
-    "Timeout",
-    "TraceRecorder",
-    "TryCatch",
-    "UnsetBlackboard",
-    "WaitValueUpdate",
-    "WallClock",
-    "WasEntryUpdated",
-    "WhileDoElse",
-    "XMLTreeError",
     "compile_script",
-    "dump_xml",
-    "load_xml",
-    "render_dot",
-    "render_text",
-    "replay",
     "skill_bt",
-    "snapshot",
+    "SubTree",
+    "TraceRecorder", "replay",
+    "NodeRegistry", "dump_xml", "load_xml",
 ]
+__all__ += actions.__all__
+__all__ += composites.__all__
+__all__ += [name for name in core.__all__ if name not in __all__]  # core re-exports BTError
+__all__ += decorators.__all__
+__all__.sort()
