@@ -9,17 +9,13 @@
 // Prints one JSON object of what it saw as its last stdout line (the pytest test judges it).
 
 import opcua from "node-opcua-client";
+import { NS0_NAMESPACE_ARRAY, NS0_OBJECTS, NS0_SERVER, child, children, inSession, plainClient, readValue, run, subscribe } from "./common.mjs";
 
-const {
-  AttributeIds, BrowseDirection, ClientSubscription, DataType, HistoryReadRequest, MessageSecurityMode,
-  OPCUAClient, ReadEventDetails, SecurityPolicy, TimestampsToReturn, Variant, constructEventFilter,
-} = opcua;
+const { AttributeIds, DataType, HistoryReadRequest, ReadEventDetails, TimestampsToReturn, Variant, constructEventFilter } = opcua;
 
 const MACHINERY_URI = "http://opcfoundation.org/UA/Machinery/";
 const DI_URI = "http://opcfoundation.org/UA/DI/";
 const TYPES_URI = "urn:opcua-skills:types";
-const NS0_SERVER = "ns=0;i=2253";
-const NS0_OBJECTS = "ns=0;i=85";
 const ORGANIZES = "ns=0;i=35";
 const ACKNOWLEDGE = "ns=0;i=9111";
 const CONFIRM = "ns=0;i=9113";
@@ -41,19 +37,6 @@ function parseArgs(argv) {
   return opts;
 }
 
-async function children(session, nodeId, referenceTypeId) {
-  const result = await session.browse({ nodeId, referenceTypeId, includeSubtypes: true,
-    browseDirection: BrowseDirection.Forward, nodeClassMask: 0, resultMask: 63 });
-  return result.references || [];
-}
-
-async function child(session, nodeId, ns, name) {
-  const ref = (await children(session, nodeId, "ns=0;i=33")).find(
-    (r) => r.browseName.name === name && r.browseName.namespaceIndex === ns);
-  if (!ref) throw new Error(`no ${ns}:${name} under ${nodeId}`);
-  return ref.nodeId.toString();
-}
-
 const plain = (v) => {
   if (v === null || v === undefined) return null;
   if (v instanceof Date) return v.toISOString();
@@ -66,15 +49,9 @@ const plain = (v) => {
 async function main() {
   const opts = parseArgs(process.argv.slice(2));
   const out = { ok: false };
-  const client = OPCUAClient.create({ applicationName: "opcua-skills-interop",
-    securityMode: MessageSecurityMode.None, securityPolicy: SecurityPolicy.None, endpointMustExist: false,
-    connectionStrategy: { maxRetry: 2, initialDelay: 200, maxDelay: 1000 } });
-  let session = null;
-  let subscription = null;
-  try {
-    await client.connect(opts.endpoint);
-    session = await client.createSession();
-    const nsArray = (await session.read({ nodeId: "ns=0;i=2255", attributeId: AttributeIds.Value })).value.value;
+  const client = plainClient();
+  return inSession(client, opts.endpoint, out, async (session, track) => {
+    const nsArray = await readValue(session, NS0_NAMESPACE_ARRAY);
     const m = nsArray.indexOf(MACHINERY_URI);
     const di = nsArray.indexOf(DI_URI);
     const t = nsArray.indexOf(TYPES_URI);
@@ -88,16 +65,15 @@ async function main() {
     const ident = await child(session, machine, di, "Identification");
     out.identification = {};
     for (const name of ["Manufacturer", "Model", "SerialNumber", "ProductInstanceUri"]) {
-      const dv = await session.read({ nodeId: await child(session, ident, di, name), attributeId: AttributeIds.Value });
-      out.identification[name] = plain(dv.value.value);
+      out.identification[name] = plain(await readValue(session, await child(session, ident, di, name)));
     }
     const itemState = await child(session, await child(session, machine, m, "MachineryItemState"), 0, "CurrentState");
-    out.item_state = plain((await session.read({ nodeId: itemState, attributeId: AttributeIds.Value })).value.value);
+    out.item_state = plain(await readValue(session, itemState));
 
     // -- past transitions of a skill, by HistoryRead of events ---------------------------------------
     const skill = await child(session, await child(session, machine, t, "Skills"), d, opts.skill);
     const stateCur = await child(session, skill, t, "StateCur");
-    const readState = async () => (await session.read({ nodeId: stateCur, attributeId: AttributeIds.Value })).value.value;
+    const readState = () => readValue(session, stateCur);
     const waitState = async (want, what) => {
       for (let i = 0; i < 500; i++) {
         if (await readState() === want) return;
@@ -129,9 +105,7 @@ async function main() {
     out.history_server = await readEvents(NS0_SERVER);
 
     // -- an alarm from the Server object ---------------------------------------------------------
-    subscription = ClientSubscription.create(session, { requestedPublishingInterval: 20,
-      requestedLifetimeCount: 600, requestedMaxKeepAliveCount: 20, publishingEnabled: true });
-    await new Promise((resolve, reject) => { subscription.once("started", resolve); subscription.once("internal_error", reject); });
+    const subscription = track(await subscribe(session));
     const events = [];
     const waiters = [];
     const item = await subscription.monitor({ nodeId: NS0_SERVER, attributeId: AttributeIds.EventNotifier },
@@ -172,21 +146,7 @@ async function main() {
     out.confirm = (await ackCall(CONFIRM, cleared, "done")).statusCode.name;
     out.confirmed = summary(await next((ev) => ev["ConfirmedState.Id"] === true, "the alarm confirmed"));
     out.ok = true;
-  } catch (err) {
-    out.error = String(err && err.stack ? err.stack : err);
-  } finally {
-    try {
-      if (subscription) await subscription.terminate();
-      if (session) await session.close();
-      await client.disconnect();
-    } catch (err) {
-      out.disconnect_error = String(err);
-    }
-  }
-  process.stdout.write(`${JSON.stringify(out)}\n`);
+  });
 }
 
-main().then(() => process.exit(0), (err) => {
-  process.stdout.write(`${JSON.stringify({ ok: false, error: String(err && err.stack ? err.stack : err) })}\n`);
-  process.exit(1);
-});
+run(main);

@@ -10,17 +10,13 @@
 // last stdout line; it exits 0 when it got that far (the pytest test judges the content).
 
 import opcua from "node-opcua-client";
+import {
+  NS0_NAMESPACE_ARRAY, NS0_OBJECTS, NS0_SERVER, browsePath, inSession, plainClient, readValue, run, subscribe, writeValue,
+} from "./common.mjs";
 
-const {
-  AttributeIds, BrowseDirection, ClientSubscription, DataType, MessageSecurityMode,
-  OPCUAClient, SecurityPolicy, TimestampsToReturn, Variant, constructEventFilter,
-} = opcua;
+const { AttributeIds, DataType, TimestampsToReturn, Variant, constructEventFilter } = opcua;
 
 const TYPES_URI = "urn:opcua-skills:types";
-const NS0_SERVER = "ns=0;i=2253";
-const NS0_OBJECTS = "ns=0;i=85";
-const NS0_NAMESPACE_ARRAY = "ns=0;i=2255";
-const HIERARCHICAL = "ns=0;i=33";
 const STATES = { Idle: 16, Execute: 64, Stopped: 4, Completed: 131072 };
 const EVENT_FIELDS = ["EventType", "SourceName", "FromState", "ToState", "Transition", "IntermediateResult",
   "Time"];
@@ -68,27 +64,6 @@ class Watch {
   }
 }
 
-async function browseChild(session, nodeId, name, nsIndex) {
-  const result = await session.browse({
-    nodeId, referenceTypeId: HIERARCHICAL, includeSubtypes: true,
-    browseDirection: BrowseDirection.Forward, nodeClassMask: 0, resultMask: 63,
-  });
-  if (!result.statusCode.isGood()) throw new Error(`browse ${nodeId}: ${result.statusCode.name}`);
-  const ref = (result.references || []).find(
-    (r) => r.browseName.name === name && r.browseName.namespaceIndex === nsIndex);
-  if (!ref) {
-    const names = (result.references || []).map((r) => r.browseName.toString()).join(", ");
-    throw new Error(`no child ${nsIndex}:${name} under ${nodeId} (children: ${names})`);
-  }
-  return ref.nodeId.toString();
-}
-
-async function browsePath(session, start, path) {
-  let nodeId = start;
-  for (const [ns, name] of path) nodeId = await browseChild(session, nodeId, name, ns);
-  return nodeId;
-}
-
 async function call(session, objectId, methodId, inputArguments = []) {
   const result = await session.call({ objectId, methodId, inputArguments });
   return statusName(result.statusCode);
@@ -100,31 +75,15 @@ async function callResults(session, objectId, methodId, inputArguments) {
   return [statusName(result.statusCode), ...(result.inputArgumentResults || []).map(statusName)];
 }
 
-async function readStateCur(session, nodeId) {
-  const dv = await session.read({ nodeId, attributeId: AttributeIds.Value });
-  return dv.value.value;
-}
-
 async function main() {
   const opts = parseArgs(process.argv.slice(2));
   const out = { endpoint: opts.endpoint, device: opts.device, skill: opts.skill, stack: "node-opcua-client" };
-  const client = OPCUAClient.create({
-    applicationName: "opcua-skills-interop",
-    securityMode: MessageSecurityMode.None,
-    securityPolicy: SecurityPolicy.None,
-    endpointMustExist: false,
-    connectionStrategy: { maxRetry: 2, initialDelay: 200, maxDelay: 1000 },
-    requestedSessionTimeout: 60000,
-  });
-  let session = null;
-  let subscription = null;
-  try {
-    await client.connect(opts.endpoint);
-    session = await client.createSession();
+  const client = plainClient({ requestedSessionTimeout: 60000 });
+  return inSession(client, opts.endpoint, out, async (session, track) => {
     out.connected = true;
 
     // -- namespaces, by URI ---------------------------------------------------------------------
-    const nsArray = (await session.read({ nodeId: NS0_NAMESPACE_ARRAY, attributeId: AttributeIds.Value })).value.value;
+    const nsArray = await readValue(session, NS0_NAMESPACE_ARRAY);
     const instanceUri = `urn:opcua-skills:${opts.device}`;
     const typesNs = nsArray.indexOf(TYPES_URI);
     const instanceNs = nsArray.indexOf(instanceUri);
@@ -149,14 +108,7 @@ async function main() {
     out.nodes = n;
 
     // -- subscriptions: StateCur, ExecutionState/CurrentState, events on the Server object ------
-    subscription = ClientSubscription.create(session, {
-      requestedPublishingInterval: 20, requestedLifetimeCount: 600, requestedMaxKeepAliveCount: 20,
-      maxNotificationsPerPublish: 0, publishingEnabled: true, priority: 10,
-    });
-    await new Promise((resolve, reject) => {
-      subscription.once("started", resolve);
-      subscription.once("internal_error", reject);
-    });
+    const subscription = track(await subscribe(session, { maxNotificationsPerPublish: 0, priority: 10 }));
     const stateCur = new Watch();
     const execState = new Watch();
     const events = new Watch();
@@ -185,11 +137,9 @@ async function main() {
     out.initial_state_cur = stateCur.items[stateCur.items.length - 1];
 
     // -- Part 10 cycle: write ParameterSet, Start() without arguments, Completed, Reset(), Idle ---
-    const wr = await session.write({ nodeId: n.target, attributeId: AttributeIds.Value,
-      value: { value: new Variant({ dataType: DataType.Double, value: opts.target }) } });
+    const wr = await writeValue(session, n.target, DataType.Double, opts.target);
     out.write_target = statusName(wr);
-    const wd = await session.write({ nodeId: n.duration, attributeId: AttributeIds.Value,
-      value: { value: new Variant({ dataType: DataType.Double, value: 0.0 }) } });
+    const wd = await writeValue(session, n.duration, DataType.Double, 0.0);
     out.write_duration = statusName(wd);
     let mark = stateCur.items.length;
     let evMark = events.items.length;
@@ -202,7 +152,7 @@ async function main() {
       opts.timeout, evMark);
     out.completed_event = completedEvent;
     out.start_events = events.items.slice(evMark).map((e) => `${e.FromState}->${e.ToState}`);
-    out.result_after_start = (await session.read({ nodeId: n.result, attributeId: AttributeIds.Value })).value.value;
+    out.result_after_start = await readValue(session, n.result);
 
     mark = stateCur.items.length;
     evMark = events.items.length;
@@ -212,22 +162,19 @@ async function main() {
     out.reset_event = await events.wait((e) => e.ToState === "Idle", "event ToState Idle", opts.timeout, evMark);
 
     // -- halt: a longer run, Halt() while it executes, Stopped, Reset(), Idle -------------------
-    await session.write({ nodeId: n.target, attributeId: AttributeIds.Value,
-      value: { value: new Variant({ dataType: DataType.Double, value: opts.target / 2 }) } });
-    await session.write({ nodeId: n.duration, attributeId: AttributeIds.Value,
-      value: { value: new Variant({ dataType: DataType.Double, value: 30.0 }) } });
+    await writeValue(session, n.target, DataType.Double, opts.target / 2);
+    await writeValue(session, n.duration, DataType.Double, 30.0);
     mark = stateCur.items.length;
     const halt = { start: await call(session, n.skill, n.start) };
     await stateCur.wait((v) => v === STATES.Execute, "StateCur Execute", opts.timeout, mark);
     halt.halt = await call(session, n.skill, n.halt);
     await stateCur.wait((v) => v === STATES.Stopped, "StateCur Stopped after Halt", opts.timeout, mark);
     halt.stopped = true;
-    halt.result = (await session.read({ nodeId: n.result, attributeId: AttributeIds.Value })).value.value;
+    halt.result = await readValue(session, n.result);
     halt.reset = await call(session, n.skill, n.reset);
     await stateCur.wait((v) => v === STATES.Idle, "StateCur Idle after halt and Reset", opts.timeout, mark);
     halt.idle = true;
-    await session.write({ nodeId: n.duration, attributeId: AttributeIds.Value,
-      value: { value: new Variant({ dataType: DataType.Double, value: 0.0 }) } });
+    await writeValue(session, n.duration, DataType.Double, 0.0);
     out.halt = halt;
 
     // -- calls the skill must refuse; the state stays Idle -------------------------------------
@@ -240,25 +187,10 @@ async function main() {
       start_too_many: await call(session, n.skill, n.start,
         [1.0, 1.0, 1.0].map((value) => new Variant({ dataType: DataType.Double, value }))),
     };
-    out.state_cur_after_bad_calls = await readStateCur(session, n.stateCur);
+    out.state_cur_after_bad_calls = await readValue(session, n.stateCur);
     out.events_seen = events.items.length;
     out.ok = true;
-  } catch (err) {
-    out.ok = false;
-    out.error = String(err && err.stack ? err.stack : err);
-  } finally {
-    try {
-      if (subscription) await subscription.terminate();
-      if (session) await session.close();
-      await client.disconnect();
-    } catch (err) {
-      out.disconnect_error = String(err);
-    }
-  }
-  process.stdout.write(`${JSON.stringify(out)}\n`);
+  });
 }
 
-main().then(() => process.exit(0), (err) => {
-  process.stdout.write(`${JSON.stringify({ ok: false, error: String(err && err.stack ? err.stack : err) })}\n`);
-  process.exit(1);
-});
+run(main);

@@ -11,9 +11,9 @@
 
 import opcua from "node-opcua-client";
 import { OPCUACertificateManager } from "node-opcua-certificate-manager";
+import { NS0_NAMESPACE_ARRAY, NS0_OBJECTS, browsePath, readValue, run, writeValue } from "./common.mjs";
 
-const { AttributeIds, BrowseDirection, DataType, MessageSecurityMode, OPCUAClient, SecurityPolicy,
-  UserTokenType, Variant } = opcua;
+const { DataType, MessageSecurityMode, OPCUAClient, SecurityPolicy, UserTokenType } = opcua;
 
 function parseArgs(argv) {
   const o = { endpoint: null, pki: null, cert: null, key: null, user: null, policy: "Basic256Sha256",
@@ -34,20 +34,6 @@ function parseArgs(argv) {
   }
   if (!o.endpoint || !o.pki || !o.cert || !o.key) throw new Error("usage: secure.mjs <endpoint> --pki D --cert C --key K");
   return o;
-}
-
-async function child(session, nodeId, ns, name) {
-  const r = await session.browse({ nodeId, referenceTypeId: "ns=0;i=33", includeSubtypes: true,
-    browseDirection: BrowseDirection.Forward, nodeClassMask: 0, resultMask: 63 });
-  const ref = (r.references || []).find((x) => x.browseName.name === name && x.browseName.namespaceIndex === ns);
-  if (!ref) throw new Error(`no child ${ns}:${name} under ${nodeId}`);
-  return ref.nodeId.toString();
-}
-
-async function path(session, start, steps) {
-  let id = start;
-  for (const [ns, name] of steps) id = await child(session, id, ns, name);
-  return id;
 }
 
 async function main() {
@@ -76,25 +62,23 @@ async function main() {
       return out;
     }
     out.session = true;
-    const nsArray = (await session.read({ nodeId: "ns=0;i=2255", attributeId: AttributeIds.Value })).value.value;
+    const nsArray = await readValue(session, NS0_NAMESPACE_ARRAY);
     const t = nsArray.indexOf("urn:opcua-skills:types");
     const d = nsArray.indexOf(`urn:opcua-skills:${o.device}`);
-    const device = await path(session, "ns=0;i=85", [[d, o.device]]);
-    const count = await path(session, device, [[t, "Skills"], [d, "Count"]]);
-    const move = await path(session, device, [[t, "Skills"], [d, "Move"]]);
-    const stateCur = await path(session, count, [[t, "StateCur"]]);
-    const target = await path(session, move, [[t, "ParameterSet"], [d, "Target"]]);
-    const commandOp = await path(session, count, [[t, "CommandOp"]]);
-    const start = await path(session, count, [[0, "Start"]]);
-    const reset = await path(session, count, [[0, "Reset"]]);
-    const read = async (nodeId) => (await session.read({ nodeId, attributeId: AttributeIds.Value })).value.value;
+    const device = await browsePath(session, NS0_OBJECTS, [[d, o.device]]);
+    const count = await browsePath(session, device, [[t, "Skills"], [d, "Count"]]);
+    const move = await browsePath(session, device, [[t, "Skills"], [d, "Move"]]);
+    const stateCur = await browsePath(session, count, [[t, "StateCur"]]);
+    const target = await browsePath(session, move, [[t, "ParameterSet"], [d, "Target"]]);
+    const commandOp = await browsePath(session, count, [[t, "CommandOp"]]);
+    const start = await browsePath(session, count, [[0, "Start"]]);
+    const reset = await browsePath(session, count, [[0, "Reset"]]);
+    const read = (nodeId) => readValue(session, nodeId);
     out.state_before = await read(stateCur);
     out.target_before = await read(target);
     out.start = (await session.call({ objectId: count, methodId: start, inputArguments: [] })).statusCode.name;
-    out.write_target = (await session.write({ nodeId: target, attributeId: AttributeIds.Value,
-      value: { value: new Variant({ dataType: DataType.Double, value: 55.5 }) } })).name;
-    out.write_command_op = (await session.write({ nodeId: commandOp, attributeId: AttributeIds.Value,
-      value: { value: new Variant({ dataType: DataType.UInt32, value: 4 }) } })).name;
+    out.write_target = (await writeValue(session, target, DataType.Double, 55.5)).name;
+    out.write_command_op = (await writeValue(session, commandOp, DataType.UInt32, 4)).name;
     await new Promise((r) => setTimeout(r, 200));
     out.state_after = await read(stateCur);
     out.target_after = await read(target);
@@ -110,5 +94,4 @@ async function main() {
   return out;
 }
 
-main().then((out) => { console.log(JSON.stringify(out)); process.exit(0); },
-  (err) => { console.error(err); process.exit(1); });
+run(main);
