@@ -144,19 +144,12 @@ def test_SkippingLogic_WhileSkip() -> None:
 
 
 # -- gtest_preconditions.cpp -------------------------------------------------------------------
-def test_PreconditionsDecorator_Integers() -> None:
+@pytest.mark.parametrize("code", ["A:=1; B:=1; C:=3", " A:=1.1; B:=(1.0+0.1); C:= 2.0 "],
+                         ids=["Integers", "DoubleEquals"])
+def test_PreconditionsDecorator(code: str) -> None:
+    """PreconditionsDecorator.Integers and .DoubleEquals: the same tree, A==B and A!=C."""
     reg, n = registry_with_counters("TestA", "TestB", "TestC")
-    t = tree('<Sequence><Script code = "A:=1; B:=1; C:=3" />'
-             '<Precondition if="A==B" else="FAILURE"><TestA/></Precondition>'
-             '<Precondition if="A==C" else="SUCCESS"><TestB/></Precondition>'
-             '<Precondition if="A!=C" else="FAILURE"><TestC/></Precondition></Sequence>', reg)
-    assert tick_while_running(t) is S
-    assert (n["TestA"], n["TestB"], n["TestC"]) == (1, 0, 1)
-
-
-def test_PreconditionsDecorator_DoubleEquals() -> None:
-    reg, n = registry_with_counters("TestA", "TestB", "TestC")
-    t = tree('<Sequence><Script code = " A:=1.1; B:=(1.0+0.1); C:= 2.0 " />'
+    t = tree(f'<Sequence><Script code = "{code}" />'
              '<Precondition if="A==B" else="FAILURE"><TestA/></Precondition>'
              '<Precondition if="A==C" else="SUCCESS"><TestB/></Precondition>'
              '<Precondition if="A!=C" else="FAILURE"><TestC/></Precondition></Sequence>', reg)

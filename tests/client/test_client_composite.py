@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 import pytest_asyncio
 from asyncua import Client, ua
+from skill_rig import back_to_idle
 
 from opcua_skills.bt import Node, ReactiveSequence, Sequence, Status
 from opcua_skills.client import Module
@@ -158,9 +159,4 @@ async def _wait_state(rt: Any, state: State, timeout: float = 10) -> None:
 
 
 async def _reset(server: DeviceServer) -> None:
-    rt = server.skills["Deliver"]
-    async with asyncio.timeout(15):
-        while rt.state is not State.IDLE:
-            if rt.state.is_final:
-                await rt.command(Command.RESET)
-            await asyncio.sleep(0.02)
+    await back_to_idle(server.skills["Deliver"], timeout=15)

@@ -15,13 +15,14 @@ from pathlib import Path
 
 import pytest
 import pytest_asyncio
+from skill_rig import back_to_idle
 
 from opcua_skills.bt import ReactiveFallback, ReactiveSequence, Status
 from opcua_skills.client import Module
 from opcua_skills.client.monitor import Change
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer
-from opcua_skills.statemachine import Command, State
+from opcua_skills.statemachine import State
 
 pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(30)]
 
@@ -67,12 +68,7 @@ async def fresh(server: DeviceServer) -> None:
     """Move back to Idle, no error, the slide at 0."""
     server.state.set("Error", False)
     server.state.set("Position", 0.0)
-    rt = server.skills["Move"]
-    async with asyncio.timeout(5):
-        while rt.state is not State.IDLE:
-            if rt.state.is_final:
-                await rt.command(Command.RESET)
-            await asyncio.sleep(0.02)
+    await back_to_idle(server.skills["Move"])
     await asyncio.sleep(0.05)  # the client's cache follows
 
 

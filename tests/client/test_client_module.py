@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import pytest_asyncio
+from skill_rig import back_to_idle
 
 from opcua_skills.bt import Blackboard, Fallback, ReactiveSequence, Sequence, Status
 from opcua_skills.client import Module, RemoteSkill
@@ -30,16 +31,7 @@ async def module(station: DeviceServer) -> AsyncIterator[Module]:
 async def idle(station: DeviceServer, skill: str) -> None:
     """Bring a skill back to Idle and clear the error (tests share one server)."""
     station.state.set("Error", False)
-    rt = station.skills[skill]
-    for _ in range(100):
-        if rt.state is State.IDLE:
-            return
-        if rt.state.is_final:
-            from opcua_skills.statemachine import Command
-
-            await rt.command(Command.RESET)
-        await asyncio.sleep(0.02)
-    raise AssertionError(f"{skill} stuck in {rt.state}")
+    await back_to_idle(station.skills[skill])
 
 
 async def test_browse_by_names(module: Module) -> None:
