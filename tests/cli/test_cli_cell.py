@@ -7,46 +7,23 @@
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from cli_rig import ROOT, cli
+from cli_rig import cell_up as running_cell
 
 pytestmark = pytest.mark.timeout(180)
 
-ROOT = Path(__file__).resolve().parents[2]
 CELL = ROOT / "tests" / "fixtures" / "feeder_cell" / "cell.yaml"
-
-
-def cli(*args: str, cwd: Path, timeout: float = 60) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "opcua_skills", *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=timeout, stdin=subprocess.DEVNULL)
 
 
 @pytest.fixture(scope="module")
 def cell_up(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """``cell up`` on free ports; yields the endpoints file it wrote."""
-    work = tmp_path_factory.mktemp("cell")
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "OPCUA_SKILLS_STATE_DIR": str(work / "state")}
-    proc = subprocess.Popen([sys.executable, "-m", "opcua_skills", "cell", "up", str(CELL), "--free-ports"],
-                            cwd=work, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    file = work / "FeederCell.endpoints"
-    deadline = time.monotonic() + 60
-    while not file.exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() < deadline, "cell up wrote no endpoints file within 60 s"
-        time.sleep(0.1)
-    yield file
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=30)
-    assert proc.returncode == 0, err
-    assert "Traceback" not in err
+    with running_cell(CELL, "FeederCell", tmp_path_factory.mktemp("cell"), wait_s=60) as file:
+        yield file
     assert not file.exists(), "cell up leaves no endpoints file behind"
 
 

@@ -5,15 +5,10 @@ one connection per server and runs a skill of every device."""
 
 from __future__ import annotations
 
-import asyncio
-import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
+from cli_rig import ROOT, cell_up
 
 from opcua_skills.bt import Parallel
 from opcua_skills.client import Module
@@ -21,7 +16,6 @@ from opcua_skills.client.endpoints import read_endpoints_file
 
 pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(150)]
 
-ROOT = Path(__file__).resolve().parents[2]
 STATION = (ROOT / "opcua_skills" / "devices" / "station.yaml").read_text()
 
 
@@ -39,16 +33,7 @@ def write_cell(folder: Path, n: int) -> Path:
 async def test_cell_up_places_devices_on_shared_servers_and_a_task_runs_over_them(
         tmp_path: Path, option: list[str], servers: int) -> None:
     cell = write_cell(tmp_path, 3)
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "OPCUA_SKILLS_STATE_DIR": str(tmp_path / "state")}
-    proc = subprocess.Popen([sys.executable, "-m", "opcua_skills", "cell", "up", str(cell), "--free-ports", *option],
-                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    file = tmp_path / "Line.endpoints"
-    try:
-        deadline = time.monotonic() + 90
-        while not file.exists():
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, "cell up wrote no endpoints file"
-            await asyncio.sleep(0.1)
+    with cell_up(cell, "Line", tmp_path, *option) as file:
         endpoints = read_endpoints_file(file)
         assert len(endpoints) == servers
         async with Module.connect(endpoints) as module:
@@ -60,10 +45,5 @@ async def test_cell_up_places_devices_on_shared_servers_and_a_task_runs_over_the
                             success_threshold=-1, failure_threshold=1)
             result = await module.run(tree, timeout=30)
             assert result.ok, result
-    finally:
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 0, err
-    assert "Traceback" not in err
     for i in range(3):  # each device its own journal
         assert '"Count"' in (tmp_path / "state" / f"St{i}" / "journal.jsonl").read_text()

@@ -14,17 +14,16 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+from cli_rig import ROOT, cell_up, cli
 
 from opcua_skills.checks import checked_cell
 from opcua_skills.client import Module
 from opcua_skills.client.cell import CellRunOptions, run_cell
 from opcua_skills.server import DeviceServer
 
-ROOT = Path(__file__).resolve().parents[2]
 CELL = ROOT / "opcua_skills" / "devices" / "transfer" / "cell.yaml"
 
 pytestmark = pytest.mark.timeout(180)
@@ -75,12 +74,6 @@ async def test_grip_without_a_box_under_the_cup_is_refused_by_the_simulated_prec
             await server.stop()
 
 
-def cli(*args: str, cwd: Path, timeout: float = 90) -> subprocess.CompletedProcess[str]:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "opcua_skills", *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=timeout, stdin=subprocess.DEVNULL)
-
-
 def gripper_state(endpoints_file: Path, cwd: Path) -> dict[str, object]:
     out = cli("browse", "--endpoints-file", str(endpoints_file), "--json", cwd=cwd)
     assert out.returncode == 0, out.stderr
@@ -109,16 +102,7 @@ def assert_dashboard_shows_the_gripper(endpoints_file: Path, cwd: Path) -> None:
 
 
 def test_cell_up_then_run_goal_and_cell_run_on_the_command_line(tmp_path: Path) -> None:
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "OPCUA_SKILLS_STATE_DIR": str(tmp_path / "state")}
-    up = subprocess.Popen([sys.executable, "-m", "opcua_skills", "cell", "up", str(CELL), "--free-ports"],
-                          cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    file = tmp_path / "BoxTransfer.endpoints"
-    try:
-        deadline = time.monotonic() + 60
-        while not file.exists():
-            assert up.poll() is None, up.communicate()
-            assert time.monotonic() < deadline
-            time.sleep(0.2)
+    with cell_up(CELL, "BoxTransfer", tmp_path, wait_s=60) as file:
         planned = cli("run", "--goal", "box.at_place", "--endpoints-file", str(file), "--quiet", cwd=tmp_path)
         assert planned.returncode == 0, planned.stdout + planned.stderr
         assert "Gripper.Grip" in planned.stdout and "Gripper.Release" in planned.stdout
@@ -137,7 +121,3 @@ def test_cell_up_then_run_goal_and_cell_run_on_the_command_line(tmp_path: Path) 
         state = gripper_state(file, tmp_path)
         assert state["BoxOnPlace"] is True and state["BoxOnPick"] is False
         assert_dashboard_shows_the_gripper(file, tmp_path)
-    finally:
-        up.send_signal(signal.SIGINT)
-        _out, err = up.communicate(timeout=30)
-    assert up.returncode == 0 and "Traceback" not in err
