@@ -51,6 +51,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from measure import pct  # bench/measure.py
 from report import emit, figure  # bench/report.py
 
 from opcua_skills.bt import Condition, ForceSuccess, Sequence  # noqa: E402
@@ -115,13 +116,6 @@ def bench_tree() -> tuple[Sequence, Flip, Flip]:
               for g in range(4)]
     root = Sequence("Bench", [ForceSuccess(ticker, name="TickerOk"), *groups, ForceSuccess(probe, name="ProbeOk")])
     return root, ticker, probe
-
-
-def pct(values: list[float], q: float) -> float:
-    if not values:
-        return float("nan")
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(round(q / 100 * (len(ordered) - 1))))]
 
 
 async def clock_offset_ms(page: Any, rounds: int = 15) -> tuple[float, float]:

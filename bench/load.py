@@ -31,7 +31,6 @@ import asyncio
 import contextlib
 import logging
 import os
-import platform
 import signal
 import sys
 import tempfile
@@ -42,7 +41,8 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
-from report import emit, figure, print_figures  # bench/report.py
+from measure import pct  # bench/measure.py
+from report import QUICK_NOTE, figure, finish, machine  # bench/report.py
 from secure import measure_secure_call  # bench/secure.py
 
 from opcua_skills.client import Module  # noqa: E402
@@ -54,13 +54,6 @@ from opcua_skills.server.journal import Journal, read_journal  # noqa: E402
 
 AXIS_TARGETS = (0.3, 0.6)
 ROBOT_POSES = ({"X": 0.45, "Y": 0.1, "Z": 0.55}, {"X": 0.4, "Y": -0.1, "Z": 0.6})
-
-
-def pct(values: list[float], q: float) -> float:
-    if not values:
-        return float("nan")
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(round(q / 100 * (len(ordered) - 1))))]
 
 
 # -- the load: N clients subscribed to every variable (a subprocess: --clients-worker) -----------
@@ -300,10 +293,10 @@ async def main(args: argparse.Namespace) -> None:
         figure("secure_call_ms", secure_ms, "ms", baseline=open_ms, baseline_name="the same call without security"),
     ]
     rate = load.notifications / load.seconds if load.seconds else 0.0
-    print(f"orchestrator under load; python {platform.python_version()}, {os.cpu_count()} cpus; "
+    print(f"orchestrator under load; {machine()}; "
           f"{args.clients} clients on {args.load_devices} ({load.items} monitored items, publishing "
           f"{args.interval_ms:g} ms), {args.rounds} x ({args.cycles} baseline + {args.cycles} load cycles)"
-          + (" (quick run: not a measurement)" if args.quick else ""))
+          + (QUICK_NOTE if args.quick else ""))
     print(f"  {'phase':<9} {'cycles':>6} {'ticks':>6} {'tick p50 ms':>11} {'tick p99 ms':>11} "
           f"{'cycle s':>8} {'start p50 ms':>12} {'start p99 ms':>12} {'failed':>6}")
     for p in (base, loaded):
@@ -318,8 +311,7 @@ async def main(args: argparse.Namespace) -> None:
         print(f"  failed: {why}")
     print(f"  a method call signed and encrypted: {secure_ms:.3f} ms, open: {open_ms:.3f} ms "
           f"({secure_ms / open_ms:.2f}x)")
-    print_figures(figures)
-    emit("load", figures)
+    finish("load", figures)
 
 
 if __name__ == "__main__":

@@ -22,8 +22,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import logging
-import os
-import platform
 import statistics
 import sys
 import tempfile
@@ -34,7 +32,8 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
-from report import emit, figure, print_figures  # bench/report.py
+from measure import pct, rss_mb  # bench/measure.py
+from report import QUICK_NOTE, figure, finish, machine  # bench/report.py
 
 from opcua_skills.bt import Parallel, ReactiveSequence  # noqa: E402
 from opcua_skills.client import Module  # noqa: E402
@@ -43,25 +42,6 @@ from opcua_skills.server import DeviceServer  # noqa: E402
 from opcua_skills.statemachine import Command, State  # noqa: E402
 
 DEVICES = Path(__file__).resolve().parent.parent / "opcua_skills" / "devices"
-
-
-def pct(values: list[float], q: float) -> float:
-    if not values:
-        return float("nan")
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(round(q / 100 * (len(ordered) - 1))))]
-
-
-def rss_mb() -> float:
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    import resource
-
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 async def wait_state(device: DeviceServer, skill: str, *states: State, timeout: float = 10) -> None:
@@ -253,8 +233,8 @@ async def main(quick: bool) -> None:
                digits=3),
     ]
     figures += [figure(f"scale_tick_p99_ms_n{n}", s["tick_p99_ms"], "ms", digits=3) for n, s in scaled.items()]
-    print(f"remote orchestration on loopback; python {platform.python_version()}, {os.cpu_count()} cpus"
-          + (" (quick run: not a measurement)" if quick else ""))
+    print(f"remote orchestration on loopback; {machine()}"
+          + (QUICK_NOTE if quick else ""))
     print(f"  (a) reaction A.NoError flips -> B.Move Stopping at B, {len(ro['reaction'])} trials: "
           f"p50 {pct(ro['reaction'], 50):.2f} ms, p99 {pct(ro['reaction'], 99):.2f} ms")
     print(f"  (b) RemoteSkill first tick -> running seen: p50 {statistics.median(ro['starts']):.2f} ms; "
@@ -265,8 +245,7 @@ async def main(quick: bool) -> None:
     for n, s in scaled.items():
         print(f"      {n:>3} {n * 10:>6} {s['tick_p50_ms']:>11.3f} {s['tick_p99_ms']:>11.3f} "
               f"{s['cpu_per_tick_ms']:>11.3f} {int(s['ticks']):>6} {s['rss_mb']:>7.1f}")
-    print_figures(figures)
-    emit("remote", figures)
+    finish("remote", figures)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,21 @@ def emit(bench: str, figures: list[dict[str, Any]]) -> None:
                       "figures": figures}))
 
 
+#: what a ``--quick`` run adds to its table's first line
+QUICK_NOTE = " (quick run: not a measurement)"
+
+
+def machine() -> str:
+    """``python 3.11.7, 2 cpus``: what the figures were measured on, for a table's first line."""
+    return f"python {platform.python_version()}, {os.cpu_count()} cpus"
+
+
+def finish(bench: str, figures: list[dict[str, Any]]) -> None:
+    """The figures as a table, then the JSON line: the end of a benchmark."""
+    print_figures(figures)
+    emit(bench, figures)
+
+
 def print_figures(figures: list[dict[str, Any]]) -> None:
     """The figures as a table (before ``emit``)."""
     width = max((len(f["name"]) for f in figures), default=6) + 2

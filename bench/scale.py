@@ -31,8 +31,6 @@ import argparse
 import asyncio
 import contextlib
 import logging
-import os
-import platform
 import sys
 import tempfile
 import time
@@ -42,7 +40,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
-from report import emit, figure, print_figures  # bench/report.py
+from measure import pct, rss_mb  # bench/measure.py
+from report import QUICK_NOTE, figure, finish, machine  # bench/report.py
 
 from opcua_skills.bt import Parallel, ReactiveSequence, Repeat  # noqa: E402
 from opcua_skills.client import Module  # noqa: E402
@@ -65,23 +64,6 @@ def device_file(name: str) -> str:
             f"conditions:\n  NoError: {{predicate: {name.lower()}.no_error, expr: \"not Error\"}}\n"
             f"skills:\n{skills}methods:\n  SetError:\n    inputs: {{Error: {{type: Boolean}}}}\n"
             "options:\n  skills:\n" + "".join(f"    S{i}: {{results: {{Count: \"$Counter\"}}}}\n" for i in range(10)))
-
-
-def rss_mb(pid: int | str = "self") -> float:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return float("nan")
-
-
-def pct(values: list[float], q: float) -> float:
-    if not values:
-        return float("nan")
-    s = sorted(values)
-    return s[min(len(s) - 1, int(round(q / 100 * (len(s) - 1))))]
 
 
 @dataclass
@@ -238,7 +220,8 @@ MEMORY_PROBE = """
 import asyncio, gc, sys, tempfile
 from pathlib import Path
 sys.path.insert(0, {bench!r})
-from scale import device_file, rss_mb
+from measure import rss_mb
+from scale import device_file
 import opcua_skills.server.host as host_module
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer, ServerHost
@@ -328,9 +311,9 @@ async def main(quick: bool) -> None:
         figure("scale_server_mb_per_device", ours_mb, "MB", baseline=plain_mb,
                baseline_name="asyncua's own node store, same run", digits=3),
     ]
-    print(f"scale: generated cells of N devices x 10 skills, serve --shared; python {platform.python_version()}, "
-          f"{os.cpu_count()} cpus, load average {load_before} at the start, {load_average()} at the end"
-          + (" (quick run: not a measurement)" if quick else ""))
+    print(f"scale: generated cells of N devices x 10 skills, serve --shared; {machine()}, "
+          f"load average {load_before} at the start, {load_average()} at the end"
+          + (QUICK_NOTE if quick else ""))
     print(f"  {'N':>4} {'procs':>5} {'conns':>5} {'items':>6} {'start s':>8} {'rss MB':>8} {'1st tick ms':>11} "
           f"{'tick p50':>9} {'tick p99':>9} {'10 run p99':>10} {'react p99':>9} {'unsure':>6} {'lost':>5}")
     for f in measured.values():
@@ -340,8 +323,7 @@ async def main(quick: bool) -> None:
     print(f"  false losses: N = {big} running short skills for {busy_s:g} s beside two busy loops")
     print(f"  one server process, RSS per extra device (1 -> {1 + extra} devices): {ours_mb:.2f} MB, "
           f"{plain_mb:.2f} MB on asyncua's own node store")
-    print_figures(figures)
-    emit("scale", figures)
+    finish("scale", figures)
 
 
 if __name__ == "__main__":
