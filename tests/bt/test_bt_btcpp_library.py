@@ -438,21 +438,16 @@ def test_SwitchTest_CaseNone() -> None:
     assert status_table(root, [a1, a2, d], 1) == ["R - - R"]
 
 
-def test_SwitchTest_CaseSwitchToDefault() -> None:
+@pytest.mark.parametrize(("value", "row"), [("", "R - - R"), ("42", "R - R -")],
+                         ids=["CaseSwitchToDefault", "CaseSwitchToAction2"])
+def test_SwitchTest(value: str, row: str) -> None:
+    """SwitchTest.CaseSwitchToDefault and .CaseSwitchToAction2: the variable changes while case 1
+    runs; case 1 is halted and the new branch runs."""
     root, a1, a2, d = _switch("1")
     assert root.blackboard is not None
     root.tick()
-    root.blackboard.set("my_var", "")
-    assert status_table(root, [a1, a2, d], 1) == ["R - - R"]
-    assert a1.halts == 1
-
-
-def test_SwitchTest_CaseSwitchToAction2() -> None:
-    root, a1, a2, d = _switch("1")
-    assert root.blackboard is not None
-    root.tick()
-    root.blackboard.set("my_var", "42")
-    assert status_table(root, [a1, a2, d], 1) == ["R - R -"]
+    root.blackboard.set("my_var", value)
+    assert status_table(root, [a1, a2, d], 1) == [row]
     assert a1.halts == 1
 
 
