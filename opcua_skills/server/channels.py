@@ -18,7 +18,8 @@ that let one client take over another's session; ``SkillProcessor`` replaces eac
   the connection (see ``SkillSession.may_outlive_connection``).
 
 It also answers queued Publish requests with ``BadNoSubscription`` once the last subscription is
-gone (asyncua leaves them unanswered), refuses CreateSession over an unsecured channel in secure
+gone (asyncua leaves them unanswered), answers a session's Publish with the notice of a subscription
+transferred away from it (``SkillSession.transferred``), refuses CreateSession over an unsecured channel in secure
 mode, and refuses RegisterServer except on a discovery server. ``bind_sessions`` installs it.
 """
 
@@ -27,6 +28,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
+from datetime import UTC, datetime
 from typing import Any
 
 from asyncua import Server, ua
@@ -47,6 +49,7 @@ _CREATE = ua.NodeId(_ENC.CreateSessionRequest_Encoding_DefaultBinary)
 _ACTIVATE = ua.NodeId(_ENC.ActivateSessionRequest_Encoding_DefaultBinary)
 _DELETE_SUBSCRIPTIONS = ua.NodeId(_ENC.DeleteSubscriptionsRequest_Encoding_DefaultBinary)
 _TRANSFER = ua.NodeId(_ENC.TransferSubscriptionsRequest_Encoding_DefaultBinary)
+_PUBLISH = ua.NodeId(_ENC.PublishRequest_Encoding_DefaultBinary)
 _REGISTER = {ua.NodeId(_ENC.RegisterServerRequest_Encoding_DefaultBinary),
              ua.NodeId(_ENC.RegisterServer2Request_Encoding_DefaultBinary)}
 _SESSIONLESS = {ua.NodeId(_ENC.GetEndpointsRequest_Encoding_DefaultBinary),
@@ -97,10 +100,42 @@ class SkillProcessor(UaProcessor):
         if session is None:
             raise ServiceError(ua.StatusCodes.BadSessionIdInvalid)
         self.session = session
+        if typeid == _PUBLISH and session.transferred and session.is_activated():
+            return self._publish_transferred(session, requesthdr, seqhdr, body)
         done: bool = await super()._process_message(typeid, requesthdr, seqhdr, body)
         if typeid in (_DELETE_SUBSCRIPTIONS, _TRANSFER):
-            self._answer_idle_publish_requests()
+            self.answer_idle_publish_requests()
         return done
+
+    def _publish_transferred(self, session: SkillSession, requesthdr: ua.RequestHeader, seqhdr: Any,
+                             body: Any) -> bool:
+        """Answer a Publish request of ``session`` with the notice of a subscription it lost."""
+        params = struct_from_binary(ua.PublishParameters, body)
+        results = session.acknowledge(params.SubscriptionAcknowledgements)
+        notice = session.next_transferred()
+        assert notice is not None
+        self.session_last_activity = time.monotonic()
+        session.touch()
+        self._send_notice(notice, requesthdr, seqhdr, results)
+        return True
+
+    def _send_notice(self, notice: ua.PublishResult, requesthdr: ua.RequestHeader, seqhdr: Any,
+                     results: list[ua.StatusCode] | None) -> None:
+        notice.NotificationMessage.PublishTime = datetime.now(UTC)
+        notice.Results = results or []
+        response = ua.PublishResponse()
+        response.Parameters = notice
+        if not self._transport.is_closing():
+            self.send_response(requesthdr.RequestHandle, seqhdr, response)
+
+    def answer_queued_publish(self, session: SkillSession, notice: ua.PublishResult) -> bool:
+        """Send ``notice`` in answer to a Publish request ``session`` has queued here, if it has one."""
+        for request in self._publish_requests:
+            if request.requesthdr.AuthenticationToken == session.auth_token:
+                self._publish_requests.remove(request)
+                self._send_notice(notice, request.requesthdr, request.seqhdr, request.results)
+                return True
+        return False
 
     async def _create_session(self, typeid: ua.NodeId, requesthdr: ua.RequestHeader, seqhdr: Any,
                               body: Any) -> bool:
@@ -217,12 +252,16 @@ class SkillProcessor(UaProcessor):
         self.sessions.pop(session.auth_token, None)
         if self.session is session:
             self.session = next(iter(self.sessions.values()), None)
-        self._answer_idle_publish_requests()
+        self.answer_idle_publish_requests()
 
     def drop_publish_callbacks(self, subscription_id: int) -> None:
         self._publish_results_subs.pop(subscription_id, None)
 
-    def _answer_idle_publish_requests(self) -> None:
+    def wake_on_publish(self, subscription_id: int) -> None:
+        """Let the next Publish request here carry what the subscription (moved here) has queued."""
+        self._publish_results_subs[subscription_id] = True
+
+    def answer_idle_publish_requests(self) -> None:
         """Part 4 5.13.5: with no subscription left, queued Publish requests get BadNoSubscription."""
         if any(s.own_subscriptions() for s in self.sessions.values()):
             return

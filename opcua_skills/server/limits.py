@@ -11,12 +11,21 @@ states tighter bounds and ``apply_limits`` installs them on an asyncua ``Server`
 - ``max_message_size`` 4 MiB and ``max_chunk_count`` 66: a message being reassembled is dropped,
   with ``BadRequestTooLarge`` and a closed connection, as soon as it passes either.
 - ``max_connections`` 64: a connection beyond it is closed at accept.
+- ``max_connections_per_peer`` 16: a connection from an address (IP, not port) that already holds
+  that many is answered ``BadMaxConnectionsReached`` and closed at accept, so one host's flood
+  leaves room for others (a gateway or NAT in front of many clients needs a higher figure).
 - ``max_pending_messages`` 128 chunks queued per connection (at most 8 MiB) behind the processor.
-- ``activation_timeout_s`` 10 s: a connection without an activated session is closed then, so a
-  half-sent discovery request is not held for long.
+- ``activation_timeout_s`` 10 s: a connection that has had no activated session for that long is
+  closed: one that never sends HEL, one that stops after HEL, OPN or CreateSession, and one whose
+  session was closed or moved away (asyncua checks once, 10 s after accept, and never again), so a
+  half-sent discovery request or an idle socket is not held for long.
+- ``max_send_backlog`` 4 MiB: responses queued for a client that does not read them. Past it the
+  server reads no more requests from that connection until the client has taken its answers
+  (asyncua writes without limit); the requests it then keeps sending fill ``max_pending_messages``
+  and the connection is closed.
 
 Worst case held by peers is about ``max_connections * (max_message_size + max_pending_messages *
-max_chunk_size)``; the transport-limit test measures the real figure under a flood. Values from
+max_chunk_size + max_send_backlog + one response)``; the transport-limit test measures the real figure under a flood. Values from
 clients are bounded separately (``values.MAX_STRING`` characters per string).
 
 Quotas per client (enforced by ``server/sessions.py``), so that no one client exhausts what others
@@ -41,6 +50,7 @@ in open mode. The global caps are set above what every connection at its quota w
 
 from __future__ import annotations
 
+import asyncio
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -65,6 +75,8 @@ class ServerLimits:
     max_message_size: int = 4 * 1024 * 1024
     max_chunk_count: int = 66  # ceil(4 MiB / 65535) + 1: a full-size message in full-size chunks
     max_connections: int = 64
+    max_connections_per_peer: int = 16
+    max_send_backlog: int = 4 * 1024 * 1024
     max_pending_messages: int = 128
     activation_timeout_s: float = 10.0
     max_sessions_per_connection: int = 2
@@ -82,7 +94,8 @@ class ServerLimits:
     def __post_init__(self) -> None:
         if self.max_chunk_size < 8192:
             raise ValueError("max_chunk_size must be at least 8192 (OPC UA Part 6)")
-        for name in ("max_message_size", "max_chunk_count", "max_connections", "max_pending_messages",
+        for name in ("max_message_size", "max_chunk_count", "max_connections", "max_connections_per_peer",
+                     "max_send_backlog", "max_pending_messages",
                      "max_sessions_per_connection", "max_sessions_per_user", "max_subscriptions_per_session",
                      "max_subscriptions_per_user", "max_monitored_items_per_session",
                      "max_monitored_items_per_node", "max_queue_size", "max_operations_per_request",
@@ -117,12 +130,15 @@ def apply_limits(server: Server, limits: ServerLimits = DEFAULT_LIMITS) -> None:
     iserver = server.iserver
     iserver.max_connections = limits.max_connections
     iserver.max_pending_messages_per_connection = limits.max_pending_messages
-    iserver.max_pending_activation_seconds = limits.activation_timeout_s
+    iserver.max_pending_activation_seconds = 0  # asyncua's one-shot check; ``_watch_idle`` replaces it
     iserver.max_session_timeout_ms = limits.max_session_timeout_s * 1000
     iserver.min_session_timeout_ms = min(iserver.min_session_timeout_ms, iserver.max_session_timeout_ms)
     iserver.max_subscriptions = limits.max_subscriptions
     iserver.max_monitored_item_queue_size = limits.max_queue_size
+    add_connection_hook(server, lambda protocol: _cap_per_peer(protocol, limits.max_connections_per_peer))
     add_connection_hook(server, lambda protocol: _guard_chunk_size(protocol, limits.max_chunk_size))
+    add_connection_hook(server, lambda protocol: _bound_send_backlog(protocol, limits.max_send_backlog))
+    add_connection_hook(server, lambda protocol: _watch_idle(protocol, limits.activation_timeout_s))
 
 
 ConnectionHook = Callable[[Any], None]
@@ -187,3 +203,89 @@ def _guard_chunk_size(protocol: Any, limit: int) -> None:
             transport.close()
 
     protocol.data_received = data_received
+
+
+def _refuse(protocol: Any, code: int, reason: str) -> None:
+    """Answer ``protocol``'s peer with an ERR message and close the connection."""
+    transport = protocol.transport
+    if transport is not None and not transport.is_closing():
+        transport.write(uatcp_to_binary(ua.MessageType.Error, ua.ErrorMessage(ua.StatusCode(code), reason)))
+        transport.close()
+
+
+def _host(peer_name: Any) -> Any:
+    return peer_name[0] if isinstance(peer_name, tuple) and peer_name else peer_name
+
+
+def _cap_per_peer(protocol: Any, limit: int) -> None:
+    """Refuse a connection from an address that already holds ``limit`` live connections."""
+    host = _host(protocol.peer_name)
+    live = sum(1 for other in protocol.clients if _host(other.peer_name) == host
+               and other.transport is not None and not other.transport.is_closing())
+    if live >= limit:
+        log.warning("refusing connection from %s: %d connections from that address already, limit %d",
+                    protocol.peer_name, live, limit)
+        _refuse(protocol, ua.StatusCodes.BadMaxConnectionsReached, f"at most {limit} connections per address")
+
+
+def _activated(processor: Any) -> bool:
+    """Does the connection hold an activated session (any of ``SkillProcessor.sessions``)?"""
+    sessions = getattr(processor, "sessions", None)
+    if isinstance(sessions, dict):
+        return any(s.is_activated() for s in sessions.values())
+    session = getattr(processor, "session", None)
+    return session is not None and bool(session.is_activated())
+
+
+def _watch_idle(protocol: Any, timeout: float) -> None:
+    """Close the connection once it has been without an activated session for ``timeout`` seconds."""
+    transport = protocol.transport
+    if transport is None or transport.is_closing():
+        return
+
+    async def watch() -> None:
+        loop = asyncio.get_running_loop()
+        since = loop.time()
+        while not transport.is_closing():
+            await asyncio.sleep(min(1.0, timeout / 4))
+            if _activated(protocol.processor):
+                since = loop.time()
+            elif loop.time() - since >= timeout:
+                log.warning("closing connection from %s: no activated session for %.1f s", protocol.peer_name,
+                            timeout)
+                _refuse(protocol, ua.StatusCodes.BadTimeout, f"no activated session within {timeout} s")
+                return
+
+    task = asyncio.get_running_loop().create_task(watch())
+    _tasks.add(task)
+    task.add_done_callback(_tasks.discard)
+
+
+_tasks: set[asyncio.Task[None]] = set()  # the idle watchers, referenced until they end
+
+
+def _bound_send_backlog(protocol: Any, limit: int) -> None:
+    """Stop taking requests from a peer while more than ``limit`` bytes of its answers wait unsent.
+
+    asyncio tells a protocol when its transport's buffer passes the high-water mark
+    (``pause_writing``) and when it has drained (``resume_writing``); asyncua ignores both and keeps
+    writing. Here the connection's message loop waits before each request while paused.
+    """
+    transport = protocol.transport
+    if transport is None or transport.is_closing():
+        return
+    transport.set_write_buffer_limits(high=limit)
+    writable = asyncio.Event()
+    writable.set()
+    protocol.pause_writing = writable.clear
+    protocol.resume_writing = writable.set
+    process_one: Callable[[Any, Any], Any] = protocol._process_one_msg
+
+    async def process_when_writable(header: Any, buf: Any) -> bool:
+        if not writable.is_set():
+            log.info("connection from %s: %d bytes of answers unread; waiting", protocol.peer_name,
+                     transport.get_write_buffer_size())
+            await writable.wait()
+        return bool(await process_one(header, buf))
+
+    protocol._process_one_msg = process_when_writable

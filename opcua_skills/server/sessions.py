@@ -13,6 +13,8 @@ behaviour named on each line:
 - no subscription service checks that a subscription belongs to the caller: every service here
   acts only on the caller's own subscriptions (``BadSubscriptionIdInvalid`` otherwise), and
   TransferSubscriptions only between sessions of the same named user;
+- TransferSubscriptions tells the session a subscription left nothing: ours sends it the
+  StatusChangeNotification ``Good_SubscriptionTransferred`` of Part 4 5.13.7;
 - Republish removes the retained message it hands out and answers an unknown one with an empty
   message: ours keeps it until acknowledged and answers ``BadMessageNotAvailable``;
 - session and subscription caps are global (1000 each), so one client at the cap refuses everyone:
@@ -137,6 +139,7 @@ class SkillSession(InternalSession):
         self.channel_mode = ua.MessageSecurityMode.None_
         self._expiry: asyncio.TimerHandle | None = None
         self._expiring: asyncio.Task[None] | None = None
+        self.transferred: dict[int, ua.PublishResult] = {}  # notices of subscriptions moved away, by id
         iserver.register_external_session(self)
         policy.sessions[self.session_id] = self
 
@@ -300,6 +303,11 @@ class SkillSession(InternalSession):
         mine = self.own_subscriptions()
         if not mine:
             raise ServiceError(ua.StatusCodes.BadNoSubscription)
+        return len(mine), self.acknowledge(acks)
+
+    def acknowledge(self, acks: Any) -> list[ua.StatusCode]:
+        """Part 4 5.13.5: one result per acknowledgement, good only for the caller's own subscription."""
+        self._check_operations(acks or [])
         results = []
         for ack in acks or []:
             if self._owns(ack.SubscriptionId):
@@ -307,7 +315,30 @@ class SkillSession(InternalSession):
                 results.append(ua.StatusCode())
             else:
                 results.append(ua.StatusCode(ua.StatusCodes.BadSubscriptionIdInvalid))
-        return len(mine), results
+        return results
+
+    def _tell_transferred(self, sub: Any) -> None:
+        """Part 4 5.13.7: the session a subscription left gets a StatusChangeNotification of
+        ``Good_SubscriptionTransferred``, in answer to a Publish request it has queued or its next
+        one (asyncua tells it nothing). One notice per subscription, at most as many as a user's
+        subscriptions, so sessions passing subscriptions to and fro hold no more."""
+        sid = int(sub.data.SubscriptionId)
+        notice = ua.PublishResult(SubscriptionId=sid)
+        notice.NotificationMessage.SequenceNumber = sub._notification_seq
+        notice.NotificationMessage.NotificationData = [
+            ua.StatusChangeNotification(Status=ua.StatusCode(ua.StatusCodes.GoodSubscriptionTransferred))]
+        if self.connection is not None and self.connection.answer_queued_publish(self, notice):
+            return
+        self.transferred.pop(sid, None)
+        self.transferred[sid] = notice
+        while len(self.transferred) > self.policy.limits.max_subscriptions_per_user:
+            self.transferred.pop(next(iter(self.transferred)))
+
+    def next_transferred(self) -> ua.PublishResult | None:
+        """The oldest notice of a subscription transferred away not yet sent, if any."""
+        if not self.transferred:
+            return None
+        return self.transferred.pop(next(iter(self.transferred)))
 
     def republish(self, params: ua.RepublishParameters) -> ua.NotificationMessage:
         sub = self._own(params.SubscriptionId)
@@ -339,9 +370,18 @@ class SkillSession(InternalSession):
                     owner.connection.drop_publish_callbacks(int(sub_id))
                 sub.session_id = self.session_id
                 sub.pub_result_callback = callback
+                # asyncua's processor passes no request callback: the subscription kept taking the
+                # Publish requests of the connection it left
+                if request_callback is None and self.connection is not None:
+                    request_callback = self.connection.get_publish_request
+                    self.connection.wake_on_publish(int(sub_id))
                 if request_callback is not None:
                     sub.pub_request_callback = request_callback
                 result.AvailableSequenceNumbers = sorted(sub._not_acknowledged_results.keys())
+                if owner is not self:
+                    owner._tell_transferred(sub)
+                    if owner.connection is not None and owner.connection is not self.connection:
+                        owner.connection.answer_idle_publish_requests()
             results.append(result)
         return results
 

@@ -274,6 +274,48 @@ async def test_subscription_services_on_another_sessions_ids_are_refused(rig: Ce
         await sub.delete()
 
 
+class Statuses(Changes):
+    """Data changes, and the status changes of the subscription, each in its own queue."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.statuses: asyncio.Queue[ua.StatusChangeNotification] = asyncio.Queue()
+
+    def status_change_notification(self, status: ua.StatusChangeNotification) -> None:
+        self.statuses.put_nowait(status)
+
+
+async def test_the_session_a_subscription_leaves_is_told_it_was_transferred(rig: Cell) -> None:
+    """Part 4 5.13.7: asyncua moved a subscription and told the session it left nothing; that
+    session now gets Good_SubscriptionTransferred on its next Publish, the new one the changes."""
+    async with rig.session("erik") as old, rig.session("erik") as new:
+        ns = await station_ns(old)
+        changes = Statuses()
+        sub = await old.create_subscription(20, changes)
+        target = old.get_node(node(ns, "Skills.Move.ParameterSet.Target"))
+        await sub.subscribe_data_change(target)
+        await changes.next()
+        transfer = ua.TransferSubscriptionsRequest()
+        transfer.Parameters = ua.TransferSubscriptionsParameters(SubscriptionIds=[sub.subscription_id],
+                                                                 SendInitialValues=False)
+        moved = await ask(new, transfer, ua.TransferSubscriptionsResponse)
+        assert moved.Parameters.Results[0].StatusCode.is_good()
+        status = await asyncio.wait_for(changes.statuses.get(), 5)
+        assert status.Status.value == S.GoodSubscriptionTransferred
+        await target.write_value(ua.Variant(42.0, ua.VariantType.Double))
+        seen: list[object] = []
+        async with asyncio.timeout(5):  # the changes now reach the session it moved to
+            while 42.0 not in seen:
+                published = await ask(new, ua.PublishRequest(), ua.PublishResponse)
+                assert published.Parameters.SubscriptionId == sub.subscription_id
+                for data in published.Parameters.NotificationMessage.NotificationData:
+                    seen += [item.Value.Value.Value for item in getattr(data, "MonitoredItems", [])]
+        assert changes.queue.empty(), "the old session got none of them"
+        with pytest.raises(UaStatusCodeError) as info:
+            await ask(old, ua.PublishRequest(), ua.PublishResponse)
+        assert code(info) == S.BadNoSubscription
+
+
 async def test_publish_requests_are_answered_once_the_last_subscription_is_gone(rig: Cell) -> None:
     """asyncua left queued Publish requests unanswered after DeleteSubscriptions."""
     async with rig.session() as client:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import itertools
 import os
 import re
 import struct
@@ -40,6 +41,7 @@ HELD_CONNECTIONS = 20
 RSS_BOUND = HELD_CONNECTIONS * LIMITS.max_message_size * 2 + 40 * MIB  # 200 MiB
 CHUNK = LIMITS.max_chunk_size
 SECURITY_NONE = "http://opcfoundation.org/UA/SecurityPolicy#None"
+_SOURCES = itertools.count()
 
 
 # -- the server and its memory ---------------------------------------------------------------------
@@ -138,7 +140,10 @@ class Peer:
 
     @classmethod
     async def connect(cls, served: Served) -> Peer:
-        reader, writer = await asyncio.open_connection("127.0.0.1", served.port)
+        """Connect from the next of eight loopback addresses, so the flood meets the server's total
+        cap rather than its cap per address (``max_connections_per_peer``)."""
+        source = f"127.0.0.{2 + next(_SOURCES) % 8}"
+        reader, writer = await asyncio.open_connection("127.0.0.1", served.port, local_addr=(source, 0))
         return cls(reader, writer)
 
     async def hello(self, endpoint: str) -> bytes:

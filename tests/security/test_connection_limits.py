@@ -1,0 +1,145 @@
+"""Connections one peer may hold (``ServerLimits``: per address, idle, unread answers).
+
+An in-process ``ServerHost`` with small limits, raw sockets on the loopback network. Every test
+peer is on 127.0.0.1, so a flood comes from another loopback address (127.0.0.2, 127.0.0.3: Linux
+routes all of 127/8 to ``lo``) while the good client connects from 127.0.0.1 as usual.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+import struct
+import time
+from collections.abc import AsyncIterator
+
+import pytest
+import pytest_asyncio
+from asyncua import Client, ua
+from asyncua.ua.ua_binary import struct_from_binary
+
+from opcua_skills.server import ServerHost
+from opcua_skills.server.limits import ServerLimits
+
+pytestmark = pytest.mark.asyncio(loop_scope="module")
+
+LIMITS = ServerLimits(max_connections=8, max_connections_per_peer=3, activation_timeout_s=0.6,
+                      max_send_backlog=64 * 1024)
+CHUNK = 65535
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def host() -> AsyncIterator[ServerHost]:
+    host = ServerHost("Capped", limits=LIMITS)
+    await host.start()
+    try:
+        yield host
+    finally:
+        await host.stop()
+
+
+def hello(endpoint: str) -> bytes:
+    url = endpoint.encode()
+    body = struct.pack("<IIIII", 0, CHUNK, CHUNK, 0, 0) + struct.pack("<i", len(url)) + url
+    return b"HELF" + struct.pack("<I", 8 + len(body)) + body
+
+
+async def reply(reader: asyncio.StreamReader, timeout: float = 3.0) -> tuple[bytes, int | None]:
+    """The type of the server's next message (b"" if it closed), and the code of an ERR."""
+    try:
+        async with asyncio.timeout(timeout):
+            header = await reader.readexactly(8)
+            body = await reader.readexactly(struct.unpack("<I", header[4:8])[0] - 8)
+    except (asyncio.IncompleteReadError, ConnectionError):
+        return b"", None
+    kind = header[:3]
+    return kind, (struct.unpack("<I", body[:4])[0] if kind == b"ERR" else None)
+
+
+async def connect(host: ServerHost, source: str) -> tuple[asyncio.StreamReader, asyncio.StreamWriter]:
+    return await asyncio.open_connection("127.0.0.1", host.port, local_addr=(source, 0))
+
+
+async def live_connections(host: ServerHost) -> int:
+    await asyncio.sleep(0.05)  # the server sees closed sockets go
+    return sum(1 for p in host.server.bserver.clients if p.transport is not None and not p.transport.is_closing())
+
+
+async def test_a_flood_from_one_address_is_capped_below_the_total_and_a_good_client_connects(host: ServerHost) -> None:
+    flood = [await connect(host, "127.0.0.2") for _ in range(10)]
+    for _, writer in flood:
+        writer.write(hello(host.endpoint))
+    answers = await asyncio.gather(*(reply(reader) for reader, _ in flood))
+    acked = [a for a in answers if a[0] == b"ACK"]
+    assert len(acked) == LIMITS.max_connections_per_peer
+    assert [a for a in answers if a not in acked] == [(b"ERR", ua.StatusCodes.BadMaxConnectionsReached)] * 7
+    other = await connect(host, "127.0.0.3")  # another address has its own allowance
+    other[1].write(hello(host.endpoint))
+    assert (await reply(other[0]))[0] == b"ACK"
+    async with Client(host.endpoint, timeout=3) as good:  # from 127.0.0.1, while the flood holds its 3
+        assert await good.nodes.server_state.read_value() == ua.ServerState.Running
+    for _, writer in flood + [other]:
+        writer.close()
+
+
+async def test_a_connection_that_never_sends_hello_is_closed_after_the_activation_timeout(host: ServerHost) -> None:
+    reader, writer = await connect(host, "127.0.0.4")
+    started = time.monotonic()
+    kind, code = await reply(reader, timeout=LIMITS.activation_timeout_s + 2)
+    waited = time.monotonic() - started
+    assert (kind, code) == (b"ERR", ua.StatusCodes.BadTimeout)
+    assert LIMITS.activation_timeout_s * 0.9 <= waited < LIMITS.activation_timeout_s + 1.0
+    assert await reader.read() == b""
+    writer.close()
+
+
+async def test_a_connection_whose_session_was_closed_is_closed_once_idle(host: ServerHost) -> None:
+    """asyncua checked only once, after accept: a session activated then closed kept the socket."""
+    client = Client(host.endpoint, timeout=3)
+    await client.connect()
+    try:
+        await asyncio.sleep(LIMITS.activation_timeout_s + 0.3)  # activated: the connection stays
+        assert not client.uaclient.protocol.is_closed  # type: ignore[union-attr]
+        await client.close_session()
+        async with asyncio.timeout(LIMITS.activation_timeout_s + 1.5):
+            while not client.uaclient.protocol.is_closed:  # type: ignore[union-attr]
+                await asyncio.sleep(0.05)
+    finally:
+        client.disconnect_socket()
+
+
+async def test_answers_a_client_does_not_read_are_bounded_and_none_is_lost(host: ServerHost) -> None:
+    """asyncua wrote every answer to a client that does not read into memory without limit."""
+    async with Client(host.endpoint, timeout=20) as client:
+        protocol = client.uaclient.protocol
+        assert protocol is not None and protocol.transport is not None
+        sock = protocol.transport.get_extra_info("socket")
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 65536)  # the client's kernel takes little
+        request = ua.ReadRequest()
+        request.Parameters.NodesToRead = [ua.ReadValueId(NodeId=ua.NodeId(ua.ObjectIds.Server_NamespaceArray),
+                                                         AttributeId=ua.AttributeIds.Value)] * 500
+        server_side = [p for p in host.server.bserver.clients if p.peer_name == sock.getsockname()]
+        assert len(server_side) == 1
+        server_sock = server_side[0].transport.get_extra_info("socket")
+        server_sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 65536)  # nor the server's kernel
+        protocol.transport.pause_reading()
+        asked = [asyncio.ensure_future(protocol.send_request(request)) for _ in range(60)]  # about 3.6 MB of answers
+        await asyncio.sleep(1.0)
+        held = server_side[0].transport.get_write_buffer_size()
+        one_answer = 60 * 1024  # 500 values of about 120 bytes
+        assert held <= LIMITS.max_send_backlog + one_answer, held
+        protocol.transport.resume_reading()
+        answers = await asyncio.gather(*asked)
+        assert len(answers) == 60
+        for data in answers:
+            response = struct_from_binary(ua.ReadResponse, data)
+            assert len(response.Results) == 500
+            assert all(r.StatusCode.is_good() for r in response.Results)
+        assert await client.nodes.server_state.read_value() == ua.ServerState.Running
+
+
+@pytest.mark.asyncio(loop_scope="module")
+async def test_per_peer_cap_and_backlog_are_checked() -> None:
+    for bad in ({"max_connections_per_peer": 0}, {"max_send_backlog": 0}):
+        with pytest.raises(ValueError):
+            ServerLimits(**bad)  # type: ignore[arg-type]
