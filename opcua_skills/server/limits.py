@@ -42,6 +42,9 @@ in open mode. The global caps are set above what every connection at its quota w
 - ``max_monitored_items_per_session`` 2000 and ``max_monitored_items_per_node`` 4 (one session
   watching one attribute of one node; a client needs one), each refused item
   ``BadTooManyMonitoredItems``; ``max_queue_size`` 100: a larger queue is revised down to it;
+- ``max_retained_messages`` 100 per subscription: notifications sent but not acknowledged, kept
+  for Republish; past it the oldest is dropped (asyncua keeps 5000, each as large as a Publish
+  answer, for a client that never acknowledges);
 - ``max_operations_per_request`` 1000 nodes per Read, Write, Call, Browse,
   TranslateBrowsePathsToNodeIds or CreateMonitoredItems (``BadTooManyOperations``), handled in
   slices of ``operations_per_slice`` with the event loop free in between, so a long request does
@@ -87,6 +90,7 @@ class ServerLimits:
     max_monitored_items_per_session: int = 2000
     max_monitored_items_per_node: int = 4
     max_queue_size: int = 100
+    max_retained_messages: int = 100
     max_operations_per_request: int = 1000
     max_nodes_per_browse: int = 250
     slice_s: float = 0.005
@@ -98,7 +102,7 @@ class ServerLimits:
                      "max_send_backlog", "max_pending_messages",
                      "max_sessions_per_connection", "max_sessions_per_user", "max_subscriptions_per_session",
                      "max_subscriptions_per_user", "max_monitored_items_per_session",
-                     "max_monitored_items_per_node", "max_queue_size", "max_operations_per_request",
+                     "max_monitored_items_per_node", "max_queue_size", "max_retained_messages", "max_operations_per_request",
                      "max_nodes_per_browse"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive (0 would mean unlimited in asyncua)")
@@ -135,6 +139,7 @@ def apply_limits(server: Server, limits: ServerLimits = DEFAULT_LIMITS) -> None:
     iserver.min_session_timeout_ms = min(iserver.min_session_timeout_ms, iserver.max_session_timeout_ms)
     iserver.max_subscriptions = limits.max_subscriptions
     iserver.max_monitored_item_queue_size = limits.max_queue_size
+    iserver.max_unacked_messages_per_subscription = limits.max_retained_messages
     add_connection_hook(server, lambda protocol: _cap_per_peer(protocol, limits.max_connections_per_peer))
     add_connection_hook(server, lambda protocol: _guard_chunk_size(protocol, limits.max_chunk_size))
     add_connection_hook(server, lambda protocol: _bound_send_backlog(protocol, limits.max_send_backlog))

@@ -17,6 +17,8 @@ import pytest
 import pytest_asyncio
 from asyncua import Client, ua
 from asyncua.ua.ua_binary import struct_from_binary
+from asyncua.ua.uaerrors import UaStatusCodeError
+from hostile import ask
 
 from opcua_skills.server import ServerHost
 from opcua_skills.server.limits import ServerLimits
@@ -24,7 +26,7 @@ from opcua_skills.server.limits import ServerLimits
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
 LIMITS = ServerLimits(max_connections=8, max_connections_per_peer=3, activation_timeout_s=0.6,
-                      max_send_backlog=64 * 1024)
+                      max_send_backlog=64 * 1024, max_retained_messages=5)
 CHUNK = 65535
 
 
@@ -138,8 +140,38 @@ async def test_answers_a_client_does_not_read_are_bounded_and_none_is_lost(host:
         assert await client.nodes.server_state.read_value() == ua.ServerState.Running
 
 
+async def test_notifications_never_acknowledged_are_retained_up_to_the_limit(host: ServerHost) -> None:
+    """asyncua kept 5000 unacknowledged notifications per subscription for a client that never acks."""
+    value = await host.server.nodes.objects.add_variable(ua.NodeId("Counter", 1), "Counter", 0)
+    async with Client(host.endpoint, timeout=3) as client:
+        create = ua.CreateSubscriptionRequest()
+        create.Parameters = ua.CreateSubscriptionParameters(RequestedPublishingInterval=0,
+                                                            RequestedMaxKeepAliveCount=100, PublishingEnabled=True)
+        sid = (await ask(client, create, ua.CreateSubscriptionResponse)).Parameters.SubscriptionId
+        item = ua.MonitoredItemCreateRequest()
+        item.ItemToMonitor = ua.ReadValueId(NodeId=value.nodeid, AttributeId=ua.AttributeIds.Value)
+        item.MonitoringMode = ua.MonitoringMode.Reporting
+        item.RequestedParameters = ua.MonitoringParameters(ClientHandle=1, QueueSize=1)
+        monitor = ua.CreateMonitoredItemsRequest()
+        monitor.Parameters = ua.CreateMonitoredItemsParameters(SubscriptionId=sid, ItemsToCreate=[item])
+        assert (await ask(client, monitor, ua.CreateMonitoredItemsResponse)).Results[0].StatusCode.is_good()
+        available: list[int] = []
+        for n in range(1, 3 * LIMITS.max_retained_messages):
+            published = await asyncio.wait_for(ask(client, ua.PublishRequest(), ua.PublishResponse), 3)
+            available = published.Parameters.AvailableSequenceNumbers
+            await value.write_value(n)
+        assert len(available) == LIMITS.max_retained_messages, available
+        republish = ua.RepublishRequest()
+        republish.Parameters = ua.RepublishParameters(SubscriptionId=sid, RetransmitSequenceNumber=1)
+        with pytest.raises(UaStatusCodeError) as info:
+            await ask(client, republish, ua.RepublishResponse)
+        assert info.value.code == ua.StatusCodes.BadMessageNotAvailable
+        republish.Parameters.RetransmitSequenceNumber = available[-1]
+        assert (await ask(client, republish, ua.RepublishResponse)).NotificationMessage.NotificationData
+
+
 @pytest.mark.asyncio(loop_scope="module")
 async def test_per_peer_cap_and_backlog_are_checked() -> None:
-    for bad in ({"max_connections_per_peer": 0}, {"max_send_backlog": 0}):
+    for bad in ({"max_connections_per_peer": 0}, {"max_send_backlog": 0}, {"max_retained_messages": 0}):
         with pytest.raises(ValueError):
             ServerLimits(**bad)  # type: ignore[arg-type]

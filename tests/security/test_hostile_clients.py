@@ -9,7 +9,6 @@ are checked to be exactly as they were.
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import time
 from collections.abc import AsyncIterator
 
@@ -385,15 +384,22 @@ async def test_one_connection_at_its_session_quota_refuses_no_other(rig: Cell) -
 async def test_one_user_at_their_session_quota_refuses_no_other_user(rig: Cell) -> None:
     async with rig.session("otto") as good:
         quiet = await latency(lambda: _read_state(good))
-    async with contextlib.AsyncExitStack() as stack:
-        for _ in range(LIMITS.max_sessions_per_user):
-            await stack.enter_async_context(rig.session("olga"))
+    held: list[Client] = []
+    try:  # two sessions on each connection: 16 connections from one address would meet its cap
+        for _ in range(LIMITS.max_sessions_per_user // LIMITS.max_sessions_per_connection):
+            held.append(client := await rig.channel(rig.secure, app="victim", user="olga"))
+            for _ in range(LIMITS.max_sessions_per_connection):
+                await client.create_session()
+                await client.activate_session("olga", USERS["olga"][0])
         with pytest.raises(UaStatusCodeError) as info:
             async with rig.session("olga"):
                 pass
         assert code(info) == S.BadTooManySessions
         async with rig.session("otto") as good:
             await still_fast(good, quiet, "another user at their session quota")
+    finally:
+        for client in held:
+            client.disconnect_socket()
 
 
 async def test_one_session_at_its_subscription_quota_refuses_no_other(rig: Cell) -> None:
