@@ -25,7 +25,7 @@ from opcua_skills.server.limits import ServerLimits
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
-LIMITS = ServerLimits(max_connections=8, max_connections_per_peer=3, activation_timeout_s=0.6,
+LIMITS = ServerLimits(max_connections=8, max_connections_per_peer=3, activation_timeout_s=1.0,
                       max_send_backlog=64 * 1024, max_retained_messages=5)
 CHUNK = 65535
 
@@ -68,9 +68,10 @@ async def live_connections(host: ServerHost) -> int:
 
 
 async def test_a_flood_from_one_address_is_capped_below_the_total_and_a_good_client_connects(host: ServerHost) -> None:
-    flood = [await connect(host, "127.0.0.2") for _ in range(10)]
-    for _, writer in flood:
-        writer.write(hello(host.endpoint))
+    flood = []
+    for _ in range(10):
+        flood.append(peer := await connect(host, "127.0.0.2"))
+        peer[1].write(hello(host.endpoint))  # at once: an ACK comes before any idle timeout
     answers = await asyncio.gather(*(reply(reader) for reader, _ in flood))
     acked = [a for a in answers if a[0] == b"ACK"]
     assert len(acked) == LIMITS.max_connections_per_peer
