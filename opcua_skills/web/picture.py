@@ -6,9 +6,10 @@ module's monitor reports a change of a variable some device file's ``picture:`` 
 the latest published values of those variables (the connection's cache: the twin as any OPC UA
 client sees it) are sent to the worker and the frame it returns becomes the current one: at
 most ``max_fps`` frames a second, one in flight at a time, the last change always drawn, none
-while nothing changes. The ``picture`` topic tells the page ``{available, frame, covered,
-error, width, height}``; the page then loads ``GET /api/picture`` (PNG). Devices not in
-``covered`` (no model, or rendering unavailable) keep the page's schematic.
+while nothing changes. The ``picture`` topic tells the page ``{available, frame, covered, shows,
+error, width, height}`` (``shows``: each covered device's variables that drive its model, which
+the page prints beside the picture); the page then loads ``GET /api/picture`` (PNG). Devices not
+in ``covered`` (no model, or rendering unavailable) keep the page's schematic.
 """
 
 from __future__ import annotations
@@ -63,7 +64,9 @@ class LivePicture:
         return self.png is not None and self.error is None
 
     def to_json(self) -> dict[str, Any]:
-        return {"available": self.available, "frame": self.frame, "covered": self.covered if self.available else [],
+        covered = self.covered if self.available else []
+        shows = {p.spec.device: p.spec.picture.variables() for p in self.devices if p.spec.device in covered}
+        return {"available": self.available, "frame": self.frame, "covered": covered, "shows": shows,
                 "error": self.error, "width": self.width, "height": self.height}
 
     # -- lifecycle ------------------------------------------------------------------------------

@@ -116,7 +116,47 @@ async def check_the_graph(page: Any) -> None:
     await page.wait_for_selector(leaf, timeout=2_000)
 
 
-async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, tmp_path: Path,
+LAYOUTS = [(1366, 768), (768, 1024)]
+"""The sizes the operator view is laid out for: a laptop and a tablet held upright."""
+
+
+async def check_the_operator_layouts(browser: Any, url: str, artifacts: Path) -> None:
+    """At each size, in the operator view, while the operator is asked: the request (its value
+    field and Confirm) and the axis position it is about are on the first screen, beside the
+    picture; the tree panel is there too, wide enough to read (at least 700 px), and no two
+    panels overlap."""
+    for width, height in LAYOUTS:
+        context = await browser.new_context(viewport={"width": width, "height": height}, bypass_csp=True)
+        p = await context.new_page()
+        await p.add_init_script("localStorage.setItem('opcua-skills.view.local', 'operator')")
+        await p.goto(url)
+        await p.wait_for_selector("#request", state="visible", timeout=10_000)
+        await p.wait_for_selector("#picture-img[data-frame]", timeout=20_000)
+        await p.wait_for_selector('[data-value="Axis.Position"]', timeout=5_000)
+        await p.wait_for_selector("#tree .node.path", timeout=10_000)
+        assert await p.get_attribute("body", "data-view") == "operator"
+        for sel in ("#req-value", "#req-confirm", '[data-value="Axis.Position"]', "#picture-img", "#now"):
+            b = await p.locator(sel).bounding_box()
+            assert b is not None and b["width"] > 0, f"{sel} is not shown at {width}x{height}"
+            assert 0 <= b["x"] and b["x"] + b["width"] <= width and 0 <= b["y"] and b["y"] + b["height"] <= height, \
+                f"{sel} is outside the first screen at {width}x{height}: {b}"
+        assert (await p.text_content('[data-value="Axis.Position"]') or "").endswith(" m")
+        tree = await p.locator(".tree-panel").bounding_box()
+        assert tree is not None and tree["width"] >= 700 and tree["y"] < height, f"tree panel at {width}x{height}: {tree}"
+        panels = [await p.locator(s).bounding_box() for s in ("#request", ".task-panel", ".picture-panel",
+                                                               ".alarms-panel", ".tree-panel")]
+        for i, a in enumerate(panels):
+            for b in panels[i + 1:]:
+                assert a is not None and b is not None
+                apart = (a["x"] + a["width"] <= b["x"] or b["x"] + b["width"] <= a["x"]
+                         or a["y"] + a["height"] <= b["y"] or b["y"] + b["height"] <= a["y"])
+                assert apart, f"panels overlap at {width}x{height}: {a} {b}"
+        assert await p.evaluate("document.documentElement.scrollWidth") <= width  # no sideways scrolling
+        await p.screenshot(path=str(artifacts / f"dashboard-operator-{width}x{height}.png"))
+        await context.close()
+
+
+async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, browser: Any, tmp_path: Path,
                                                                      artifacts: Path) -> None:
     run = DemoRun(tmp_path, fault=True)
     dashboard = await run.dashboard()
@@ -140,6 +180,7 @@ async def test_operator_answers_on_the_page_and_the_axis_moves_there(page: Any, 
     updates_before = await page.evaluate("window.dashboard.treeUpdates")
     await page.wait_for_selector("#picture-img[data-frame]", timeout=20_000)  # the rendered picture of the cell
     frames_before = await page.evaluate("window.dashboard.renderFrames")
+    await check_the_operator_layouts(browser, dashboard.url, artifacts)
 
     # out of range: the HMI server refuses, the page says why, the request keeps waiting
     await page.fill("#req-value", "1.5")

@@ -82,6 +82,8 @@ function viewKey() { return `opcua-skills.view.${S.session && S.session.user || 
 function setView(view) {
   document.body.dataset.view = view;
   $("view").textContent = view === "operator" ? "engineering view" : "operator view";
+  S.treeKey = ""; S.followKey = "";  // the tree panel's width changed: lay it out again
+  if (S.tree) renderTree(S.tree);
 }
 
 $("view").addEventListener("click", () => {
@@ -427,6 +429,12 @@ $("tree").addEventListener("pointerdown", (ev) => {  // drag to pan
   window.addEventListener("pointerup", up);
 });
 
+let resizing = 0;
+window.addEventListener("resize", () => {  // fit or actual size follows the panel's width
+  clearTimeout(resizing);
+  resizing = setTimeout(() => { S.treeKey = ""; S.followKey = ""; if (S.tree) renderTree(S.tree); }, 150);
+});
+
 $("tree-all").addEventListener("click", () => {
   const open = $("tree-all").textContent === "expand all";
   for (const item of flatten(S.tree && S.tree.root)) if (item.kids.length) S.open.set(item.key, open || item.parent === null);
@@ -698,13 +706,15 @@ $("alarm-ack").addEventListener("click", () => {
 // /api/picture for each new frame, one load at a time (the latest wins). Devices it does not
 // draw (no model, or no rendering at all) keep the schematic below.
 
-const RENDER = { frame: 0, covered: [], loading: false, want: 0, last: null };
+const RENDER = { frame: 0, covered: [], shows: {}, loading: false, want: 0, last: null };
 window.dashboard.renderFrames = 0;
 
 function renderFrame(p) {
   RENDER.last = p;
   const covered = p.available ? p.covered : [];
+  RENDER.shows = p.available ? p.shows || {} : {};
   if (covered.join() !== RENDER.covered.join()) { RENDER.covered = covered; S.pictureKey = ""; renderPicture(S.devices); }
+  else renderReadout(S.devices);
   const img = $("picture-img");
   img.hidden = !p.available;
   if (!p.available) return;
@@ -728,10 +738,35 @@ function renderFrame(p) {
 
 const SCALE = new Map();
 
-function renderPicture(devices) {
+// The values the rendered picture draws, in numbers beside it (what an operator reads while
+// answering a request for one of them): a row per variable that drives a covered model.
+function renderReadout(devices) {
   const rows = [];
   for (const d of devices) {
-    if (RENDER.covered.includes(d.device)) continue;
+    const vars = (RENDER.shows[d.device] || []).map((name) => d.state.find((x) => x.name === name)).filter(Boolean);
+    if (vars.length) rows.push([d.device, vars]);
+  }
+  const box = $("picture-values");
+  box.hidden = rows.length === 0;
+  const key = JSON.stringify(rows.map(([dev, vars]) => [dev, vars.map((v) => v.name)]));
+  if (box.dataset.key !== key) {
+    box.dataset.key = key;
+    box.replaceChildren(...rows.map(([dev, vars]) => el("p", {}, el("b", { text: dev }),
+      ...vars.map((v) => el("span", {}, ` ${v.name} `, el("code", { "data-value": `${dev}.${v.name}` }))))));
+  }
+  for (const [dev, vars] of rows) {
+    for (const v of vars) {
+      const shown = Array.isArray(v.value) ? v.value.map((x) => (typeof x === "number" ? x.toFixed(2) : fmt(x))).join(" ") : fmt(v.value);
+      setText(box.querySelector(`[data-value="${dev}.${v.name}"]`), `${shown}${v.unit ? " " + v.unit : ""}`);
+    }
+  }
+}
+
+function renderPicture(devices) {
+  renderReadout(devices);
+  const rows = [];
+  for (const d of devices) {
+    if (RENDER.covered.includes(d.device) || d.panel) continue;  // a panel's values are its request's
     const parts = [], units = new Map();
     for (const s of d.skills) {
       for (const p of s.parameters) {
