@@ -3,15 +3,21 @@
 ``cell up`` serves the cell on free ports and writes its endpoints file; one option
 (``--endpoints-file``) is all ``cell run``, ``plan``, ``run`` and ``browse`` need after it; what
 ``plan``, ``run --goal`` and ``cell run`` write, ``run`` runs again (SUCCESS on live servers).
+``cell run --web`` serves the dashboard, restarts the task on ``POST /api/task`` and ends on Ctrl-C.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import queue
 import signal
 import subprocess
 import sys
+import threading
 import time
+import urllib.error
+import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -103,3 +109,86 @@ def test_goals_that_cannot_be_met_exit_with_their_reason(cell_up: Path) -> None:
     unreachable = cli("run", "--goal", "feeder.full", "--endpoints-file", str(cell_up), cwd=work)
     assert unreachable.returncode == 1
     assert "no skill achieves feeder.full" in unreachable.stderr and "Feeder.Push" in unreachable.stderr
+
+
+class CellRunWeb:
+    """``cell run --web --port 0`` as a process; its printed lines arrive on a queue."""
+
+    def __init__(self, cell_up: Path, *extra: str) -> None:
+        env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"}
+        self.proc = subprocess.Popen([sys.executable, "-m", "opcua_skills", "cell", "run", str(CELL), "--web",
+                                      "--port", "0", "--no-live", *extra], cwd=cell_up.parent, env=env,
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.seen: list[str] = []
+        assert self.proc.stdout is not None
+        threading.Thread(target=lambda: [self.lines.put(ln) for ln in self.proc.stdout or []], daemon=True).start()
+        self.url = self.wait_for("dashboard at ").split()[-1]
+
+    def wait_for(self, start: str, timeout: float = 20) -> str:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                line = self.lines.get(timeout=max(0.01, deadline - time.monotonic()))
+            except queue.Empty:
+                raise AssertionError(f"no line {start!r} within {timeout} s; printed: {self.seen}") from None
+            self.seen.append(line)
+            if line.startswith(start) or start in line:
+                return line.strip()
+
+    def api(self, path: str, body: dict[str, object] | None = None) -> tuple[int, dict[str, object]]:
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(self.url + path.lstrip("/"), data=data, method="GET" if body is None else "POST",
+                                     headers={"Content-Type": "application/json"})
+        try:
+            with urllib.request.urlopen(req, timeout=5) as r:
+                return r.status, json.loads(r.read())
+        except urllib.error.HTTPError as exc:
+            return exc.code, json.loads(exc.read())
+
+    def interrupt(self) -> tuple[int, str, str]:
+        self.proc.send_signal(signal.SIGINT)
+        _, err = self.proc.communicate(timeout=15)
+        while not self.lines.empty():
+            self.seen.append(self.lines.get())
+        return self.proc.returncode, "".join(self.seen), err
+
+
+def test_cell_run_web_serves_the_page_restarts_the_ended_task_on_post_and_ends_on_sigint(cell_up: Path) -> None:
+    """The page is served; after the task ended it stays, and ``POST /api/task`` restarts the
+    same task in the same process (open mode: the local user is an Admin, the dashboard binds
+    loopback only); Ctrl-C then ends it with the last run's exit code (0: it succeeded)."""
+    run = CellRunWeb(cell_up, "--operator-value", "4")
+    try:
+        with urllib.request.urlopen(run.url, timeout=5) as r:
+            assert r.status == 200 and b"<title>opcua-skills dashboard</title>" in r.read()
+        assert run.api("/api/session")[1]["secure"] is False
+        run.wait_for("the dashboard stays at")  # the first run ended
+        status, state = run.api("/api/state")
+        assert status == 200 and state["tree"]["status"] == "SUCCESS"  # type: ignore[index]
+        assert run.api("/api/task", {"command": "stop"})[0] == 409  # nothing runs to stop
+        assert run.api("/api/task", {"command": "restart"}) == (200, {"ok": True})
+        run.wait_for("local restarts the task (run 2)")
+        run.wait_for("the dashboard stays at")  # the second run ended too
+        assert run.api("/api/state")[1]["tree"]["status"] == "SUCCESS"  # type: ignore[index]
+    finally:
+        code, out, err = run.interrupt()
+    assert code == 0, out + err
+    assert out.count("SUCCESS") >= 2 and "Traceback" not in err
+
+
+def test_cell_run_web_interrupted_while_the_task_runs_exits_130(cell_up: Path) -> None:
+    """Nobody answers the Desk's request; Ctrl-C halts the running task and ends the process
+    with 130 (interrupted), the dashboard's port closed."""
+    run = CellRunWeb(cell_up)
+    try:
+        deadline = time.monotonic() + 15
+        while not any(d.get("panel", {}).get("waiting") for d in run.api("/api/state")[1]["devices"]):  # type: ignore[union-attr, attr-defined]
+            assert time.monotonic() < deadline, "the Desk never asked"
+            time.sleep(0.1)
+    finally:
+        code, out, err = run.interrupt()
+    assert code == 130, out + err
+    assert "Traceback" not in err
+    with pytest.raises(urllib.error.URLError):
+        urllib.request.urlopen(run.url, timeout=2)

@@ -691,8 +691,9 @@ function renderAlarms(alarms) {
       ? `acknowledged by ${a.acknowledged_by} ${clock(a.acknowledged_at)}${a.needs === "confirm" ? ", cleared, not confirmed" : a.active ? ", still active" : ""}`
       : a.active ? "active" : "cleared, not acknowledged";
     body.append(el("tr", { class: a.needs ? (a.active ? "active" : "cleared") : "done", "data-alarm": a.id },
-      el("td", { text: clock(a.t) }), el("td", { text: a.source }), el("td", { text: `${a.cause} (${a.severity})` }),
-      el("td", { text: a.text }), el("td", { text: state })));
+      el("td", { text: clock(a.t) }),
+      el("td", {}, el("b", { text: `${a.source} ${a.cause} (${a.severity})` }), " ", a.text,
+        el("span", { class: "state", text: state }))));
   }
   applyRights();
 }
@@ -877,7 +878,8 @@ document.addEventListener("click", (ev) => {
   const b = ev.target.closest("button[data-method], button[data-command]");
   if (!b || b.disabled || !b.dataset.device && !b.dataset.skill) return;
   if (b.dataset.method) {
-    act("/api/call", { device: b.dataset.device, method: b.dataset.method }, `${b.dataset.device}.${b.dataset.method}`).catch(() => {});
+    act("/api/call", { device: b.dataset.device, method: b.dataset.method },
+      b.dataset.done || `${b.dataset.device}.${b.dataset.method}`).catch(() => {});  // the header's buttons say what they did
   } else {
     act("/api/skill", { skill: b.dataset.skill, command: b.dataset.command }, `${b.dataset.skill}.${b.dataset.command}`).catch(() => {});
   }
