@@ -6,7 +6,8 @@ A tree of 40 nodes ticks at 100 Hz on the orchestrator's event loop, beside the 
 changes at 100 Hz and the coalescing works all the time); every 5 to 15 ticks (random) its
 ``Probe`` leaf flips between SUCCESS and FAILURE (reason ``change N``), and the orchestrator
 stamps that tick (``time.time()``). Headless Chromium (Debian's, through Playwright) shows the
-page; a MutationObserver on the tree records when the Probe's row shows each change
+page, which draws the tree as its SVG graph (layout, boxes, edges, the running path); a
+MutationObserver on the tree records when the Probe's box shows each change
 (``performance.timeOrigin + performance.now()``). Both clocks are this machine's wall clock; the
 offset between them is measured by round trips into the page and removed.
 
@@ -15,6 +16,8 @@ delivery": status change -> the arrival of the very message that the DOM change 
 page's stream handler stamps each tree message before parsing and rendering it): the feed's
 sampling and coalescing, SSE and the browser's event dispatch, without JSON parsing and the DOM.
 Changes that never reached the page (coalesced away between two pushes) are counted.
+tree_render_ms: the page's own script time per tree message (parse, lay out and paint the
+graph; the browser's own layout and painting afterwards are not in it).
 
 The picture: the paper's cell served at real time (speed 1.0), the robot moving between two
 poses through Robot.MoveTo for the same number of seconds three times - with nobody watching
@@ -182,6 +185,7 @@ async def measure(seconds: float) -> dict[str, Any]:
         offset_after = await clock_offset_ms(page)
         ui = await page.evaluate("window.__ui")
         updates = await page.evaluate("window.dashboard.treeUpdates")
+        tree_ms = await page.evaluate("window.dashboard.treeMs")
         await browser.close()
     offset = (offset_before[0] + offset_after[0]) / 2
 
@@ -190,6 +194,7 @@ async def measure(seconds: float) -> dict[str, Any]:
 
     return {"ui": latencies(ui, 1), "sse": latencies(ui, 2), "changes": len(stamps), "ticks": ticks, "wall": wall,
             "tick_hz": ticks / wall, "lag_max_ms": lag_max * 1000, "tree_updates": updates,
+            "tree_render_ms": tree_ms / max(updates, 1),
             "offset_ms": offset, "offset_drift_ms": offset_after[0] - offset_before[0],
             "offset_err_ms": max(offset_before[1], offset_after[1]), "nodes": sum(1 for _ in tree.iterate())}
 
@@ -312,7 +317,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{max(values, default=float('nan')):8.2f} {len(values):6d}")
     print(f"probe changes {r['changes']}, shown in the DOM {len(ui)} (never shown: {r['changes'] - len(ui)}); "
           f"tree pushes to the page {r['tree_updates']} ({r['tree_updates'] / r['wall']:.1f}/s for "
-          f"{r['ticks'] / r['wall']:.0f} changes/s)")
+          f"{r['ticks'] / r['wall']:.0f} changes/s), the page's script {r['tree_render_ms']:.2f} ms per push "
+          "(parse, lay out, paint the graph)")
     print(f"clock offset page - python {r['offset_ms']:+.2f} ms (drift {r['offset_drift_ms']:+.2f} ms, "
           f"+/- {r['offset_err_ms']:.2f} ms), removed")
     p99 = pct(ui, 99)
@@ -320,6 +326,7 @@ def main(argv: list[str] | None = None) -> int:
     figures = [
         figure("ui_update_p50_ms", pct(ui, 50), "ms", baseline=pct(sse, 50), baseline_name="raw SSE delivery"),
         figure("ui_update_p99_ms", pct(ui, 99), "ms", baseline=pct(sse, 99), baseline_name="raw SSE delivery"),
+        figure("tree_render_ms", r["tree_render_ms"], "ms"),
     ]
     pic = asyncio.run(measure_picture(2.0 if args.quick else 20.0, 1.0 if args.quick else 3.0))
     base, watched, rendered = pic["baseline"], pic["watched"], pic["rendered"]

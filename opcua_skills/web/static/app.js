@@ -6,7 +6,7 @@
 const $ = (id) => document.getElementById(id);
 const S = { session: null, devices: [], canAct: false, rank: 0, stream: null, treeKey: "", treeEls: new Map(), deviceKeys: new Map(),
   tree: null, alarms: [], open: new Map(), pictureKey: "", followKey: "", fit: null, task: null };
-window.dashboard = { treeUpdates: 0, deviceUpdates: 0, logEntries: 0, pictureFrames: 0 };  // for tests and the benchmark  // for tests and the benchmark
+window.dashboard = { treeUpdates: 0, treeMs: 0, deviceUpdates: 0, logEntries: 0, pictureFrames: 0 };  // for tests and the benchmark
 
 function el(tag, attrs, ...children) {
   const e = document.createElement(tag);
@@ -158,9 +158,11 @@ function connect() {
   es.addEventListener("session", (e) => { const s = JSON.parse(e.data); $("title").textContent = s.title; });
   es.addEventListener("devices", (e) => { renderDevices(JSON.parse(e.data)); window.dashboard.deviceUpdates++; });
   es.addEventListener("tree", (e) => {
-    window.dashboard.treeArrivedAt = performance.timeOrigin + performance.now();  // the benchmark's baseline
+    const t0 = performance.now();
+    window.dashboard.treeArrivedAt = performance.timeOrigin + t0;  // the benchmark's baseline
     renderTree(JSON.parse(e.data));
     window.dashboard.treeUpdates++;
+    window.dashboard.treeMs += performance.now() - t0;  // the page's own time per update (bench: tree_render_ms)
   });
   es.addEventListener("task", (e) => renderTask(JSON.parse(e.data)));
   es.addEventListener("alarms", (e) => renderAlarms(JSON.parse(e.data)));
