@@ -322,6 +322,9 @@ class _Operators:
         self.panels = operator_panels(module)
         self.prompting = False
         self.before_prompt: Callable[[], None] = lambda: None
+        self.unanswered: list[str] = []
+        """Requests this run cancelled for want of an answer (``operator_timeout``), in words: a
+        panel's own reason for the Cancel ("declined") would blame the operator."""
 
     async def clear(self) -> None:
         """Call every panel's ``Clear`` and wait until the subscription shows its effect, so
@@ -401,6 +404,8 @@ class _Operators:
                 if remaining is not None and remaining <= 0:
                     self.notify(panel.name, f"no answer from the operator within {timeout:g} s "
                                 "(--operator-timeout): the request is cancelled")
+                    self.unanswered.append(f"nobody answered {panel.name} within {timeout:g} s, so the "
+                                           "request was cancelled (--operator-timeout)")
                     if "Cancel" in panel.methods:
                         await panel.call("Cancel")
                     break
@@ -508,11 +513,15 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
         try:
             while True:
                 control.started()
+                operators.unanswered.clear()
                 outcome.result, outcome.halted = await _run(module, tree, blackboard, o, control.stop_requested)
                 outcome.interrupted = outcome.result is None
                 by_page = outcome.interrupted and control.stop_requested.is_set()
-                control.ended(outcome.ok, outcome.result.failure_reason if outcome.result else
-                              f"stopped by {control.stopped_by}: " + outcome.text() if by_page else outcome.text())
+                why = (outcome.result.failure_reason if outcome.result else
+                       f"stopped by {control.stopped_by}: " + outcome.text() if by_page else outcome.text())
+                if not outcome.ok and operators.unanswered:
+                    why += " - " + "; ".join(operators.unanswered)
+                control.ended(outcome.ok, why)
                 if dashboard is None or o.web is None:
                     break
                 if not outcome.ok:
@@ -521,7 +530,7 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
                     break
                 o.say(f"{outcome.text()}; the dashboard stays at {dashboard.url} (Ctrl-C ends; "
                       "an Operator may restart the task there)")
-                who = await _linger_or_restart(o.web, control)
+                who = await _linger_or_restart(o.web, control, o.stop)
                 if who is None:
                     break
                 o.say(f"{who} restarts the task (run {control.runs + 1}) from the current state")
@@ -539,10 +548,10 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
     return outcome
 
 
-async def _linger_or_restart(web: WebOptions, control: TaskControl) -> str | None:
+async def _linger_or_restart(web: WebOptions, control: TaskControl, stop: asyncio.Event | None) -> str | None:
     """Keep the dashboard serving (``web.linger``) until it ends (None) or someone restarts the
     task there (who)."""
-    linger = asyncio.ensure_future(web.linger())
+    linger = asyncio.ensure_future(web.linger(stop))
     restart = asyncio.ensure_future(control.next_restart())
     try:
         await asyncio.wait({linger, restart}, return_when=asyncio.FIRST_COMPLETED)

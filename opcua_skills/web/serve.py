@@ -1,8 +1,9 @@
 """WebOptions: how a command (``demo --web``, ``dashboard``) serves the dashboard beside its module.
 
 ``await options.start(module)`` returns a started :class:`Dashboard` (and calls ``ready`` with
-it, so that tests learn the URL); ``await options.linger()`` keeps serving after the task
-ended, for ``linger_s`` seconds (``math.inf``: until Ctrl-C or SIGTERM) or until ``release()``.
+it, so that tests learn the URL); ``await options.linger(stop)`` keeps serving after the task
+ended, for ``linger_s`` seconds (``math.inf``: until Ctrl-C or SIGTERM, or ``stop``) or until
+``release()``.
 """
 
 from __future__ import annotations
@@ -55,10 +56,15 @@ class WebOptions:
             self.ready(dashboard)
         return dashboard
 
-    async def linger(self) -> None:
+    async def linger(self, stop: asyncio.Event | None = None) -> None:
+        """Keep serving (see the class) until ``linger_s`` passed, ``release()``, or ``stop`` is
+        set; without ``stop``, until SIGINT or SIGTERM. A caller that already handles the
+        signals (``run_until_signalled``) passes its event: handlers installed here would be
+        removed afterwards, leaving the rest of the caller's run without any."""
         if self.linger_s is None or self.linger_s <= 0 or self._released.is_set():
             return
-        waits = [asyncio.ensure_future(wait_for_interrupt()), asyncio.ensure_future(self._released.wait())]
+        interrupt = wait_for_interrupt() if stop is None else stop.wait()
+        waits = [asyncio.ensure_future(interrupt), asyncio.ensure_future(self._released.wait())]
         try:
             await asyncio.wait(waits, timeout=None if math.isinf(self.linger_s) else self.linger_s,
                                return_when=asyncio.FIRST_COMPLETED)

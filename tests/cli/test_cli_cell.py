@@ -192,3 +192,24 @@ def test_cell_run_web_interrupted_while_the_task_runs_exits_130(cell_up: Path) -
     assert "Traceback" not in err
     with pytest.raises(urllib.error.URLError):
         urllib.request.urlopen(run.url, timeout=2)
+
+
+def test_cell_run_web_says_nobody_answered_and_a_restarted_run_still_halts_cleanly_on_sigint(cell_up: Path) -> None:
+    """An unanswered request cancelled by ``--operator-timeout`` is told as such on the page (the
+    panel's own reason for a Cancel says the operator declined, which nobody did); the task that
+    failed so is restarted on ``POST /api/task`` and asks again; Ctrl-C during that second run
+    halts it like the first (exit 130, the tree halted). Before, the page's linger had removed
+    the signal handlers, and the second run died of a KeyboardInterrupt instead."""
+    run = CellRunWeb(cell_up, "--operator-timeout", "1")
+    try:
+        run.wait_for("the dashboard stays at")
+        task = run.api("/api/state")[1]["task"]
+        assert task["last"]["ok"] is False  # type: ignore[index]
+        assert "nobody answered Desk within 1 s, so the request was cancelled" in task["last"]["text"]  # type: ignore[index]
+        assert run.api("/api/task", {"command": "restart"})[0] == 200
+        run.wait_for("local restarts the task (run 2)")
+        run.wait_for("Desk waits for an operator")  # asked again
+    finally:
+        code, out, err = run.interrupt()
+    assert code == 130, out + err
+    assert "interrupted: the tree was halted" in out and "Traceback" not in err

@@ -463,7 +463,9 @@ function renderNow() {
     const ended = task && !task.running && task.last && !task.last.ok ? task.last : null;
     if (task && task.running && task.stopping) { text = `now: stopping the task (asked by ${task.stopped_by})`; cls = "now wait"; }
     else if (t.status === "SUCCESS") { text = `done: the task succeeded at ${clock(t.changed_at)}`; cls = "now ok"; }
-    else if (t.status === "FAILURE") { text = `failed at ${clock(t.changed_at)}: ${t.root.failure_reason || "see the tree"}`; cls = "now bad"; }
+    else if (t.status === "FAILURE") {  // the runner's words when it has them (they may say more than the tree's)
+      text = `failed at ${clock(t.changed_at)}: ${ended && ended.text || t.root.failure_reason || "see the tree"}`; cls = "now bad";
+    }
     else if (waiting) { text = `now: waiting for: ${waiting.n.waiting_for}`; cls = "now wait"; }
     else if (panel) { text = `now: waiting for the operator: ${panel.panel.request || "a value"}`; cls = "now wait"; }
     else if (running.length) { text = "now: " + running.map((i) => doing(i.n)).join("; "); cls = "now run"; }
