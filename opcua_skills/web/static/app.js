@@ -6,7 +6,7 @@
 const $ = (id) => document.getElementById(id);
 const S = { session: null, devices: [], canAct: false, rank: 0, stream: null, treeKey: "", treeEls: new Map(), deviceKeys: new Map(),
   tree: null, alarms: [], open: new Map(), pictureKey: "", followKey: "", fit: null, task: null };
-window.dashboard = { treeUpdates: 0, deviceUpdates: 0, logEntries: 0, pictureFrames: 0 };  // for tests and the benchmark  // for tests and the benchmark
+window.dashboard = { treeUpdates: 0, treeMs: 0, deviceUpdates: 0, logEntries: 0, pictureFrames: 0 };  // for tests and the benchmark
 
 function el(tag, attrs, ...children) {
   const e = document.createElement(tag);
@@ -82,6 +82,8 @@ function viewKey() { return `opcua-skills.view.${S.session && S.session.user || 
 function setView(view) {
   document.body.dataset.view = view;
   $("view").textContent = view === "operator" ? "engineering view" : "operator view";
+  S.treeKey = ""; S.followKey = "";  // the tree panel's width changed: lay it out again
+  if (S.tree) renderTree(S.tree);
 }
 
 $("view").addEventListener("click", () => {
@@ -156,9 +158,11 @@ function connect() {
   es.addEventListener("session", (e) => { const s = JSON.parse(e.data); $("title").textContent = s.title; });
   es.addEventListener("devices", (e) => { renderDevices(JSON.parse(e.data)); window.dashboard.deviceUpdates++; });
   es.addEventListener("tree", (e) => {
-    window.dashboard.treeArrivedAt = performance.timeOrigin + performance.now();  // the benchmark's baseline
+    const t0 = performance.now();
+    window.dashboard.treeArrivedAt = performance.timeOrigin + t0;  // the benchmark's baseline
     renderTree(JSON.parse(e.data));
     window.dashboard.treeUpdates++;
+    window.dashboard.treeMs += performance.now() - t0;  // the page's own time per update (bench: tree_render_ms)
   });
   es.addEventListener("task", (e) => renderTask(JSON.parse(e.data)));
   es.addEventListener("alarms", (e) => renderAlarms(JSON.parse(e.data)));
@@ -427,6 +431,12 @@ $("tree").addEventListener("pointerdown", (ev) => {  // drag to pan
   window.addEventListener("pointerup", up);
 });
 
+let resizing = 0;
+window.addEventListener("resize", () => {  // fit or actual size follows the panel's width
+  clearTimeout(resizing);
+  resizing = setTimeout(() => { S.treeKey = ""; S.followKey = ""; if (S.tree) renderTree(S.tree); }, 150);
+});
+
 $("tree-all").addEventListener("click", () => {
   const open = $("tree-all").textContent === "expand all";
   for (const item of flatten(S.tree && S.tree.root)) if (item.kids.length) S.open.set(item.key, open || item.parent === null);
@@ -453,7 +463,9 @@ function renderNow() {
     const ended = task && !task.running && task.last && !task.last.ok ? task.last : null;
     if (task && task.running && task.stopping) { text = `now: stopping the task (asked by ${task.stopped_by})`; cls = "now wait"; }
     else if (t.status === "SUCCESS") { text = `done: the task succeeded at ${clock(t.changed_at)}`; cls = "now ok"; }
-    else if (t.status === "FAILURE") { text = `failed at ${clock(t.changed_at)}: ${t.root.failure_reason || "see the tree"}`; cls = "now bad"; }
+    else if (t.status === "FAILURE") {  // the runner's words when it has them (they may say more than the tree's)
+      text = `failed at ${clock(t.changed_at)}: ${ended && ended.text || t.root.failure_reason || "see the tree"}`; cls = "now bad";
+    }
     else if (waiting) { text = `now: waiting for: ${waiting.n.waiting_for}`; cls = "now wait"; }
     else if (panel) { text = `now: waiting for the operator: ${panel.panel.request || "a value"}`; cls = "now wait"; }
     else if (running.length) { text = "now: " + running.map((i) => doing(i.n)).join("; "); cls = "now run"; }
@@ -683,8 +695,9 @@ function renderAlarms(alarms) {
       ? `acknowledged by ${a.acknowledged_by} ${clock(a.acknowledged_at)}${a.needs === "confirm" ? ", cleared, not confirmed" : a.active ? ", still active" : ""}`
       : a.active ? "active" : "cleared, not acknowledged";
     body.append(el("tr", { class: a.needs ? (a.active ? "active" : "cleared") : "done", "data-alarm": a.id },
-      el("td", { text: clock(a.t) }), el("td", { text: a.source }), el("td", { text: `${a.cause} (${a.severity})` }),
-      el("td", { text: a.text }), el("td", { text: state })));
+      el("td", { text: clock(a.t) }),
+      el("td", {}, el("b", { text: `${a.source} ${a.cause} (${a.severity})` }), " ", a.text,
+        el("span", { class: "state", text: state }))));
   }
   applyRights();
 }
@@ -698,13 +711,15 @@ $("alarm-ack").addEventListener("click", () => {
 // /api/picture for each new frame, one load at a time (the latest wins). Devices it does not
 // draw (no model, or no rendering at all) keep the schematic below.
 
-const RENDER = { frame: 0, covered: [], loading: false, want: 0, last: null };
+const RENDER = { frame: 0, covered: [], shows: {}, loading: false, want: 0, last: null };
 window.dashboard.renderFrames = 0;
 
 function renderFrame(p) {
   RENDER.last = p;
   const covered = p.available ? p.covered : [];
+  RENDER.shows = p.available ? p.shows || {} : {};
   if (covered.join() !== RENDER.covered.join()) { RENDER.covered = covered; S.pictureKey = ""; renderPicture(S.devices); }
+  else renderReadout(S.devices);
   const img = $("picture-img");
   img.hidden = !p.available;
   if (!p.available) return;
@@ -728,10 +743,35 @@ function renderFrame(p) {
 
 const SCALE = new Map();
 
-function renderPicture(devices) {
+// The values the rendered picture draws, in numbers beside it (what an operator reads while
+// answering a request for one of them): a row per variable that drives a covered model.
+function renderReadout(devices) {
   const rows = [];
   for (const d of devices) {
-    if (RENDER.covered.includes(d.device)) continue;
+    const vars = (RENDER.shows[d.device] || []).map((name) => d.state.find((x) => x.name === name)).filter(Boolean);
+    if (vars.length) rows.push([d.device, vars]);
+  }
+  const box = $("picture-values");
+  box.hidden = rows.length === 0;
+  const key = JSON.stringify(rows.map(([dev, vars]) => [dev, vars.map((v) => v.name)]));
+  if (box.dataset.key !== key) {
+    box.dataset.key = key;
+    box.replaceChildren(...rows.map(([dev, vars]) => el("p", {}, el("b", { text: dev }),
+      ...vars.map((v) => el("span", {}, ` ${v.name} `, el("code", { "data-value": `${dev}.${v.name}` }))))));
+  }
+  for (const [dev, vars] of rows) {
+    for (const v of vars) {
+      const shown = Array.isArray(v.value) ? v.value.map((x) => (typeof x === "number" ? x.toFixed(2) : fmt(x))).join(" ") : fmt(v.value);
+      setText(box.querySelector(`[data-value="${dev}.${v.name}"]`), `${shown}${v.unit ? " " + v.unit : ""}`);
+    }
+  }
+}
+
+function renderPicture(devices) {
+  renderReadout(devices);
+  const rows = [];
+  for (const d of devices) {
+    if (RENDER.covered.includes(d.device) || d.panel) continue;  // a panel's values are its request's
     const parts = [], units = new Map();
     for (const s of d.skills) {
       for (const p of s.parameters) {
@@ -842,7 +882,8 @@ document.addEventListener("click", (ev) => {
   const b = ev.target.closest("button[data-method], button[data-command]");
   if (!b || b.disabled || !b.dataset.device && !b.dataset.skill) return;
   if (b.dataset.method) {
-    act("/api/call", { device: b.dataset.device, method: b.dataset.method }, `${b.dataset.device}.${b.dataset.method}`).catch(() => {});
+    act("/api/call", { device: b.dataset.device, method: b.dataset.method },
+      b.dataset.done || `${b.dataset.device}.${b.dataset.method}`).catch(() => {});  // the header's buttons say what they did
   } else {
     act("/api/skill", { skill: b.dataset.skill, command: b.dataset.command }, `${b.dataset.skill}.${b.dataset.command}`).catch(() => {});
   }
