@@ -75,16 +75,30 @@ class SkillProcessor(UaProcessor):
     def _mode(self) -> ua.MessageSecurityMode:
         return self._connection.security_policy.Mode
 
+    async def process(self, header: Any, body: Any) -> bool:
+        """An OPN's certificate is checked from its clear header, before asyncua decrypts and
+        verifies the message (an RSA private-key operation an untrusted peer must not buy)."""
+        if (header.MessageType == ua.MessageType.SecureOpen and self.policy.trust is not None
+                and not self._connection.is_open()):
+            algohdr = struct_from_binary(ua.AsymmetricAlgorithmHeader, body.copy(header.body_size))
+            if algohdr.SenderCertificate and not self._trusted(algohdr.SenderCertificate):
+                self._refuse_untrusted()
+                return False
+        return await super().process(header, body)  # type: ignore[no-any-return]
+
     def open_secure_channel(self, algohdr: Any, seqhdr: Any, body: Any) -> None:
         """Secure mode: a signed channel only with a trusted certificate (asyncua checks none here)."""
         certificate = getattr(algohdr, "SenderCertificate", None)
         if self.policy.trust is not None and certificate and not self._trusted(certificate):
-            log.warning("refused a secure channel from %s: untrusted certificate", self.name)
-            error = ua.ErrorMessage(ua.StatusCode(ua.StatusCodes.BadCertificateUntrusted), "untrusted certificate")
-            self._transport.write(uatcp_to_binary(ua.MessageType.Error, error))
-            self._transport.close()
+            self._refuse_untrusted()
             return
         super().open_secure_channel(algohdr, seqhdr, body)
+
+    def _refuse_untrusted(self) -> None:
+        log.warning("refused a secure channel from %s: untrusted certificate", self.name)
+        error = ua.ErrorMessage(ua.StatusCode(ua.StatusCodes.BadCertificateUntrusted), "untrusted certificate")
+        self._transport.write(uatcp_to_binary(ua.MessageType.Error, error))
+        self._transport.close()
 
     async def _process_message(self, typeid: ua.NodeId, requesthdr: ua.RequestHeader, seqhdr: Any,
                                body: Any) -> bool:

@@ -15,7 +15,7 @@ from collections.abc import AsyncIterator
 import pytest
 import pytest_asyncio
 from asyncua import Client, ua
-from asyncua.ua.ua_binary import struct_to_binary
+from asyncua.ua.ua_binary import struct_to_binary, uatcp_to_binary
 from asyncua.ua.uaerrors import UaStatusCodeError
 from hostile import (
     USERS,
@@ -136,6 +136,33 @@ async def test_takeover_with_an_untrusted_certificate_is_refused(rig: Cell) -> N
             finally:
                 attacker.disconnect_socket()
         await victim_still_served(victim)
+
+
+async def test_an_untrusted_certificate_is_refused_before_the_server_decrypts_anything(rig: Cell) -> None:
+    """An OPN with a certificate nobody trusts and a body that is no ciphertext at all: refused
+    from its clear header with BadCertificateUntrusted. Before, asyncua first ran the private-key
+    decryption (and failed on the garbage), so every such attempt cost the server an RSA operation."""
+    url = rig.secure.endpoint.removeprefix("opc.tcp://").rstrip("/")
+    host, port = url.rsplit(":", 1)
+    stranger = (rig.state / "stranger" / "pki" / "own" / "cert.der").read_bytes()
+    reader, writer = await asyncio.open_connection(host, int(port))
+    try:
+        hello = ua.Hello()
+        hello.EndpointUrl = rig.secure.endpoint
+        writer.write(uatcp_to_binary(ua.MessageType.Hello, hello))
+        ack = await asyncio.wait_for(reader.readexactly(8), 5)
+        await asyncio.wait_for(reader.readexactly(int.from_bytes(ack[4:8], "little") - 8), 5)
+        algohdr = ua.AsymmetricAlgorithmHeader()
+        algohdr.SecurityPolicyURI = "http://opcfoundation.org/UA/SecurityPolicy#Basic256Sha256"
+        algohdr.SenderCertificate = stranger
+        algohdr.ReceiverCertificateThumbPrint = b"\x00" * 20
+        body = (0).to_bytes(4, "little") + struct_to_binary(algohdr) + b"\x5a" * 512  # channel 0, then no ciphertext
+        writer.write(b"OPNF" + (8 + len(body)).to_bytes(4, "little") + body)
+        answer = await asyncio.wait_for(reader.readexactly(12), 5)
+        assert answer[:4] == b"ERRF"
+        assert int.from_bytes(answer[8:12], "little") == ua.StatusCodes.BadCertificateUntrusted
+    finally:
+        writer.close()
 
 
 async def test_takeover_over_a_trusted_channel_with_a_wrong_password_is_refused(rig: Cell) -> None:
