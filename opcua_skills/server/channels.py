@@ -70,6 +70,7 @@ class SkillProcessor(UaProcessor):
         super().__init__(iserver, transport, limits)
         self.policy = policy
         self.sessions: dict[ua.NodeId, SkillSession] = {}
+        self._creations = 0  # CreateSession calls on this connection (max_session_creations_per_connection)
 
     @property
     def _mode(self) -> ua.MessageSecurityMode:
@@ -163,6 +164,10 @@ class SkillProcessor(UaProcessor):
                 log.warning("refused CreateSession from %s: not the certificate of its channel", self.name)
                 raise ServiceError(ua.StatusCodes.BadCertificateInvalid)
         limits = self.policy.limits
+        self._creations += 1
+        if self._creations > limits.max_session_creations_per_connection:
+            log.warning("refused CreateSession from %s: %d on one connection", self.name, self._creations)
+            raise ServiceError(ua.StatusCodes.BadTooManySessions)
         if len(self.sessions) >= limits.max_sessions_per_connection:
             waiting = [s for s in self.sessions.values() if not s.is_activated()]
             if not waiting:

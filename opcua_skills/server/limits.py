@@ -36,6 +36,10 @@ in open mode. The global caps are set above what every connection at its quota w
   session not activated within ``activation_timeout_s`` is closed, and every session of a
   connection that closes is freed unless it is activated, has subscriptions and may still move to
   a new secure channel (secure mode only), which it may do until its timeout;
+- ``max_session_creations_per_connection`` 8: CreateSession calls one connection may make in its
+  life (``BadTooManySessions`` after), so that a client cannot loop CreateSession - abandoning the
+  one it never activates - and make the server sign a nonce for each (an RSA operation in secure
+  mode); a client that needs more sessions opens another connection;
 - ``max_session_timeout_s`` 60: what a client asks for is revised down to it;
 - ``max_subscriptions_per_session`` 8, ``max_subscriptions_per_user`` 32
   (``BadTooManySubscriptions``);
@@ -83,6 +87,7 @@ class ServerLimits:
     max_pending_messages: int = 128
     activation_timeout_s: float = 10.0
     max_sessions_per_connection: int = 2
+    max_session_creations_per_connection: int = 8
     max_sessions_per_user: int = 16
     max_session_timeout_s: float = 60.0
     max_subscriptions_per_session: int = 8
@@ -100,7 +105,7 @@ class ServerLimits:
             raise ValueError("max_chunk_size must be at least 8192 (OPC UA Part 6)")
         for name in ("max_message_size", "max_chunk_count", "max_connections", "max_connections_per_peer",
                      "max_send_backlog", "max_pending_messages",
-                     "max_sessions_per_connection", "max_sessions_per_user", "max_subscriptions_per_session",
+                     "max_sessions_per_connection", "max_session_creations_per_connection", "max_sessions_per_user", "max_subscriptions_per_session",
                      "max_subscriptions_per_user", "max_monitored_items_per_session",
                      "max_monitored_items_per_node", "max_queue_size", "max_retained_messages", "max_operations_per_request",
                      "max_nodes_per_browse"):

@@ -6,6 +6,7 @@ import asyncio
 import time
 from collections.abc import AsyncIterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 import pytest_asyncio
@@ -274,11 +275,18 @@ async def _orphan_halt_pending(station: DeviceServer, skill: str,
             await asyncio.sleep(0.005)
     m = Module.connect([station.endpoint])
     await m.start()
+    spawned: asyncio.Queue[asyncio.Task[None]] = asyncio.Queue()
+    spawn = m.spawn
+
+    def spawn_and_tell(work: Any, name: str) -> asyncio.Task[None]:
+        task = spawn(work, name)
+        spawned.put_nowait(task)
+        return task
+
+    m.spawn = spawn_and_tell  # type: ignore[method-assign]
     run = asyncio.create_task(m.run(m.condition("Station.Counter >= 0"), adopt=True, timeout=30))
-    async with asyncio.timeout(5):
-        while not m._background:
-            await asyncio.sleep(0.005)
-    (halt,) = m._background
+    # told at once: polling m._background could miss a halt that ends within one poll (it is fast)
+    halt = await asyncio.wait_for(spawned.get(), 5)
     assert halt.get_name() == f"halt Station.{skill}"
     return m, run, halt
 

@@ -645,3 +645,24 @@ async def test_a_device_server_takes_no_registrations(rig: Cell) -> None:
         assert code(info) == S.BadServiceUnsupported
     finally:
         client.disconnect_socket()
+
+
+async def test_one_connection_may_not_loop_create_session(rig: Cell) -> None:
+    """Each CreateSession abandons the one never activated, so one connection could ask for new
+    sessions without end (in secure mode each costs the server an RSA signature of the nonce)."""
+    attacker = await rig.channel(rig.open)
+    try:
+        for n in range(LIMITS.max_session_creations_per_connection + 1):
+            create = ua.CreateSessionRequest()
+            create.Parameters = ua.CreateSessionParameters(ClientNonce=b"0" * 32, SessionName=f"loop{n}",
+                                                           RequestedSessionTimeout=10_000)
+            if n < LIMITS.max_session_creations_per_connection:
+                await ask(attacker, create, ua.CreateSessionResponse)
+            else:
+                with pytest.raises(UaStatusCodeError) as info:
+                    await ask(attacker, create, ua.CreateSessionResponse)
+                assert code(info) == S.BadTooManySessions
+    finally:
+        attacker.disconnect_socket()
+    async with rig.session() as good:  # a new connection is a new budget
+        await victim_still_served(good)
