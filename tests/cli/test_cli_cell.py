@@ -103,8 +103,15 @@ class CellRunWeb:
                                      stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.lines: queue.Queue[str] = queue.Queue()
         self.seen: list[str] = []
-        assert self.proc.stdout is not None
-        threading.Thread(target=lambda: [self.lines.put(ln) for ln in self.proc.stdout or []], daemon=True).start()
+        self.errors: list[str] = []
+        assert self.proc.stdout is not None and self.proc.stderr is not None
+        # one reader per pipe, to their end: nothing else reads them (communicate() would take
+        # the last lines from under the reader)
+        self.readers = [threading.Thread(target=lambda: [self.lines.put(ln) for ln in self.proc.stdout or []],
+                                         daemon=True),
+                        threading.Thread(target=lambda: self.errors.extend(self.proc.stderr or []), daemon=True)]
+        for reader in self.readers:
+            reader.start()
         self.url = self.wait_for("dashboard at ").split()[-1]
 
     def wait_for(self, start: str, timeout: float = 20) -> str:
@@ -130,10 +137,12 @@ class CellRunWeb:
 
     def interrupt(self) -> tuple[int, str, str]:
         self.proc.send_signal(signal.SIGINT)
-        _, err = self.proc.communicate(timeout=15)
+        self.proc.wait(timeout=15)
+        for reader in self.readers:
+            reader.join(timeout=5)
         while not self.lines.empty():
             self.seen.append(self.lines.get())
-        return self.proc.returncode, "".join(self.seen), err
+        return self.proc.returncode, "".join(self.seen), "".join(self.errors)
 
 
 def test_cell_run_web_serves_the_page_restarts_the_ended_task_on_post_and_ends_on_sigint(cell_up: Path) -> None:
@@ -182,12 +191,14 @@ def test_cell_run_web_says_nobody_answered_and_a_restarted_run_still_halts_clean
     failed so is restarted on ``POST /api/task`` and asks again; Ctrl-C during that second run
     halts it like the first (exit 130, the tree halted). Before, the page's linger had removed
     the signal handlers, and the second run died of a KeyboardInterrupt instead."""
-    run = CellRunWeb(cell_up, "--operator-timeout", "1")
+    # 3 s: the SIGINT must reach the second run before its own request times out (on a loaded
+    # machine 1 s was not always enough, and that run then ended by itself before the signal)
+    run = CellRunWeb(cell_up, "--operator-timeout", "3")
     try:
         run.wait_for("the dashboard stays at")
         task = run.api("/api/state")[1]["task"]
         assert task["last"]["ok"] is False  # type: ignore[index]
-        assert "nobody answered Desk within 1 s, so the request was cancelled" in task["last"]["text"]  # type: ignore[index]
+        assert "nobody answered Desk within 3 s, so the request was cancelled" in task["last"]["text"]  # type: ignore[index]
         assert run.api("/api/task", {"command": "restart"})[0] == 200
         run.wait_for("local restarts the task (run 2)")
         run.wait_for("Desk waits for an operator")  # asked again
