@@ -135,6 +135,7 @@ class DeviceServer:
         self._publisher = asyncio.create_task(self._publish_loop(), name=f"{self.name}.publish")
         await self.driver.start()
         await self._publish_all()
+        self.host.serve(self)
         if self._owns_host:
             await self.host.start()
 
@@ -152,6 +153,7 @@ class DeviceServer:
             await asyncio.gather(self._publisher, return_exceptions=True)
             self._publisher = None
         await self.driver.stop()
+        self.host.withdraw(self)
         self.alarms.withdraw()
         withdraw_journal_history(self)
         if self.machinery_state is not None:

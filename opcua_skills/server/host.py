@@ -92,7 +92,8 @@ class ServerHost:
         self.server = Server()
         self.types_idx = 0
         self.guards: dict[ua.NodeId, WriteGuard] = {}
-        self.devices: list[Any] = []
+        self.devices: list[Any] = []  # every device built on this server
+        self.serving: list[Any] = []  # those started and not stopped: they set the monitored-item quota
         self._initialized = False
         self._started = False
         self._reservation: PortReservation | None = None  # port 0: held from init() until the server listens
@@ -165,9 +166,6 @@ class ServerHost:
 
     async def start(self) -> None:
         await self.init()
-        if len(self.devices) > 1:  # the monitored-item quota is per device served, as if each had its own server
-            self.sessions.limits = replace(self.limits, max_monitored_items_per_session=(
-                self.limits.max_monitored_items_per_session * len(self.devices)))
         if not self._started:
             try:
                 await self.server.start()
@@ -177,6 +175,23 @@ class ServerHost:
             if self.host not in ("127.0.0.1", "localhost", "::1") and not self.security.secure:
                 log.warning("serving %s without security on %s: use --secure on a plant network",
                             self.name, self.endpoint)
+
+    def serve(self, device: Any) -> None:
+        """``device`` is started: it counts for the monitored-item quota (idempotent)."""
+        if device not in self.serving:
+            self.serving.append(device)
+            self._set_item_quota()
+
+    def withdraw(self, device: Any) -> None:
+        """``device`` is stopped: it no longer counts for the monitored-item quota (idempotent)."""
+        if device in self.serving:
+            self.serving.remove(device)
+            self._set_item_quota()
+
+    def _set_item_quota(self) -> None:
+        """A session's monitored-item quota is per device served, as if each had its own server."""
+        self.sessions.limits = replace(self.limits, max_monitored_items_per_session=(
+            self.limits.max_monitored_items_per_session * max(1, len(self.serving))))
 
     def _release_port(self) -> None:
         if self._reservation is not None:

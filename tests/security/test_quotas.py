@@ -26,14 +26,19 @@ SMALL = ServerLimits(activation_timeout_s=1.0, max_subscriptions_per_session=3, 
 
 
 @pytest_asyncio.fixture(loop_scope="module", scope="module")
-async def endpoint() -> AsyncIterator[str]:
+async def host() -> AsyncIterator[ServerHost]:
     host = ServerHost("Quotas", limits=SMALL)
     async with DeviceServer(load_device(STATION), shared=host, journal=False):
         await host.start()
         try:
-            yield host.endpoint
+            yield host
         finally:
             await host.stop()
+
+
+@pytest.fixture
+def endpoint(host: ServerHost) -> str:
+    return host.endpoint
 
 
 async def create_session(client: Client) -> ua.NodeId:
@@ -62,11 +67,12 @@ async def test_a_session_never_activated_expires_within_the_activation_timeout(e
         assert (await ask(client, read_request(state), ua.ReadResponse, own)).Results[0].StatusCode.is_good()
 
 
-async def test_monitored_items_beyond_the_session_quota_are_refused_one_by_one(endpoint: str) -> None:
+async def create_items(endpoint: str, count: int) -> list[int]:
+    """Status codes of ``count`` monitored items (distinct standard nodes) asked for by one new session."""
     async with Client(endpoint, timeout=5) as client:
         sid = (await ask(client, subscription_request(), ua.CreateSubscriptionResponse)).Parameters.SubscriptionId
         items = []
-        for n, identifier in enumerate(range(2254, 2254 + SMALL.max_monitored_items_per_session + 5)):
+        for n, identifier in enumerate(range(2254, 2254 + count)):
             item = ua.MonitoredItemCreateRequest()
             item.ItemToMonitor = ua.ReadValueId(NodeId=ua.NodeId(identifier), AttributeId=ua.AttributeIds.BrowseName)
             item.MonitoringMode = ua.MonitoringMode.Reporting
@@ -74,9 +80,27 @@ async def test_monitored_items_beyond_the_session_quota_are_refused_one_by_one(e
             items.append(item)
         request = ua.CreateMonitoredItemsRequest()
         request.Parameters = ua.CreateMonitoredItemsParameters(SubscriptionId=sid, ItemsToCreate=items)
-        codes = [r.StatusCode.value for r in (await ask(client, request, ua.CreateMonitoredItemsResponse)).Results]
-        assert codes[SMALL.max_monitored_items_per_session:] == [S.BadTooManyMonitoredItems] * 5
-        assert S.BadTooManyMonitoredItems not in codes[:SMALL.max_monitored_items_per_session]
+        return [r.StatusCode.value for r in (await ask(client, request, ua.CreateMonitoredItemsResponse)).Results]
+
+
+async def test_monitored_items_beyond_the_session_quota_are_refused_one_by_one(endpoint: str) -> None:
+    codes = await create_items(endpoint, SMALL.max_monitored_items_per_session + 5)
+    assert codes[SMALL.max_monitored_items_per_session:] == [S.BadTooManyMonitoredItems] * 5
+    assert S.BadTooManyMonitoredItems not in codes[:SMALL.max_monitored_items_per_session]
+
+
+async def test_the_item_quota_of_a_shared_server_counts_the_devices_it_serves_not_those_stopped(
+        host: ServerHost) -> None:
+    """The quota is per device served: a device started on the running server counts, a stopped one no longer."""
+    quota = SMALL.max_monitored_items_per_session
+    second = DeviceServer(load_device(STATION).model_copy(update={"device": "Second"}), shared=host, journal=False)
+    try:
+        await second.start()
+        assert S.BadTooManyMonitoredItems not in await create_items(host.endpoint, 2 * quota)
+    finally:
+        await second.stop()
+    codes = await create_items(host.endpoint, 2 * quota)
+    assert codes[quota:] == [S.BadTooManyMonitoredItems] * quota and S.BadTooManyMonitoredItems not in codes[:quota]
 
 
 async def test_subscriptions_beyond_the_users_quota_are_refused(endpoint: str) -> None:
