@@ -5,26 +5,35 @@ asyncua 2.1.0 (``server/address_space.py``) keeps every attribute of every node 
 data-change callbacks, holding its own DataValue, Variant and StatusCode - also for the WriteMask
 0, the AccessLevel or the DataType that thousands of nodes share. A device of 10 skills is about
 480 nodes and 6250 attributes, of which about 230 distinct values: 3 MB per device on a shared
-server, most of it these copies.
+server, most of it these copies and each node's 13-entry attribute dict.
 
-``slim_node_store()`` makes asyncua build every attribute (of every server in the process, from
-then on) as a ``SlimAttributeValue``: slots instead of a ``__dict__``, the callback dict made on
-first use, and one DataValue shared by all attributes built with the same constant that nobody
-changes in place - a scalar (number, string, bool, NodeId, QualifiedName, LocalizedText) without
-timestamps. Sharing is safe because asyncua never changes a stored DataValue: a write replaces the
-attribute's DataValue with the written one (``write_attribute_value``), and reads hand it out to
-be encoded. Nodes read, write, browse and notify exactly as before.
+``slim_node_store()`` makes asyncua build every node (of every server in the process, from then on)
+slim:
+
+- a ``SlimNodeData`` in slots, whose ``attributes`` is a ``SlimAttributes``: the attribute ids in a
+  ``_Shape`` shared by every node built with the same ones, the values in a tuple;
+- each value a plain DataValue until someone asks for its ``AttributeValue`` (a write, a value
+  callback or setter, a subscription): only then is a ``SlimAttributeValue`` (slots, its callback
+  dict made on first use) made and kept. Reads go through ``peek`` and make nothing;
+- one DataValue shared by all attributes built with the same constant that nobody changes in
+  place - a scalar (number, string, bool, NodeId, QualifiedName, LocalizedText) without
+  timestamps; a node's own NodeId attribute kept as its NodeId (its DataValue made when read);
+  one Good StatusCode shared by the DataValues stored.
+
+Sharing is safe because asyncua never changes a stored DataValue or StatusCode: a write replaces
+the attribute's DataValue with the written one (``write_attribute_value``), and reads hand it out
+to be encoded. Nodes read, write, browse and notify exactly as before.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from asyncua import ua
 from asyncua.server import address_space
 
-__all__ = ["SlimAttributeValue", "slim_node_store"]
+__all__ = ["SlimAttributeValue", "SlimAttributes", "SlimNodeData", "slim_node_store"]
 
 _MAX_SHARED = 200_000  # distinct constants kept for sharing; past it, new ones are kept unshared
 _shared: dict[tuple[Any, ...], ua.DataValue] = {}
@@ -73,8 +82,8 @@ class SlimAttributeValue:
 
     __slots__ = ("value", "value_callback", "value_setter", "_callbacks")
 
-    def __init__(self, value: ua.DataValue) -> None:
-        self.value: ua.DataValue | None = shared(value)
+    def __init__(self, value: ua.DataValue | None) -> None:
+        self.value: ua.DataValue | None = value  # shared (or not) when stored in a node's SlimAttributes
         self.value_callback: Callable[[ua.NodeId, ua.AttributeIds], ua.DataValue] | None = None
         self.value_setter: Callable[[Any, ua.AttributeIds, ua.DataValue], None] | None = None
         self._callbacks: dict[int, Callable[..., Any]] | None = None
@@ -85,12 +94,171 @@ class SlimAttributeValue:
             self._callbacks = {}
         return self._callbacks
 
+    def plain(self) -> bool:
+        """Whether this is only its value: no callback, setter or data-change callback set."""
+        return self.value_callback is None and self.value_setter is None and not self._callbacks
+
     def __str__(self) -> str:
         return f"AttributeValue({self.value})" if not self.value_callback else f"AttributeValue({self.value_callback})"
 
     __repr__ = __str__
 
 
+class _Shape:
+    """The attribute ids of the nodes built the same way, in order; shared by all of them."""
+
+    __slots__ = ("keys", "index", "_next")
+
+    def __init__(self, keys: tuple[int, ...]) -> None:
+        self.keys = keys
+        self.index = {k: i for i, k in enumerate(keys)}
+        self._next: dict[int, _Shape] = {}
+
+    def plus(self, key: int) -> _Shape:
+        nxt = self._next.get(key)
+        if nxt is None:
+            nxt = self._next[key] = _Shape((*self.keys, key))
+        return nxt
+
+
+_EMPTY = _Shape(())
+_GOOD = ua.StatusCode()
+
+
+class _OwnNodeId:
+    """The NodeId attribute of a node, kept as its NodeId; its DataValue is made when read."""
+
+    __slots__ = ("nodeid",)
+
+    def __init__(self, nodeid: ua.NodeId) -> None:
+        self.nodeid = nodeid
+
+    def data_value(self) -> ua.DataValue:
+        return ua.DataValue(ua.Variant(self.nodeid, ua.VariantType.NodeId))
+
+
+def _compact(key: int, dv: ua.DataValue, *, own_nodeid: bool = True) -> Any:
+    """What to keep for attribute ``key``'s ``dv``: the node's own NodeId as such, a shared constant, or dv.
+
+    A Good StatusCode is the one shared ``_GOOD`` (nothing changes a StatusCode in place)."""
+    if (own_nodeid and key == ua.AttributeIds.NodeId and dv.Value is not None
+            and isinstance(dv.Value.Value, ua.NodeId) and dv.SourceTimestamp is None and dv.ServerTimestamp is None
+            and dv.StatusCode == _GOOD):
+        return _OwnNodeId(dv.Value.Value)
+    if dv.StatusCode is not _GOOD and dv.StatusCode == _GOOD:
+        dv.StatusCode = _GOOD
+    return shared(dv) if key != ua.AttributeIds.NodeId else dv
+
+
+class SlimAttributes:
+    """A node's ``attributes`` mapping (attribute id -> ``SlimAttributeValue``) in two slots.
+
+    The ids live in a ``_Shape`` shared by every node built with the same attributes; the values in
+    a list, each a plain DataValue until someone asks for its ``AttributeValue`` (to write it, set a
+    callback or subscribe): that one is then made and kept. Reads (``peek``) make nothing.
+    """
+
+    __slots__ = ("_shape", "_values")
+
+    def __init__(self) -> None:
+        self._shape = _EMPTY
+        self._values: tuple[Any, ...] = ()  # a tuple: no spare capacity; rebuilt when an entry changes
+
+    def peek(self, key: int) -> ua.DataValue | SlimAttributeValue | None:
+        """The stored DataValue, or the attribute's ``SlimAttributeValue`` if it has one; None if absent."""
+        i = self._shape.index.get(key)
+        if i is None:
+            return None
+        entry = self._values[i]
+        return entry.data_value() if type(entry) is _OwnNodeId else entry
+
+    def __getitem__(self, key: int) -> Any:
+        i = self._shape.index[key]
+        entry = self._values[i]
+        if type(entry) is ua.DataValue or type(entry) is _OwnNodeId:
+            entry = SlimAttributeValue(entry if type(entry) is ua.DataValue else entry.data_value())
+            self._values = (*self._values[:i], entry, *self._values[i + 1:])
+        return entry
+
+    def get(self, key: int, default: Any = None) -> Any:
+        return self[key] if key in self._shape.index else default
+
+    def __setitem__(self, key: int, value: Any) -> None:
+        if type(value) is SlimAttributeValue and value.plain() and value.value is not None:
+            value = _compact(key, value.value)
+        elif type(value) is SlimAttributeValue and value.value is not None:
+            value.value = _compact(key, value.value, own_nodeid=False)
+        i = self._shape.index.get(key)
+        if i is None:
+            self._shape = self._shape.plus(key)
+            self._values = (*self._values, value)
+        else:
+            self._values = (*self._values[:i], value, *self._values[i + 1:])
+
+    def __delitem__(self, key: int) -> None:
+        i = self._shape.index[key]
+        keys, values = self._shape.keys, self._values
+        self._shape = _EMPTY
+        for k in keys[:i] + keys[i + 1:]:
+            self._shape = self._shape.plus(k)
+        self._values = values[:i] + values[i + 1:]
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._shape.index
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._shape.keys)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def keys(self) -> tuple[int, ...]:
+        return self._shape.keys
+
+    def items(self) -> list[tuple[int, Any]]:
+        return [(k, self[k]) for k in self._shape.keys]
+
+    def values(self) -> list[Any]:
+        return [self[k] for k in self._shape.keys]
+
+    def __str__(self) -> str:
+        return str(dict(self.items()))
+
+    __repr__ = __str__
+
+
+class SlimNodeData:
+    """asyncua's ``NodeData`` (nodeid, attributes, references, call) in slots, its attributes slim."""
+
+    __slots__ = ("nodeid", "attributes", "references", "call")
+
+    def __init__(self, nodeid: ua.NodeId) -> None:
+        self.nodeid = nodeid
+        self.attributes: Any = SlimAttributes()
+        self.references: list[ua.ReferenceDescription] = []
+        self.call: Callable[..., Any] | None = None
+
+    def __str__(self) -> str:
+        return f"NodeData(id:{self.nodeid}, attrs:{self.attributes}, refs:{self.references})"
+
+    __repr__ = __str__
+
+
+_read_attribute_value = address_space.AddressSpace.read_attribute_value
+
+
+def _read_slim(self: Any, nodeid: ua.NodeId, attr: ua.AttributeIds) -> ua.DataValue:
+    """asyncua's ``read_attribute_value``, reading a slim node's plain DataValue without making its AttributeValue."""
+    node = self._nodes.get(nodeid)
+    if node is not None and type(node.attributes) is SlimAttributes:
+        entry = node.attributes.peek(attr)
+        if type(entry) is ua.DataValue:
+            return entry
+    return _read_attribute_value(self, nodeid, attr)
+
+
 def slim_node_store() -> None:
-    """Build asyncua's attributes as ``SlimAttributeValue`` from now on (idempotent, process-wide)."""
+    """Build asyncua's nodes and attributes slim from now on (idempotent, process-wide)."""
     address_space.AttributeValue = SlimAttributeValue  # type: ignore[misc, assignment]
+    address_space.NodeData = SlimNodeData  # type: ignore[misc, assignment]
+    address_space.AddressSpace.read_attribute_value = _read_slim  # type: ignore[method-assign]
