@@ -245,6 +245,48 @@ class SlimNodeData:
 
 
 _read_attribute_value = address_space.AddressSpace.read_attribute_value
+_add_unique_reference = address_space.NodeManagementService._add_unique_reference
+_NULL_EXPANDED = ua.ExpandedNodeId()
+_shared_refs: dict[tuple[Any, ...], ua.ReferenceDescription] = {}
+_shared_ids: dict[ua.NodeId, ua.NodeId] = {}
+
+
+def _ref_key(desc: ua.ReferenceDescription) -> tuple[Any, ...] | None:
+    """What makes two references interchangeable, for those that repeat: inverse ones (every child's
+    to its parent), HasTypeDefinition and HasModellingRule; None for the others (a parent's to each child)."""
+    ref_type = desc.ReferenceTypeId
+    if desc.IsForward and not (ref_type.NamespaceIndex == 0 and ref_type.Identifier in (
+            ua.ObjectIds.HasTypeDefinition, ua.ObjectIds.HasModellingRule)):
+        return None
+    bname, dname = desc.BrowseName, desc.DisplayName
+    return (ref_type, desc.IsForward, desc.NodeId, desc.NodeClass, bname.NamespaceIndex, bname.Name,
+            dname.Locale, dname.Text, desc.TypeDefinition)
+
+
+def _shared_id(nodeid: ua.NodeId) -> ua.NodeId:
+    known = _shared_ids.get(nodeid)
+    if known is None:
+        known = _shared_ids[nodeid] = nodeid
+    return known
+
+
+def _add_shared_reference(self: Any, nodedata: Any, desc: ua.ReferenceDescription) -> ua.StatusCode:
+    """asyncua's ``_add_unique_reference``, keeping one ReferenceDescription per repeated reference.
+
+    Safe to share: asyncua changes a stored reference only to rename its target
+    (``_sync_reference_names``), which every reference to that target must follow anyway."""
+    if desc.ReferenceTypeId.NamespaceIndex == 0:
+        desc.ReferenceTypeId = _shared_id(desc.ReferenceTypeId)
+    if desc.TypeDefinition == _NULL_EXPANDED:
+        desc.TypeDefinition = _NULL_EXPANDED
+    key = _ref_key(desc)
+    if key is not None:
+        known = _shared_refs.get(key)
+        if known is not None:
+            desc = known
+        elif len(_shared_refs) < _MAX_SHARED:
+            _shared_refs[key] = desc
+    return _add_unique_reference(self, nodedata, desc)  # type: ignore[no-any-return]
 
 
 def _read_slim(self: Any, nodeid: ua.NodeId, attr: ua.AttributeIds) -> ua.DataValue:
@@ -262,3 +304,4 @@ def slim_node_store() -> None:
     address_space.AttributeValue = SlimAttributeValue  # type: ignore[misc, assignment]
     address_space.NodeData = SlimNodeData  # type: ignore[misc, assignment]
     address_space.AddressSpace.read_attribute_value = _read_slim  # type: ignore[method-assign]
+    address_space.NodeManagementService._add_unique_reference = _add_shared_reference  # type: ignore[method-assign]

@@ -10,6 +10,7 @@ Every type node has a stable string NodeId in ``urn:opcua-skills:types``, e.g.
 from __future__ import annotations
 
 import asyncio
+import functools
 import sys
 import tempfile
 from pathlib import Path
@@ -36,11 +37,13 @@ MANDATORY = ua.NodeId(I.ModellingRule_Mandatory)
 EXEC_SM = "SkillExecutionStateMachineType"
 
 
+@functools.cache  # one NodeId per state, shared by every skill of every device (nothing changes a NodeId)
 def state_node_id(idx: int, state: State) -> ua.NodeId:
     """NodeId of a harmonized state's definition, the ExecutionState/CurrentState Id."""
     return ua.NodeId(f"{EXEC_SM}.{state.label}", idx)
 
 
+@functools.cache
 def transition_node_id(idx: int, source: State, target: State) -> ua.NodeId:
     return ua.NodeId(f"{EXEC_SM}.{source.label}To{target.label}", idx)
 
