@@ -172,6 +172,19 @@ class SlimAttributes:
         entry = self._values[i]
         return entry.data_value() if type(entry) is _OwnNodeId else entry
 
+    def write_plain(self, key: int, dv: ua.DataValue) -> bool:
+        """Store ``dv`` if attribute ``key`` is a plain DataValue (no AttributeValue made: nobody
+        watches it, no callback or setter) of ``dv``'s VariantType - what asyncua's write would do; else False."""
+        i = self._shape.index.get(key)
+        if i is None:
+            return False
+        old = self._values[i]
+        if (type(old) is not ua.DataValue or old.Value is None or dv.Value is None
+                or old.Value.VariantType is not dv.Value.VariantType):
+            return False
+        self._values = (*self._values[:i], dv, *self._values[i + 1:])
+        return True
+
     def __getitem__(self, key: int) -> Any:
         i = self._shape.index[key]
         entry = self._values[i]

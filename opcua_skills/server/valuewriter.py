@@ -4,7 +4,8 @@ A skill transition publishes a dozen variables (docs/wire-contract.md: the harmo
 Part 10 state, CommandEn, Result, the methods' Executable, ...), most of which no client watches.
 asyncua 2.1.0's ``write_attribute_value`` costs about as much for an unwatched node as the rest
 of the transition, so ``ValueWriter`` keeps, per attribute it has written, asyncua's
-``AttributeValue`` and the value last written:
+``AttributeValue`` (on the slim node store, server/nodestore.py, the node's attributes, so that no
+``AttributeValue`` is made for a plain one) and the value last written:
 
 - an unchanged value is not written again (no notification, no new SourceTimestamp);
 - an attribute with no data-change callback (nobody subscribes to it, it is not historized), no
@@ -22,6 +23,8 @@ from collections.abc import Iterable
 from typing import Any
 
 from asyncua import ua
+
+from .nodestore import SlimAttributes
 
 __all__ = ["ValueWriter"]
 
@@ -44,14 +47,21 @@ class ValueWriter:
             slot = slots.get((nid, attr))
             if slot is None:
                 node = self._aspace.get(nid)
-                slot = slots[(nid, attr)] = [None if node is None else node.attributes.get(attr), _UNWRITTEN]
+                held = None if node is None else node.attributes
+                if type(held) is not SlimAttributes:
+                    held = None if held is None else held.get(attr)
+                slot = slots[(nid, attr)] = [held, _UNWRITTEN]
             elif slot[1] == value.Value:
                 continue
             slot[1] = value.Value
-            attval = slot[0]
+            held = slot[0]
             dv = ua.DataValue(value, SourceTimestamp=source_timestamp)
-            if attval is not None and _in_place(attval, value):
-                attval.value = dv
+            if type(held) is SlimAttributes:
+                if held.write_plain(attr, dv):
+                    continue
+                held = held.peek(attr)
+            if held is not None and type(held) is not ua.DataValue and _in_place(held, value):
+                held.value = dv
             else:
                 await self._aspace.write_attribute_value(nid, attr, dv)
 
