@@ -124,7 +124,10 @@ class Cell:
         self.start_s = time.perf_counter() - t0
 
     def rss_mb(self) -> float:
-        return sum(rss_mb(p.pid) for p in self.procs) + rss_mb()
+        return self.servers_rss_mb() + rss_mb()
+
+    def servers_rss_mb(self) -> float:
+        return sum(rss_mb(p.pid) for p in self.procs)
 
     async def down(self) -> None:
         for p in self.procs:
@@ -144,6 +147,7 @@ class Figures:
     processes: int
     start_s: float = 0.0
     rss_mb: float = 0.0
+    servers_rss_mb: float = 0.0  # the serve processes' part of rss_mb (the rest is the orchestrator's)
     connections: int = 0
     monitored: int = 0
     first_tick_ms: float = 0.0
@@ -220,7 +224,7 @@ async def measure(n: int, processes: int, *, run_s: float, trials: int, busy_s: 
                 ticks = [t * 1000 for t in result.tick_durations]
                 figures.first_tick_ms = ticks[0]
                 figures.tick_p50_ms, figures.tick_p99_ms = pct(ticks[1:], 50), pct(ticks[1:], 99)
-                figures.rss_mb = cell.rss_mb()
+                figures.rss_mb, figures.servers_rss_mb = cell.rss_mb(), cell.servers_rss_mb()
                 ten = [module.skill(f"Dev{n - 1}.S{s}", Duration=run_s) for s in range(10)]
                 result = await module.run(Parallel("Ten", ten, success_threshold=-1, failure_threshold=1),
                                           timeout=run_s + 120, trace=False)
@@ -335,8 +339,13 @@ async def main(quick: bool) -> None:
           f"{'tick p50':>9} {'tick p99':>9} {'10 run p99':>10} {'react p99':>9} {'unsure':>6} {'lost':>5}")
     for f in measured.values():
         print(f"  {f.n:>4} {f.processes:>5} {f.connections:>5} {f.monitored:>6} {f.start_s:>8.2f} {f.rss_mb:>8.1f} "
+              f"{f.servers_rss_mb:>8.1f} {f.rss_mb - f.servers_rss_mb:>6.1f} "
               f"{f.first_tick_ms:>11.1f} {f.tick_p50_ms:>9.2f} {f.tick_p99_ms:>9.2f} {f.tick10_p99_ms:>10.2f} "
               f"{f.reaction_p99_ms:>9.2f} {f.unsure:>6} {f.false_losses:>5}")
+    print(f"  rss: after the N * 10 skills ran; servers: the serve processes' part of it, orch.: this process's "
+          f"(the orchestrator); per extra device at N = {big}: servers "
+          f"{(top.servers_rss_mb - one.servers_rss_mb) / (big - 1):.2f} MB, orchestrator "
+          f"{(top.rss_mb - top.servers_rss_mb - one.rss_mb + one.servers_rss_mb) / (big - 1):.2f} MB")
     print(f"  false losses: N = {big} running short skills for {busy_s:g} s beside two busy loops")
     print(f"  one server process, RSS per extra device (1 -> {1 + extra} devices): {ours_mb:.2f} MB, "
           f"{plain_mb:.2f} MB on asyncua's own node store")

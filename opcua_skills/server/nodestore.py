@@ -27,6 +27,7 @@ to be encoded. Nodes read, write, browse and notify exactly as before.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -172,6 +173,11 @@ class SlimAttributes:
         entry = self._values[i]
         return entry.data_value() if type(entry) is _OwnNodeId else entry
 
+    def store(self, key: int, dv: ua.DataValue) -> None:
+        """Replace attribute ``key``'s plain DataValue with ``dv`` (it must be plain: see ``peek``)."""
+        i = self._shape.index[key]
+        self._values = (*self._values[:i], dv, *self._values[i + 1:])
+
     def write_plain(self, key: int, dv: ua.DataValue) -> bool:
         """Store ``dv`` if attribute ``key`` is a plain DataValue (no AttributeValue made: nobody
         watches it, no callback or setter) of ``dv``'s VariantType - what asyncua's write would do; else False."""
@@ -182,7 +188,7 @@ class SlimAttributes:
         if (type(old) is not ua.DataValue or old.Value is None or dv.Value is None
                 or old.Value.VariantType is not dv.Value.VariantType):
             return False
-        self._values = (*self._values[:i], dv, *self._values[i + 1:])
+        self.store(key, dv)
         return True
 
     def __getitem__(self, key: int) -> Any:
@@ -258,10 +264,19 @@ class SlimNodeData:
 
 
 _read_attribute_value = address_space.AddressSpace.read_attribute_value
+_write_attribute_value = address_space.AddressSpace.write_attribute_value
 _add_unique_reference = address_space.NodeManagementService._add_unique_reference
 _NULL_EXPANDED = ua.ExpandedNodeId()
-_shared_refs: dict[tuple[Any, ...], ua.ReferenceDescription] = {}
-_shared_ids: dict[ua.NodeId, ua.NodeId] = {}
+_shared_ids: dict[tuple[Any, ...], ua.NodeId] = {}  # namespace 0 only: a few reference types
+
+
+def _id_key(nid: ua.NodeId) -> tuple[Any, ...]:
+    """What makes two NodeIds interchangeable, their encoding included (``==`` ignores the NodeIdType)."""
+    return (type(nid), nid.NodeIdType, nid.NamespaceIndex, nid.Identifier, getattr(nid, "NamespaceUri", None),
+            getattr(nid, "ServerIndex", None))
+
+
+_NULL_EXPANDED_KEY = _id_key(_NULL_EXPANDED)
 
 
 def _ref_key(desc: ua.ReferenceDescription) -> tuple[Any, ...] | None:
@@ -272,33 +287,38 @@ def _ref_key(desc: ua.ReferenceDescription) -> tuple[Any, ...] | None:
             ua.ObjectIds.HasTypeDefinition, ua.ObjectIds.HasModellingRule)):
         return None
     bname, dname = desc.BrowseName, desc.DisplayName
-    return (ref_type, desc.IsForward, desc.NodeId, desc.NodeClass, bname.NamespaceIndex, bname.Name,
-            dname.Locale, dname.Text, desc.TypeDefinition)
+    return (_id_key(ref_type), desc.IsForward, _id_key(desc.NodeId), desc.NodeClass, bname.NamespaceIndex, bname.Name,
+            dname.Locale, dname.Text, _id_key(desc.TypeDefinition))
 
 
 def _shared_id(nodeid: ua.NodeId) -> ua.NodeId:
-    known = _shared_ids.get(nodeid)
+    key = _id_key(nodeid)
+    known = _shared_ids.get(key)
     if known is None:
-        known = _shared_ids[nodeid] = nodeid
+        known = _shared_ids[key] = nodeid
     return known
 
 
 def _add_shared_reference(self: Any, nodedata: Any, desc: ua.ReferenceDescription) -> ua.StatusCode:
-    """asyncua's ``_add_unique_reference``, keeping one ReferenceDescription per repeated reference.
+    """asyncua's ``_add_unique_reference``, keeping one ReferenceDescription per repeated reference of a server.
 
-    Safe to share: asyncua changes a stored reference only to rename its target
-    (``_sync_reference_names``), which every reference to that target must follow anyway."""
+    Safe to share within one server: asyncua changes a stored reference only to rename its target
+    (``_sync_reference_names``), which every reference to that target must follow anyway. Not
+    across servers: a rename on one must not show on another."""
     if desc.ReferenceTypeId.NamespaceIndex == 0:
         desc.ReferenceTypeId = _shared_id(desc.ReferenceTypeId)
-    if desc.TypeDefinition == _NULL_EXPANDED:
+    if _id_key(desc.TypeDefinition) == _NULL_EXPANDED_KEY:
         desc.TypeDefinition = _NULL_EXPANDED
     key = _ref_key(desc)
     if key is not None:
-        known = _shared_refs.get(key)
+        shared_refs: dict[tuple[Any, ...], ua.ReferenceDescription] | None = getattr(self, "_slim_refs", None)
+        if shared_refs is None:
+            shared_refs = self._slim_refs = {}
+        known = shared_refs.get(key)
         if known is not None:
             desc = known
-        elif len(_shared_refs) < _MAX_SHARED:
-            _shared_refs[key] = desc
+        elif len(shared_refs) < _MAX_SHARED:
+            shared_refs[key] = desc
     return _add_unique_reference(self, nodedata, desc)  # type: ignore[no-any-return]
 
 
@@ -312,9 +332,27 @@ def _read_slim(self: Any, nodeid: ua.NodeId, attr: ua.AttributeIds) -> ua.DataVa
     return _read_attribute_value(self, nodeid, attr)
 
 
+async def _write_slim(self: Any, nodeid: ua.NodeId, attr: ua.AttributeIds, value: ua.DataValue) -> ua.StatusCode:
+    """asyncua's ``write_attribute_value``; a slim node's plain attribute (no setter, no callbacks to
+    call) is written with asyncua's own checks, without making its AttributeValue."""
+    node = self._nodes.get(nodeid)
+    entry = node.attributes.peek(attr) if node is not None and type(node.attributes) is SlimAttributes else None
+    if type(entry) is not ua.DataValue:
+        return await _write_attribute_value(self, nodeid, attr, value)  # type: ignore[no-any-return]
+    if value.StatusCode is not None and value.StatusCode.is_bad():  # Part 4 7.7.1: the value is set to null
+        value = dataclasses.replace(value, Value=ua.Variant(None, ua.VariantType.Null))
+    elif not self._is_expected_variant_type(value, SlimAttributeValue(entry), node):
+        return ua.StatusCode(ua.StatusCodes.BadTypeMismatch)
+    node.attributes.store(attr, value)
+    if attr in (ua.AttributeIds.BrowseName, ua.AttributeIds.DisplayName):
+        self._sync_reference_names(nodeid, node, attr, value)
+    return ua.StatusCode()
+
+
 def slim_node_store() -> None:
     """Build asyncua's nodes and attributes slim from now on (idempotent, process-wide)."""
     address_space.AttributeValue = SlimAttributeValue  # type: ignore[misc, assignment]
     address_space.NodeData = SlimNodeData  # type: ignore[misc, assignment]
     address_space.AddressSpace.read_attribute_value = _read_slim  # type: ignore[method-assign]
+    address_space.AddressSpace.write_attribute_value = _write_slim  # type: ignore[method-assign]
     address_space.NodeManagementService._add_unique_reference = _add_shared_reference  # type: ignore[method-assign]

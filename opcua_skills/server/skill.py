@@ -470,17 +470,10 @@ class SkillRuntime:
         writes = self._state_variants.get(state)
         if writes is None:
             n = self.nodes
-            part10 = state.part10
-            writes = self._state_variants[state] = [
-                (n.command_en, ua.Variant(command_enable(state), ua.VariantType.UInt32)),
-                (n.exec_state, ua.Variant(ua.LocalizedText(state.label), ua.VariantType.LocalizedText)),
-                (n.exec_state_id, ua.Variant(state_node_id(self.host.types_idx, state), ua.VariantType.NodeId)),
-                (n.exec_state_number, ua.Variant(int(state), ua.VariantType.UInt32)),
-                (n.state_cur, ua.Variant(int(state), ua.VariantType.UInt32)),
-                (n.current_state, ua.Variant(ua.LocalizedText(part10.label), ua.VariantType.LocalizedText)),
-                (n.current_state_id, ua.Variant(ua.NodeId(part10.value), ua.VariantType.NodeId)),
-                (n.current_state_number, ua.Variant(part10.number, ua.VariantType.UInt32)),
-            ]
+            nodes = (n.command_en, n.exec_state, n.exec_state_id, n.exec_state_number, n.state_cur, n.current_state,
+                     n.current_state_id, n.current_state_number)
+            writes = self._state_variants[state] = list(zip(nodes, _state_variants(self.host.types_idx, state),
+                                                            strict=True))
         return writes
 
     def _last_transition_writes(self, part10: str) -> list[tuple[ua.NodeId, ua.Variant]]:
@@ -555,3 +548,18 @@ def install_wake(tree: Node, wake: Callable[[], None]) -> None:
 
 def tree_failure_reason(tree: Node) -> str:
     return str(getattr(tree, "failure_reason", "") or "")
+
+
+@functools.cache
+def _state_variants(types_idx: int, state: State) -> tuple[ua.Variant, ...]:
+    """The values ``SkillRuntime._state_writes`` writes for ``state``: one set shared by every skill
+    (nothing changes a Variant in place)."""
+    part10 = state.part10
+    return (ua.Variant(command_enable(state), ua.VariantType.UInt32),
+            ua.Variant(ua.LocalizedText(state.label), ua.VariantType.LocalizedText),
+            ua.Variant(state_node_id(types_idx, state), ua.VariantType.NodeId),
+            ua.Variant(int(state), ua.VariantType.UInt32),
+            ua.Variant(int(state), ua.VariantType.UInt32),
+            ua.Variant(ua.LocalizedText(part10.label), ua.VariantType.LocalizedText),
+            ua.Variant(ua.NodeId(part10.value), ua.VariantType.NodeId),
+            ua.Variant(part10.number, ua.VariantType.UInt32))
