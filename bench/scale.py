@@ -33,6 +33,7 @@ import contextlib
 import logging
 import os
 import platform
+import shutil
 import sys
 import tempfile
 import time
@@ -205,36 +206,48 @@ def watch_links(module: Module, figures: Figures) -> None:
         conn.on_state(on_state)
 
 
-async def measure(n: int, processes: int, *, run_s: float, trials: int, busy_s: float) -> Figures:
+async def measure(n: int, processes: int, *, run_s: float, trials: int, busy_s: float,
+                  stopping: list[asyncio.Task[None]] | None = None) -> Figures:
+    """One cell's figures; with ``stopping``, its serve processes are left to stop in a task put there."""
     figures = Figures(n, processes)
-    with tempfile.TemporaryDirectory() as tmp:
-        cell = Cell(n, processes)
+    tmp = tempfile.mkdtemp(prefix="scale-")
+    cell = Cell(n, processes)
+
+    async def stop() -> None:
         try:
-            await cell.up(Path(tmp))
-            figures.start_s = cell.start_s
-            async with Module.connect(cell.endpoints, connect_timeout=120) as module:
-                figures.connections = len(module.connections)
-                figures.monitored = sum(len(c._watched) for c in module.connections.values())
-                watch_links(module, figures)
-                leaves = [module.skill(f"Dev{d}.S{s}", Duration=run_s) for d in range(n) for s in range(10)]
-                result = await module.run(Parallel("All", leaves, success_threshold=-1, failure_threshold=1),
-                                          timeout=run_s + 120, trace=False)
-                if not result.ok:
-                    raise RuntimeError(f"N={n}: {result}")
-                ticks = [t * 1000 for t in result.tick_durations]
-                figures.first_tick_ms = ticks[0]
-                figures.tick_p50_ms, figures.tick_p99_ms = pct(ticks[1:], 50), pct(ticks[1:], 99)
-                figures.rss_mb, figures.servers_rss_mb = cell.rss_mb(), cell.servers_rss_mb()
-                ten = [module.skill(f"Dev{n - 1}.S{s}", Duration=run_s) for s in range(10)]
-                result = await module.run(Parallel("Ten", ten, success_threshold=-1, failure_threshold=1),
-                                          timeout=run_s + 120, trace=False)
-                figures.tick10_p99_ms = pct([t * 1000 for t in result.tick_durations[1:]], 99)
-                figures.reaction_p99_ms = pct(await reaction(module, cell.endpoints[0], n - 1, trials), 99)
-                if busy_s:
-                    figures.false_losses = figures.unsure = 0
-                    await beside_busy_loops(module, n, busy_s)
-        finally:
             await cell.down()
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+    try:
+        await cell.up(Path(tmp))
+        figures.start_s = cell.start_s
+        async with Module.connect(cell.endpoints, connect_timeout=120) as module:
+            figures.connections = len(module.connections)
+            figures.monitored = sum(len(c._watched) for c in module.connections.values())
+            watch_links(module, figures)
+            leaves = [module.skill(f"Dev{d}.S{s}", Duration=run_s) for d in range(n) for s in range(10)]
+            result = await module.run(Parallel("All", leaves, success_threshold=-1, failure_threshold=1),
+                                      timeout=run_s + 120, trace=False)
+            if not result.ok:
+                raise RuntimeError(f"N={n}: {result}")
+            ticks = [t * 1000 for t in result.tick_durations]
+            figures.first_tick_ms = ticks[0]
+            figures.tick_p50_ms, figures.tick_p99_ms = pct(ticks[1:], 50), pct(ticks[1:], 99)
+            figures.rss_mb, figures.servers_rss_mb = cell.rss_mb(), cell.servers_rss_mb()
+            ten = [module.skill(f"Dev{n - 1}.S{s}", Duration=run_s) for s in range(10)]
+            result = await module.run(Parallel("Ten", ten, success_threshold=-1, failure_threshold=1),
+                                      timeout=run_s + 120, trace=False)
+            figures.tick10_p99_ms = pct([t * 1000 for t in result.tick_durations[1:]], 99)
+            figures.reaction_p99_ms = pct(await reaction(module, cell.endpoints[0], n - 1, trials), 99)
+            if busy_s:
+                figures.false_losses = figures.unsure = 0
+                await beside_busy_loops(module, n, busy_s)
+    finally:
+        if stopping is None:
+            await stop()
+        else:
+            stopping.append(asyncio.create_task(stop()))
     return figures
 
 
@@ -309,11 +322,18 @@ async def main(quick: bool) -> None:
     measured = {}
     busy_s = 1.0 if quick else 60.0
     extra = 1 if quick else 10
+
+    def probes() -> asyncio.Future[tuple[float, float]]:
+        return asyncio.gather(server_mb_per_device(False, extra), server_mb_per_device(True, extra))
+
+    beside = probes() if quick else None  # the memory probes: beside the cells when quick, else alone after them
+    stopping: list[asyncio.Task[None]] | None = [] if quick else None  # quick: a cell stops beside the next one
     for n, processes in plan:
         measured[(n, processes)] = await measure(
             n, processes, run_s=0.5 if quick else 5.0, trials=2 if quick else 30,
-            busy_s=busy_s if (n, processes) == (big, 1) else 0.0)
-    ours_mb, plain_mb = await asyncio.gather(server_mb_per_device(False, extra), server_mb_per_device(True, extra))
+            busy_s=busy_s if (n, processes) == (big, 1) else 0.0, stopping=stopping)
+    await asyncio.gather(*stopping or ())
+    ours_mb, plain_mb = await (beside if beside is not None else probes())
     one = measured[(1, 1)]
     top = measured[(big, 1)]
     suffix = f"_n{big}"
@@ -335,7 +355,8 @@ async def main(quick: bool) -> None:
     print(f"scale: generated cells of N devices x 10 skills, serve --shared; python {platform.python_version()}, "
           f"{os.cpu_count()} cpus, load average {load_before} at the start, {load_average()} at the end"
           + (" (quick run: not a measurement)" if quick else ""))
-    print(f"  {'N':>4} {'procs':>5} {'conns':>5} {'items':>6} {'start s':>8} {'rss MB':>8} {'1st tick ms':>11} "
+    print(f"  {'N':>4} {'procs':>5} {'conns':>5} {'items':>6} {'start s':>8} {'rss MB':>8} {'servers':>8} {'orch.':>6} "
+          f"{'1st tick ms':>11} "
           f"{'tick p50':>9} {'tick p99':>9} {'10 run p99':>10} {'react p99':>9} {'unsure':>6} {'lost':>5}")
     for f in measured.values():
         print(f"  {f.n:>4} {f.processes:>5} {f.connections:>5} {f.monitored:>6} {f.start_s:>8.2f} {f.rss_mb:>8.1f} "

@@ -13,6 +13,8 @@ and its ``authorizer`` checks the caller's role on every call and write (README:
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import logging
 import socket
 from collections.abc import Awaitable, Callable
@@ -202,4 +204,16 @@ class ServerHost:
         self._release_port()
         if self._started:
             self._started = False
+            await self._stop_clock()
             await self.server.stop()
+
+    async def _stop_clock(self) -> None:
+        """End asyncua's CurrentTime loop now: its own stop waits for the loop's next turn, up to 1 s."""
+        iserver = self.server.iserver
+        task = iserver.time_task
+        if task is not None:
+            iserver._time_task_stop = True
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+            iserver.time_task = None
