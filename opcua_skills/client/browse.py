@@ -430,18 +430,32 @@ _VALUE_ATTRIBUTES = (ua.AttributeIds.Value, ua.AttributeIds.DataType, ua.Attribu
                      ua.AttributeIds.ArrayDimensions, ua.AttributeIds.AccessLevel)
 
 
+_DEVICES_PER_PASS = 20  # devices browsed and decoded together: bounds the browse results held at once
+
+
 async def browse_devices(conn: Connection) -> list[DeviceHandle]:
-    """Every device (object of our DeviceType under Objects) on the connected server."""
+    """Every device (object of our DeviceType under Objects) on the connected server.
+
+    Devices are walked ``_DEVICES_PER_PASS`` at a time (each level of them in as few requests as the
+    chunk sizes allow), so the raw browse results of a hundred devices are never all held at once."""
     ns = conn.namespaces or await conn.read(ua.NodeId(ua.ObjectIds.Server_NamespaceArray))
     if TYPES_URI not in ns:
         return []
     tidx = ns.index(TYPES_URI)
     device_type = ua.NodeId("DeviceType", tidx)
     objects = ua.NodeId(ua.ObjectIds.ObjectsFolder)
+    top = _Tree()
+    await _expand(conn, top, [objects])
+    found = [(name, ref.NodeId) for name, ref in top.names(objects).items() if ref.TypeDefinition == device_type]
+    devices = []
+    for i in range(0, len(found), _DEVICES_PER_PASS):
+        devices += await _browse_pass(conn, dict(found[i:i + _DEVICES_PER_PASS]), tidx)
+    return devices
+
+
+async def _browse_pass(conn: Connection, roots: dict[str, ua.NodeId], tidx: int) -> list[DeviceHandle]:
+    """The devices at ``roots`` (name -> node), level by level, only where our model puts something."""
     tree = _Tree()
-    await _expand(conn, tree, [objects])
-    roots = {name: ref.NodeId for name, ref in tree.names(objects).items() if ref.TypeDefinition == device_type}
-    # level by level, only where our model puts something
     await _expand(conn, tree, roots.values())
     await _expand(conn, tree, [tree.child(r, f) for r in roots.values() for f in DEVICE_FOLDERS])
     await _expand(conn, tree, tree.kids(tree.child(r, f) for r in roots.values()
