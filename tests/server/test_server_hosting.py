@@ -124,3 +124,24 @@ async def test_an_instance_from_a_recorded_template_equals_asyncuas_own() -> Non
     assert trees[0] == trees[1] == trees[2]
     names = {str(r.BrowseName) for r in server.iserver.aspace._nodes[objects.nodeid].references}
     assert {f"QualifiedName(NamespaceIndex={idx}, Name='T{i}')" for i in range(3)} <= names
+
+
+async def test_a_rename_on_one_server_never_shows_on_another_in_the_same_process() -> None:
+    """server/nodestore.py shares repeated ReferenceDescriptions (a child's to its parent) within a
+    server only: asyncua renames them in place when their target is renamed."""
+    status, state = ua.NodeId(ua.ObjectIds.Server_ServerStatus), ua.NodeId(ua.ObjectIds.Server_ServerStatus_State)
+    one, other = ServerHost("RenameOne"), ServerHost("RenameOther")
+
+    def parent_name(host: ServerHost) -> str:
+        refs = host.server.iserver.aspace._nodes[state].references
+        return next(r.DisplayName.Text for r in refs if not r.IsForward and r.NodeId == status)
+
+    try:
+        await one.init()
+        await other.init()
+        await one.server.write_attribute_value(status, ua.DataValue(ua.Variant(ua.LocalizedText("Renamed"))),
+                                               ua.AttributeIds.DisplayName)
+        assert (parent_name(one), parent_name(other)) == ("Renamed", "ServerStatus")
+    finally:
+        await one.stop()
+        await other.stop()
