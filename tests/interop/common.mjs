@@ -106,3 +106,22 @@ export function run(main) {
     process.exit(1);
   });
 }
+
+/** The command line of a script: the endpoint, then `--name value` options. `defaults` names the
+ * options (`appUri` is `--app-uri`) and their types (a number default makes a number); every name
+ * in `required`, and the endpoint, must be given, else `usage` is thrown. */
+export function parseArgs(argv, defaults, required, usage) {
+  const o = { endpoint: null, ...defaults };
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    if (a.startsWith("--")) {
+      const key = a.slice(2).replace(/-([a-z])/g, (_, c) => c.toUpperCase());
+      if (!(key in defaults)) throw new Error(`unknown option ${a}`);
+      const value = argv[++i];
+      o[key] = typeof defaults[key] === "number" ? Number(value) : value;
+    } else if (!o.endpoint) o.endpoint = a;
+    else throw new Error(`unexpected argument ${a}`);
+  }
+  if (!o.endpoint || required.some((k) => !o[k])) throw new Error(`usage: ${usage}`);
+  return o;
+}

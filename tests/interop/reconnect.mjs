@@ -13,31 +13,14 @@
 
 import opcua from "node-opcua-client";
 import { OPCUACertificateManager } from "node-opcua-certificate-manager";
+import { parseArgs as parseOptions } from "./common.mjs";
 
 const { AttributeIds, ClientSubscription, MessageSecurityMode, OPCUAClient, SecurityPolicy, TimestampsToReturn,
   UserTokenType } = opcua;
 
-function parseArgs(argv) {
-  const o = { endpoint: null, pki: null, cert: null, key: null, user: null, node: null, policy: "Basic256Sha256",
-    value: 77.5, appUri: "urn:opcua-skills:node-interop" };
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    const take = () => argv[++i];
-    if (a === "--pki") o.pki = take();
-    else if (a === "--cert") o.cert = take();
-    else if (a === "--key") o.key = take();
-    else if (a === "--user") o.user = take();
-    else if (a === "--node") o.node = take();
-    else if (a === "--policy") o.policy = take();
-    else if (a === "--value") o.value = Number(take());
-    else if (!o.endpoint) o.endpoint = a;
-    else throw new Error(`unexpected argument ${a}`);
-  }
-  if (!o.endpoint || !o.pki || !o.cert || !o.key || !o.user || !o.node) {
-    throw new Error("usage: reconnect.mjs <endpoint> --pki D --cert C --key K --user U --node N");
-  }
-  return o;
-}
+const parseArgs = (argv) => parseOptions(argv, { pki: null, cert: null, key: null, user: null, node: null,
+  policy: "Basic256Sha256", value: 77.5, appUri: "urn:opcua-skills:node-interop" }, ["pki", "cert", "key", "user", "node"],
+  "reconnect.mjs <endpoint> --pki D --cert C --key K --user U --node N");
 
 const print = (obj) => console.log(JSON.stringify(obj));
 const within = (ms, what, promise) => Promise.race([promise,

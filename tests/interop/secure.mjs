@@ -11,30 +11,13 @@
 
 import opcua from "node-opcua-client";
 import { OPCUACertificateManager } from "node-opcua-certificate-manager";
-import { NS0_NAMESPACE_ARRAY, NS0_OBJECTS, browsePath, readValue, run, writeValue } from "./common.mjs";
+import { NS0_NAMESPACE_ARRAY, NS0_OBJECTS, browsePath, parseArgs as parseOptions, readValue, run, writeValue } from "./common.mjs";
 
 const { DataType, MessageSecurityMode, OPCUAClient, SecurityPolicy, UserTokenType } = opcua;
 
-function parseArgs(argv) {
-  const o = { endpoint: null, pki: null, cert: null, key: null, user: null, policy: "Basic256Sha256",
-    mode: "SignAndEncrypt", device: "Station", appUri: "urn:opcua-skills:node-interop" };
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    const take = () => argv[++i];
-    if (a === "--pki") o.pki = take();
-    else if (a === "--cert") o.cert = take();
-    else if (a === "--key") o.key = take();
-    else if (a === "--user") o.user = take();
-    else if (a === "--policy") o.policy = take();
-    else if (a === "--mode") o.mode = take();
-    else if (a === "--device") o.device = take();
-    else if (a === "--app-uri") o.appUri = take();
-    else if (!o.endpoint) o.endpoint = a;
-    else throw new Error(`unexpected argument ${a}`);
-  }
-  if (!o.endpoint || !o.pki || !o.cert || !o.key) throw new Error("usage: secure.mjs <endpoint> --pki D --cert C --key K");
-  return o;
-}
+const parseArgs = (argv) => parseOptions(argv, { pki: null, cert: null, key: null, user: null,
+  policy: "Basic256Sha256", mode: "SignAndEncrypt", device: "Station", appUri: "urn:opcua-skills:node-interop" },
+  ["pki", "cert", "key"], "secure.mjs <endpoint> --pki D --cert C --key K");
 
 async function main() {
   const o = parseArgs(process.argv.slice(2));
