@@ -122,6 +122,9 @@ class CellOutcome:
     final: list[str] = field(default_factory=list)
     """The status lines after the task."""
     files: list[str] = field(default_factory=list)
+    unanswered: list[str] = field(default_factory=list)
+    """Requests the run cancelled for want of an answer, in words (a panel's own reason for the
+    Cancel, "declined", would blame an operator nobody was)."""
 
     @property
     def ok(self) -> bool:
@@ -131,6 +134,8 @@ class CellOutcome:
         if self.interrupted:
             halted = ", ".join(self.halted) or "no skill was running"
             return f"interrupted: the tree was halted ({halted})"
+        if not self.ok and self.unanswered:
+            return f"{self.result} - {'; '.join(self.unanswered)}"
         return str(self.result)
 
 
@@ -517,10 +522,11 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
                 outcome.result, outcome.halted = await _run(module, tree, blackboard, o, control.stop_requested)
                 outcome.interrupted = outcome.result is None
                 by_page = outcome.interrupted and control.stop_requested.is_set()
+                outcome.unanswered = list(operators.unanswered)
                 why = (outcome.result.failure_reason if outcome.result else
                        f"stopped by {control.stopped_by}: " + outcome.text() if by_page else outcome.text())
-                if not outcome.ok and operators.unanswered:
-                    why += " - " + "; ".join(operators.unanswered)
+                if not outcome.ok and outcome.unanswered:
+                    why += " - " + "; ".join(outcome.unanswered)
                 control.ended(outcome.ok, why)
                 if dashboard is None or o.web is None:
                     break

@@ -78,7 +78,9 @@ async def test_operator_timeout_cancels_the_request_and_fails_the_task(
     outcome = await run_cell(endpoints(served), cell, CELL_DIR / "cell.yaml",
                              options(tmp_path, operator_timeout=0.3))
     assert not outcome.ok
+    # the panel's own reason for the Cancel, and what happened: nobody answered (no one declined)
     assert "declined" in outcome.text()
+    assert "nobody answered Desk within 0.3 s, so the request was cancelled" in outcome.text()
     assert not served["Desk"].state["Waiting"]
 
 
