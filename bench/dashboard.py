@@ -54,8 +54,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from measure import pct  # bench/measure.py
-from report import emit, figure  # bench/report.py
+from report import emit, figure, pct  # bench/report.py
 
 from opcua_skills.bt import Condition, ForceSuccess, Sequence  # noqa: E402
 from opcua_skills.bt.core import FAILURE, SUCCESS, Status  # noqa: E402

@@ -41,8 +41,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
-from measure import pct  # bench/measure.py
-from report import QUICK_NOTE, figure, finish, machine  # bench/report.py
+from report import QUICK_NOTE, figure, finish, machine, pct  # bench/report.py
 from secure import measure_secure_call  # bench/secure.py
 
 from opcua_skills.client import Module  # noqa: E402

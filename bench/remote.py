@@ -32,8 +32,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
-from measure import pct, rss_mb  # bench/measure.py
-from report import QUICK_NOTE, figure, finish, machine  # bench/report.py
+from report import QUICK_NOTE, figure, finish, machine, pct, rss_mb  # bench/report.py
 
 from opcua_skills.bt import Parallel, ReactiveSequence  # noqa: E402
 from opcua_skills.client import Module  # noqa: E402

@@ -1,4 +1,5 @@
-"""The benchmarks' common last line (README: Benchmarks): one JSON object of named figures.
+"""What the benchmarks share: their last line (README: Benchmarks), one JSON object of named
+figures with the table before it, and the measuring helpers (percentiles, resident memory).
 
 Scripts in bench/ are run as ``python bench/<name>.py``, so this module imports as ``report``.
 """
@@ -8,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+from pathlib import Path
 from typing import Any
 
 
@@ -47,3 +49,27 @@ def print_figures(figures: list[dict[str, Any]]) -> None:
     for f in figures:
         base = "-" if f["baseline"] is None else f"{f['baseline']:.3f}"
         print(f"{f['name']:<{width}} {f['ours']:>10.3f} {base:>10}  {f['unit']}")
+
+
+def pct(values: list[float], q: float) -> float:
+    """The ``q``-th percentile of ``values`` (nearest rank); NaN for no values."""
+    if not values:
+        return float("nan")
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(round(q / 100 * (len(ordered) - 1))))]
+
+
+def rss_mb(pid: int | str = "self") -> float:
+    """Resident memory of process ``pid`` (MB) from /proc; without /proc, this process's peak
+    (``ru_maxrss``) for ``"self"`` and NaN for another."""
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    if pid != "self":
+        return float("nan")
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024

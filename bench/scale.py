@@ -41,8 +41,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from asyncua import Client, ua  # noqa: E402
-from measure import pct, rss_mb  # bench/measure.py
-from report import QUICK_NOTE, figure, finish, machine  # bench/report.py
+from report import QUICK_NOTE, figure, finish, machine, pct, rss_mb  # bench/report.py
 
 from opcua_skills.bt import Parallel, ReactiveSequence, Repeat  # noqa: E402
 from opcua_skills.client import Module  # noqa: E402
@@ -237,7 +236,7 @@ MEMORY_PROBE = """
 import asyncio, gc, sys, tempfile
 from pathlib import Path
 sys.path.insert(0, {bench!r})
-from measure import rss_mb
+from report import rss_mb
 from scale import device_file
 import opcua_skills.server.host as host_module
 from opcua_skills.model import load_device
