@@ -19,7 +19,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from .version import __version__
 
 _EXPORTS: dict[str, str] = {
     **dict.fromkeys(["DeviceSpec", "SpecError", "load_cell", "load_device"], ".model"),

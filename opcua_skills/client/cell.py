@@ -34,7 +34,7 @@ import time
 from collections.abc import Awaitable, Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from asyncua import ua
 
@@ -53,7 +53,31 @@ from .ticker import RunResult
 
 if TYPE_CHECKING:
     from ..security.config import SecurityConfig
-    from ..web.serve import WebOptions
+
+
+class _Log(Protocol):
+    def add(self, kind: str, source: str, text: str, user: str = "") -> Any: ...
+
+
+class TaskPage(Protocol):
+    """What the runner needs of the page that shows its task to people (``web.Dashboard``)."""
+
+    @property
+    def url(self) -> str: ...
+    @property
+    def feed(self) -> _Log: ...
+    def show(self, tree: Node | None) -> None: ...
+    def offer(self, control: TaskControl) -> None: ...
+    async def stop(self) -> None: ...
+
+
+class PageOptions(Protocol):
+    """How the runner brings its page up and keeps it after the task (``web.serve.WebOptions``)."""
+
+    linger_s: float | None
+
+    async def start(self, module: Module) -> TaskPage: ...
+    async def linger(self, stop: asyncio.Event | None = None) -> None: ...
 
 __all__ = [
     "CellOutcome",
@@ -93,7 +117,7 @@ class CellRunOptions:
     """The final tree is written to ``output/<stem>.dot`` and ``.xml``."""
     say: Callable[[str], None] = print
     security: SecurityConfig | None = None
-    web: WebOptions | None = None
+    web: PageOptions | None = None
     """Serve the dashboard beside the task (the operator then also answers on the page)."""
     status_lines: Callable[[Module], list[str]] | None = None
     """Lines under the live tree (default: every device's state variables)."""
@@ -554,7 +578,7 @@ async def run_tree(module: Module, tree: Node, blackboard: Blackboard, options: 
     return outcome
 
 
-async def _linger_or_restart(web: WebOptions, control: TaskControl, stop: asyncio.Event | None) -> str | None:
+async def _linger_or_restart(web: PageOptions, control: TaskControl, stop: asyncio.Event | None) -> str | None:
     """Keep the dashboard serving (``web.linger``) until it ends (None) or someone restarts the
     task there (who)."""
     linger = asyncio.ensure_future(web.linger(stop))

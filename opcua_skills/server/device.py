@@ -27,6 +27,7 @@ from typing import Any
 from asyncua import ua
 from asyncua.crypto.permission_rules import User
 
+from .. import version
 from ..codec import (
     ArgumentsRefused,
     DeviceNodes,
@@ -179,7 +180,7 @@ class DeviceServer:
         """Build the nodes (``addressspace.py``), then bind the behaviour: skills, handlers, guards."""
         server, host, spec = self.server, self.host, self.spec
         self.idx = await server.register_namespace(device_uri(self.name))
-        nodes = self.nodes = await build_address_space(server, spec, self.idx, self.types_idx, _version())
+        nodes = self.nodes = await build_address_space(server, spec, self.idx, self.types_idx, version.__version__)
         for name, var in spec.state.items():
             nid = self._value_nodes[name] = nodes.state[name]
             if var.writable:
@@ -199,7 +200,7 @@ class DeviceServer:
             skill.event_generators += [own]
             skill.also_reported_by = [from_server.event.emitting_node]
             await server.nodes.server.add_reference(skill.nodes.root, ua.ObjectIds.HasNotifier)
-        await server.set_build_info(_PRODUCT_URI, "opcua-skills", "opcua-skills device server", _version(), _version(),
+        await server.set_build_info(_PRODUCT_URI, "opcua-skills", "opcua-skills device server", version.__version__, version.__version__,
                                     _build_date())
         for skill in self.skills.values():
             await skill.publish_initial()
@@ -413,13 +414,6 @@ _PRODUCT_URI = "urn:opcua-skills"
 
 def _build_date() -> datetime:
     """When the installed package was built (its files' time), for BuildInfo."""
-    from .. import __file__ as package_file
+    return datetime.fromtimestamp(os.path.getmtime(version.__file__), UTC)
 
-    return datetime.fromtimestamp(os.path.getmtime(package_file), UTC)
-
-
-def _version() -> str:
-    from .. import __version__
-
-    return __version__
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from asyncua import Node, ua
 
-from .. import __version__
+from ..version import __version__
 from .hosted import HostedDevice
 
 __all__ = ["DI_URI", "MACHINERY_URI", "MachineryItemState", "present_as_machine"]
