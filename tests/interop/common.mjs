@@ -93,6 +93,13 @@ export async function inSession(client, endpoint, out, body) {
   return out;
 }
 
+/** Close `session` (if any) and disconnect `client`, ignoring what fails: the end of a script
+ * whose result is already in its output object. */
+export async function closeQuietly(client, session) {
+  if (session) await session.close().catch(() => {});
+  await client.disconnect().catch(() => {});
+}
+
 /** Run `main` (it resolves to the JSON object to print), print it as the last stdout line and exit
  * 0; if it throws, print `{ok: false, error}` (and the error on stderr) and exit 1. */
 export function run(main) {

@@ -13,7 +13,7 @@
 
 import opcua from "node-opcua-client";
 import { OPCUACertificateManager } from "node-opcua-certificate-manager";
-import { parseArgs as parseOptions } from "./common.mjs";
+import { closeQuietly, parseArgs as parseOptions, run } from "./common.mjs";
 
 const { AttributeIds, ClientSubscription, MessageSecurityMode, OPCUAClient, SecurityPolicy, TimestampsToReturn,
   UserTokenType } = opcua;
@@ -77,10 +77,9 @@ async function main() {
   } catch (err) {
     out.error = String(err.message || err);
   } finally {
-    if (session) await session.close().catch(() => {});
-    await client.disconnect().catch(() => {});
+    await closeQuietly(client, session);
   }
   return out;
 }
 
-main().then((out) => { print(out); process.exit(0); }, (err) => { console.error(err); process.exit(1); });
+run(main);

@@ -11,7 +11,9 @@
 
 import opcua from "node-opcua-client";
 import { OPCUACertificateManager } from "node-opcua-certificate-manager";
-import { NS0_NAMESPACE_ARRAY, NS0_OBJECTS, browsePath, parseArgs as parseOptions, readValue, run, writeValue } from "./common.mjs";
+import {
+  NS0_NAMESPACE_ARRAY, NS0_OBJECTS, browsePath, closeQuietly, parseArgs as parseOptions, readValue, run, writeValue,
+} from "./common.mjs";
 
 const { DataType, MessageSecurityMode, OPCUAClient, SecurityPolicy, UserTokenType } = opcua;
 
@@ -71,8 +73,7 @@ async function main() {
   } catch (err) {
     out.error = String(err.message || err);
   } finally {
-    if (session) await session.close().catch(() => {});
-    await client.disconnect().catch(() => {});
+    await closeQuietly(client, session);
   }
   return out;
 }
