@@ -75,11 +75,12 @@ async def test_devices_on_two_hosts_found_through_discovery_reach_the_goal_from_
         found: dict[str, str] = {}
         for _ in range(20):  # a registration follows the device's start by one round trip
             code, out = await in_namespace(orc_ns, "browse", "--discovery", lds_url, "--json")
-            assert code == 0, out
-            found = {d["device"]: d["endpoint"] for d in json.loads(out)}
+            # before the first registration: exit 1, "the servers publish no skill devices"
+            found = {d["device"]: d["endpoint"] for d in json.loads(out)} if code == 0 else {}
             if len(found) == 2:
                 break
             await asyncio.sleep(0.2)
+        assert code == 0, out
         assert found == {"Feeder": feeder.endpoint, "Desk": desk.endpoint}
         code, out = await in_namespace(orc_ns, "run", "--goal", "feeder.pushed", "--discovery", lds_url,
                                        "--dataflow", "Desk.AskCount.Position=Feeder.Push.Strokes",
