@@ -8,6 +8,7 @@ transitions. ``SkillStateMachine`` holds one current state and refuses what the 
 from __future__ import annotations
 
 import enum
+import functools
 from dataclasses import dataclass
 
 __all__ = [
@@ -43,7 +44,7 @@ class State(enum.IntEnum):
     @property
     def label(self) -> str:
         """The state's browse name, e.g. ``Execute``."""
-        return self.name.capitalize()
+        return _STATE_LABELS[self]
 
     @property
     def part10(self) -> Part10:
@@ -74,7 +75,7 @@ class Part10(enum.Enum):
 
     @property
     def label(self) -> str:
-        return self.name.capitalize()
+        return _PART10_LABELS[self]
 
     @property
     def number(self) -> int:
@@ -94,8 +95,13 @@ class Command(enum.IntEnum):
 
     @property
     def label(self) -> str:
-        return self.name.capitalize()
+        return _COMMAND_LABELS[self]
 
+
+# one table per enum: State and Command are both IntEnums whose values overlap (STARTING == STOP == 8)
+_STATE_LABELS = {m: m.name.capitalize() for m in State}
+_PART10_LABELS = {m: m.name.capitalize() for m in Part10}
+_COMMAND_LABELS = {m: m.name.capitalize() for m in Command}
 
 PART10_OF: dict[State, Part10] = {
     State.IDLE: Part10.READY,
@@ -176,13 +182,19 @@ class Transition:
     @property
     def name(self) -> str:
         """Transition browse name, e.g. ``IdleToStarting``."""
-        return f"{self.source.label}To{self.target.label}"
+        return _transition_names(self.source, self.target)[0]
 
     @property
     def part10_name(self) -> str | None:
         """The Part 10 transition (e.g. ``ReadyToRunning``), None if the Part 10 state holds."""
-        a, b = self.source.part10, self.target.part10
-        return None if a is b else f"{a.label}To{b.label}"
+        return _transition_names(self.source, self.target)[1]
+
+
+@functools.cache
+def _transition_names(source: State, target: State) -> tuple[str, str | None]:
+    """A transition's browse name and its Part 10 transition's (None if the Part 10 state holds)."""
+    a, b = source.part10, target.part10
+    return f"{source.label}To{target.label}", None if a is b else f"{a.label}To{b.label}"
 
 
 def next_state(state: State, command: Command) -> State | None:

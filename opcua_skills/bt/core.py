@@ -938,10 +938,19 @@ class AsyncAction(Node):
             raise BTError(
                 f"{self.name}: an AsyncAction must be ticked inside a running asyncio loop"
             ) from None
-        task = loop.create_task(self.run(), name=f"bt:{self.name}")
+        task = loop.create_task(self._run_then_wake(), name=f"bt:{self.name}")
         self._task = task
         task.add_done_callback(self._task_done)
         return RUNNING
+
+    async def _run_then_wake(self) -> Status | bool | None:
+        """``run()``, then the wake-up from its last step: the tick loop resumes in the next loop
+        turn and finds the task done, one turn before a done callback could wake it."""
+        try:
+            return await self.run()
+        finally:
+            if not self._halting:
+                self.request_tick()
 
     def on_running(self) -> Status:
         task = self._task
@@ -980,7 +989,7 @@ class AsyncAction(Node):
         if task is self._task and self._halting:
             self._task = None
             self.confirm_halted()
-        else:
+        elif task.cancelled():  # cancelled before it ran: its last step never woke the loop
             self.request_tick()
 
 

@@ -368,11 +368,10 @@ class DeviceServer:
         """Write values that changed since the last write (server side, no session)."""
         await self._writer.write(writes, source_timestamp=now)
 
-    async def write_executable(self, method: ua.NodeId, allowed: bool) -> None:
-        """Publish a method's Executable and UserExecutable."""
-        value = [(method, ua.Variant(allowed, ua.VariantType.Boolean))]
-        await self._writer.write(value, attr=ua.AttributeIds.Executable)
-        await self._writer.write(value, attr=ua.AttributeIds.UserExecutable)
+    async def write_executable(self, methods: list[tuple[ua.NodeId, ua.Variant]]) -> None:
+        """Publish the methods' Executable and UserExecutable (the ones that changed)."""
+        await self._writer.write(methods, attr=ua.AttributeIds.Executable)
+        await self._writer.write(methods, attr=ua.AttributeIds.UserExecutable)
 
     async def latch(self, values: Mapping[str, Any]) -> None:
         """Start latched these parameter values: into the state (conditions) and ParameterSet."""

@@ -18,10 +18,13 @@ buffer left behind), so a SIGKILL of the process loses nothing; at every termina
 (Completed, Stopped, Aborted - a failure ends in Stopped) the file is also ``fsync``'ed, so only
 a power loss can cost the non-terminal lines since the last terminal one. The line is written
 *before* the state is published, so no client can see a transition the journal does not hold.
-A server's skills use group commit (``transition(..., sync=False)`` then ``await commit()``
-before publishing): the fsync runs in a worker thread, the event loop serves everyone else
-meanwhile, and one fsync covers every line written before it started - many skills ending at
-once cost a few fsyncs, not one each on the loop.
+A server's skills use ``transition(..., sync=False)`` then ``await commit()`` before publishing.
+While the disk answers fast (the last fsync took under ``INLINE_FSYNC_S``, 1 ms) and no commit
+is in flight, ``commit`` fsyncs at once on the loop: handing a fraction of a millisecond to a
+thread costs about as much again. Once an fsync is slow, commits become group commits: the fsync
+runs in a worker thread, the event loop serves everyone else meanwhile, and one fsync covers
+every line written before it started - many skills ending at once cost a few fsyncs, not one
+each on the loop. Every fsync is timed, so a disk that is fast again brings the inline path back.
 
 On open the journal reads its file: the sequence number continues, a line cut short by a crash
 is closed with a newline (``opcua-skills journal`` warns about it), and every skill whose last
@@ -38,6 +41,7 @@ import asyncio
 import json
 import logging
 import os
+import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -54,10 +58,27 @@ TERMINAL = frozenset(state.label for state in FINAL_STATES)  # by label, as jour
 RESTING = TERMINAL | {"Idle"}
 DEFAULT_MAX_BYTES = 8 * 1024 * 1024
 DEFAULT_KEEP = 3
+_SCALARS = (str, int, float, bool, type(None))
+_FIELDS_KEPT = 1024
+INLINE_FSYNC_S = 0.001  # an fsync this fast runs on the loop; a slower one moves commits to a thread
+
+
+_second: list[Any] = [None, ""]  # the last whole second _now formatted, and its text
 
 
 def _now() -> str:
-    return datetime.now(UTC).isoformat(timespec="microseconds").replace("+00:00", "Z")
+    """The time in UTC as ISO 8601 with microseconds and a Z; the date and time of day are
+    formatted once a second."""
+    t = time.time()
+    whole = int(t)
+    if whole != _second[0]:
+        _second[:] = [whole, datetime.fromtimestamp(whole, UTC).strftime("%Y-%m-%dT%H:%M:%S")]
+    return f"{_second[1]}.{int((t - whole) * 1e6):06d}Z"
+
+
+def _encode_fields(fields: Mapping[str, Any]) -> str:
+    """``fields`` as the members of a JSON object, without its braces (as ``json.dumps`` writes them)."""
+    return json.dumps(fields, separators=(", ", ": "), allow_nan=True)[1:-1]
 
 
 def _plain(value: Any) -> Any:
@@ -109,6 +130,8 @@ class Journal:
         self._fd: int | None = None
         self._synced_seq = 0  # every line up to this one is on the disk
         self._syncing: asyncio.Future[None] | None = None  # the group commit in flight
+        self._fields: dict[tuple[Any, ...], str] = {}  # see _transition_fields
+        self._last_fsync_s = 0.0  # how long the last fsync took (module docstring: inline or thread)
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -169,20 +192,42 @@ class Journal:
         """Journal one transition; ``extra``: parameters (at Start), result, failure_reason, results.
 
         A terminal line is fsync'ed here, or with ``sync=False`` by the caller's ``await commit()``."""
-        entry = {"skill": skill, "from": source, "to": target, "transition": f"{source}To{target}", "cause": cause}
-        entry.update({k: _plain(v) for k, v in extra.items()})
         self.states[skill] = target
-        self._append(entry)
+        if self._fd is not None:
+            self._write_line(self._transition_fields(skill, source, target, cause, extra))
         if target in TERMINAL and sync:
             self.sync()
             self._rotate_if_full()
 
-    async def commit(self) -> None:
-        """Return once every line written so far is on the disk (group commit, module docstring).
+    def _transition_fields(self, skill: str, source: str, target: str, cause: str, extra: Mapping[str, Any]) -> str:
+        """A transition line's fields (all but seq and time), JSON-encoded once per distinct line
+        whose extra fields are all scalars (a user, a result), at most ``_FIELDS_KEPT`` of them."""
+        key: tuple[Any, ...] = (skill, source, target, cause)
+        for item in extra.items():
+            if type(item[1]) not in _SCALARS:
+                key = ()  # a value such as a dict: not kept
+                break
+            key += item
+        fields = self._fields.get(key) if key else None
+        if fields is None:
+            fields = _encode_fields({"device": self.device, "skill": skill, "from": source, "to": target,
+                                     "transition": f"{source}To{target}", "cause": cause,
+                                     **{k: _plain(v) for k, v in extra.items()}})
+            if key:
+                if len(self._fields) >= _FIELDS_KEPT:
+                    self._fields.clear()
+                self._fields[key] = fields
+        return fields
 
-        The fsync runs in a worker thread on a duplicate of the file descriptor, so closing or
-        rotating the journal meanwhile is safe; an fsync error is raised to every waiter."""
+    async def commit(self) -> None:
+        """Return once every line written so far is on the disk (module docstring: inline while
+        the disk is fast, else a group commit).
+
+        A group commit's fsync runs in a worker thread on a duplicate of the file descriptor, so
+        closing or rotating the journal meanwhile is safe; an fsync error is raised to every waiter."""
         wanted = self.seq
+        if self._synced_seq < wanted and self._syncing is None and self._last_fsync_s < INLINE_FSYNC_S:
+            self.sync()
         while self._synced_seq < wanted and self._fd is not None:
             if self._syncing is None:
                 self._syncing = asyncio.ensure_future(self._sync_in_thread(os.dup(self._fd), self.seq))
@@ -191,7 +236,7 @@ class Journal:
 
     async def _sync_in_thread(self, fd: int, upto: int) -> None:
         try:
-            await asyncio.to_thread(_fsync_and_close, fd)
+            self._last_fsync_s = await asyncio.to_thread(_timed_fsync_and_close, fd)
             self._synced_seq = max(self._synced_seq, upto)
         finally:
             self._syncing = None
@@ -201,9 +246,11 @@ class Journal:
         self._append({"event": event, **{k: _plain(v) for k, v in fields.items()}})
 
     def sync(self) -> None:
-        """Force what was written onto the disk."""
+        """Force what was written onto the disk, here and now."""
         if self._fd is not None:
+            started = time.perf_counter()
             os.fsync(self._fd)
+            self._last_fsync_s = time.perf_counter() - started
             self._synced_seq = self.seq
 
     def _rotate_if_full(self) -> None:
@@ -211,11 +258,14 @@ class Journal:
             self._rotate()
 
     def _append(self, entry: dict[str, Any]) -> None:
-        if self._fd is None:
-            return
+        if self._fd is not None:
+            self._write_line(_encode_fields({"device": self.device, **entry}))
+
+    def _write_line(self, fields: str) -> None:
+        """One line: its sequence number and time, then ``fields`` (JSON object members), one write."""
+        assert self._fd is not None
         self.seq += 1
-        line = {"seq": self.seq, "time": _now(), "device": self.device, **entry}
-        os.write(self._fd, (json.dumps(line, separators=(", ", ": "), allow_nan=True) + "\n").encode())
+        os.write(self._fd, f'{{"seq": {self.seq}, "time": "{_now()}", {fields}}}\n'.encode())
 
     def _size(self) -> int:
         return os.fstat(self._fd).st_size if self._fd is not None else 0
@@ -238,9 +288,12 @@ class Journal:
         self.sync()
 
 
-def _fsync_and_close(fd: int) -> None:
+def _timed_fsync_and_close(fd: int) -> float:
+    """fsync ``fd`` and close it; how long the fsync took, in seconds."""
     try:
+        started = time.perf_counter()
         os.fsync(fd)
+        return time.perf_counter() - started
     finally:
         os.close(fd)
 

@@ -34,7 +34,7 @@ from typing import Any
 from asyncua import ua
 from asyncua.server import address_space
 
-__all__ = ["SlimAttributeValue", "SlimAttributes", "SlimNodeData", "slim_node_store"]
+__all__ = ["GOOD", "SlimAttributeValue", "SlimAttributes", "SlimNodeData", "slim_node_store"]
 
 _MAX_SHARED = 200_000  # distinct constants kept for sharing; past it, new ones are kept unshared
 _shared: dict[tuple[Any, ...], ua.DataValue] = {}
@@ -123,7 +123,7 @@ class _Shape:
 
 
 _EMPTY = _Shape(())
-_GOOD = ua.StatusCode()
+GOOD = ua.StatusCode()  # the one Good StatusCode kept (nothing changes a StatusCode in place)
 
 
 class _OwnNodeId:
@@ -141,13 +141,13 @@ class _OwnNodeId:
 def _compact(key: int, dv: ua.DataValue, *, own_nodeid: bool = True) -> Any:
     """What to keep for attribute ``key``'s ``dv``: the node's own NodeId as such, a shared constant, or dv.
 
-    A Good StatusCode is the one shared ``_GOOD`` (nothing changes a StatusCode in place)."""
+    A Good StatusCode is the one shared ``GOOD`` (nothing changes a StatusCode in place)."""
     if (own_nodeid and key == ua.AttributeIds.NodeId and dv.Value is not None
             and isinstance(dv.Value.Value, ua.NodeId) and dv.SourceTimestamp is None and dv.ServerTimestamp is None
-            and dv.StatusCode == _GOOD):
+            and dv.StatusCode == GOOD):
         return _OwnNodeId(dv.Value.Value)
-    if dv.StatusCode is not _GOOD and dv.StatusCode == _GOOD:
-        dv.StatusCode = _GOOD
+    if dv.StatusCode is not GOOD and dv.StatusCode == GOOD:
+        dv.StatusCode = GOOD
     return shared(dv) if key != ua.AttributeIds.NodeId else dv
 
 

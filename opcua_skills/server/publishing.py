@@ -30,9 +30,17 @@ from typing import Any
 from asyncua import ua
 from asyncua.server.monitored_item_service import MonitoredItemValues
 
-__all__ = ["serve_subscription"]
+__all__ = ["events_watched", "serve_subscription"]
 
 _SHAREABLE = (bool, int, float, str, bytes, datetime, type(None), ua.NodeId, ua.LocalizedText, ua.QualifiedName)
+
+
+def events_watched(subscription_service: Any) -> bool:
+    """Whether any subscription of the server (a client's or the server's own) monitors events.
+
+    An event nobody monitors reaches no one, so a caller may skip building it; asyncua 2.1.0 keeps
+    each subscription's event items in ``monitored_item_srv._monitored_events``."""
+    return any(sub.monitored_item_srv._monitored_events for sub in subscription_service.subscriptions.values())
 
 
 def serve_subscription(subscription: Any) -> None:

@@ -50,6 +50,7 @@ from ..statemachine import (
     command_enable,
 )
 from .journal import Journal
+from .publishing import events_watched
 from .typemodel import state_node_id, transition_node_id
 
 __all__ = ["SkillHost", "SkillRuntime"]
@@ -102,8 +103,8 @@ class SkillHost(Protocol):
     async def write_many(self, writes: list[tuple[ua.NodeId, ua.Variant]], now: datetime) -> None:
         """Publish values that changed since they were last written."""
 
-    async def write_executable(self, method: ua.NodeId, allowed: bool) -> None:
-        """Publish whether a method can be called now."""
+    async def write_executable(self, methods: list[tuple[ua.NodeId, ua.Variant]]) -> None:
+        """Publish whether each method can be called now (a Boolean each; unchanged ones are skipped)."""
 
     async def latch(self, values: Mapping[str, Any]) -> None:
         """Set device values (``<Skill>.<Parameter>`` keys) and publish them before returning."""
@@ -141,7 +142,9 @@ class SkillRuntime:
         #: the device values this skill's conditions read: only their changes wake its tree
         self.reads: frozenset[str] = frozenset().union(
             *(self._conditions[c].names for c in (*spec.pre, *spec.inv, *spec.post)))
-        self._executable: dict[str, bool] = {}
+        #: (the state whose Executable values were last written, the new state) -> the writes between them
+        self._executable: dict[tuple[State | None, State], list[tuple[ua.NodeId, ua.Variant]]] = {}
+        self._executable_for: State | None = None
         self._state_variants: dict[State, list[tuple[ua.NodeId, ua.Variant]]] = {}
         self._part10_variants: dict[str, list[tuple[ua.NodeId, ua.Variant]]] = {}
         self._event_fields: dict[Transition, dict[str, Any]] = {}
@@ -449,7 +452,10 @@ class SkillRuntime:
 
     async def _fire_event(self, transition: Transition) -> None:
         """Fire SkillTransitionEventType from the skill; the notifiers above it (``also_reported_by``,
-        the Server object) report the same occurrence: one EventId, one Time."""
+        the Server object) report the same occurrence: one EventId, one Time. Not built while no
+        subscription of the server monitors events (it would reach no one)."""
+        if not self.event_generators or not events_watched(self.event_generators[0].isession.subscription_service):
+            return
         fields = self._transition_event_fields(transition)
         for gen in self.event_generators:
             ev = gen.event
@@ -494,8 +500,8 @@ class SkillRuntime:
         now = datetime.now(UTC)
         # Result and FailureReason first: a client that reacts to the state finds them current
         writes: list[tuple[ua.NodeId, ua.Variant]] = [
-            (n.result, ua.Variant(self.result, ua.VariantType.String)),
-            (n.failure_reason, ua.Variant(self.failure_reason, ua.VariantType.String)),
+            (n.result, _string_variant(self.result)),
+            (n.failure_reason, _string_variant(self.failure_reason)),
             *self._state_writes(self.state),  # Part 10's CurrentState is written only when it changed
         ]
         part10 = None if transition is None else transition.part10_name
@@ -506,11 +512,17 @@ class SkillRuntime:
         await self._write_executable()
 
     async def _write_executable(self) -> None:
-        executable = self._executable
-        for method, allowed in _methods_allowed(self.state):
-            if executable.get(method) is not allowed:
-                executable[method] = allowed
-                await self.host.write_executable(self.nodes.methods[method], allowed)
+        """Publish the methods' Executable for the new state: only the ones that differ from the last state's."""
+        key = (self._executable_for, self.state)
+        writes = self._executable.get(key)
+        if writes is None:
+            before = dict(_methods_allowed(key[0])) if key[0] is not None else {}
+            writes = self._executable[key] = [
+                (self.nodes.methods[method], _BOOLEANS[allowed]) for method, allowed in _methods_allowed(key[1])
+                if before.get(method) is not allowed]
+        self._executable_for = self.state
+        if writes:
+            await self.host.write_executable(writes)
 
     def accept_parameter_write(self, name: str, value: ua.Variant) -> Any:
         """A client writes ParameterSet/<name>: return the checked value (now written) or raise Refusal."""
@@ -533,6 +545,16 @@ class SkillRuntime:
         self.last_results = dict(results)
         await self.host.write_many(writes, datetime.now(UTC))
 
+
+
+_BOOLEANS = {True: ua.Variant(True, ua.VariantType.Boolean), False: ua.Variant(False, ua.VariantType.Boolean)}
+
+
+@functools.lru_cache(maxsize=256)
+def _string_variant(text: str) -> ua.Variant:
+    """A String Variant, made once per text (results and failure reasons repeat; nothing changes a
+    Variant in place)."""
+    return ua.Variant(text, ua.VariantType.String)
 
 
 @functools.cache

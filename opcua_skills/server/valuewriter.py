@@ -24,7 +24,7 @@ from typing import Any
 
 from asyncua import ua
 
-from .nodestore import SlimAttributes
+from .nodestore import GOOD, SlimAttributes
 
 __all__ = ["ValueWriter"]
 
@@ -36,26 +36,31 @@ class ValueWriter:
 
     def __init__(self, server: Any) -> None:
         self._aspace = server.iserver.aspace
-        #: (node, attribute) -> [asyncua's AttributeValue, the value last written]
-        self._slots: dict[tuple[ua.NodeId, ua.AttributeIds], list[Any]] = {}
+        #: attribute -> node -> [asyncua's AttributeValue, the value last written]
+        self._slots: dict[ua.AttributeIds, dict[ua.NodeId, list[Any]]] = {}
 
     async def write(self, writes: Iterable[tuple[ua.NodeId, ua.Variant]], *, source_timestamp: Any = None,
                     attr: ua.AttributeIds = ua.AttributeIds.Value) -> None:
         """Write each ``(node, value)`` unless its value is the one last written here."""
-        slots = self._slots
+        slots = self._slots.get(attr)
+        if slots is None:
+            slots = self._slots[attr] = {}
         for nid, value in writes:
-            slot = slots.get((nid, attr))
+            new = value.Value
+            slot = slots.get(nid)
             if slot is None:
                 node = self._aspace.get(nid)
                 held = None if node is None else node.attributes
                 if type(held) is not SlimAttributes:
                     held = None if held is None else held.get(attr)
-                slot = slots[(nid, attr)] = [held, _UNWRITTEN]
-            elif slot[1] == value.Value:
-                continue
-            slot[1] = value.Value
+                slot = slots[nid] = [held, _UNWRITTEN]
+            else:
+                last = slot[1]
+                if last is new or last == new:
+                    continue
+            slot[1] = new
             held = slot[0]
-            dv = ua.DataValue(value, SourceTimestamp=source_timestamp)
+            dv = ua.DataValue(value, GOOD, source_timestamp)
             if type(held) is SlimAttributes:
                 if held.write_plain(attr, dv):
                     continue

@@ -16,6 +16,7 @@ import os
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -24,6 +25,7 @@ from fault_rig import DEVICES, EventLog, Served, transitions
 
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer
+from opcua_skills.server import journal as journal_module
 from opcua_skills.server.journal import Journal, read_journal
 from opcua_skills.statemachine import Command, State
 
@@ -260,24 +262,59 @@ async def test_journal_defaults_to_the_state_directory_and_can_be_switched_off(
     assert not (tmp_path / "Station" / "journal.jsonl").exists()
 
 
-async def test_group_commit_one_fsync_in_a_thread_covers_every_final_line_written_before_it(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    synced: list[bool] = []  # per fsync: whether it ran off the event loop's thread
+SLOW = 0.05  # an fsync this much slower is slow; INLINE_FSYNC_S is set to half of it (a loaded disk stays fast)
+
+
+def slow_disk(monkeypatch: pytest.MonkeyPatch, seconds: float = SLOW) -> list[bool]:
+    """Every fsync takes ``seconds`` longer; returns, per fsync, whether it ran off the loop's thread."""
+    monkeypatch.setattr(journal_module, "INLINE_FSYNC_S", SLOW / 2)
+    ran_off_loop: list[bool] = []
     loop_thread = threading.get_ident()
     real = os.fsync
+
+    def fsync(fd: int) -> None:
+        ran_off_loop.append(threading.get_ident() != loop_thread)
+        time.sleep(seconds)
+        real(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    return ran_off_loop
+
+
+async def test_a_commit_fsyncs_on_the_loop_while_the_disk_is_fast(tmp_path: Path,
+                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     with Journal(tmp_path / "j.jsonl", "Cell") as j:
-        monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(threading.get_ident() != loop_thread), real(fd)))
-        for i in range(10):  # ten skills end at once
+        ran_off_loop = slow_disk(monkeypatch, seconds=0.0)
+        for _ in range(3):
+            j.transition("S", "Completing", "Completed", "StateComplete", sync=False)
+            await j.commit()
+        assert ran_off_loop == [False, False, False]
+
+
+async def test_group_commit_one_fsync_in_a_thread_covers_every_final_line_written_before_it(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    with Journal(tmp_path / "j.jsonl", "Cell") as j:
+        ran_off_loop = slow_disk(monkeypatch)
+        j.transition("S0", "Completing", "Completed", "StateComplete", sync=False)
+        await j.commit()  # fast so far: on the loop, and found slow
+        assert ran_off_loop == [False]
+        for i in range(1, 11):  # ten skills end at once
             j.transition(f"S{i}", "Completing", "Completed", "StateComplete", sync=False)
         await asyncio.gather(*(j.commit() for _ in range(10)))
-        assert synced == [True]
+        assert ran_off_loop == [False, True]
         j.transition("S0", "Completed", "Resetting", "Reset", sync=False)
-        await j.commit()  # a line written after the last fsync: one more
-        assert synced == [True, True]
+        await j.commit()  # a line written after the last fsync: one more, still slow, so in a thread
+        assert ran_off_loop == [False, True, True]
         await j.commit()  # nothing new: none
-        assert synced == [True, True]
+        assert ran_off_loop == [False, True, True]
+        monkeypatch.undo()  # the disk is fast again: the next commit after a fast fsync is inline
+        ran_off_loop = slow_disk(monkeypatch, seconds=0.0)
+        for _ in range(2):
+            j.transition("S0", "Resetting", "Idle", "StateComplete", sync=False)
+            await j.commit()
+        assert ran_off_loop == [True, False]
     assert [e.entry["to"] for e in read_journal(tmp_path / "j.jsonl") if e.entry and "to" in e.entry] == \
-        ["Completed"] * 10 + ["Resetting"]
+        ["Completed"] * 11 + ["Resetting", "Idle", "Idle"]
 
 
 async def test_group_commit_still_rotates_past_the_cap(tmp_path: Path) -> None:
@@ -298,15 +335,21 @@ async def test_a_final_state_is_published_after_its_fsync_and_the_loop_serves_ot
         state_cur = count.nodes.state_cur
         gate = threading.Event()
         real = os.fsync
+        slow_disk(monkeypatch)  # one cycle on a slow disk: from then on its commits run in a thread
+        assert (await count.command(Command.START, [d(0.0)])).is_good()
+        async with asyncio.timeout(10):
+            while count.state is not State.COMPLETED:
+                await asyncio.sleep(0.005)
+        assert (await count.command(Command.RESET)).is_good()
 
-        def slow_fsync(fd: int) -> None:  # a slow disk: this fsync ends when the test lets it
+        def slow_fsync(fd: int) -> None:  # this fsync ends when the test lets it
             gate.wait(10)
             real(fd)
 
         monkeypatch.setattr(os, "fsync", slow_fsync)
         assert (await count.command(Command.START, [d(0.0)])).is_good()
         async with asyncio.timeout(10):
-            while '"to": "Completed"' not in path.read_text():
+            while path.read_text().count('"to": "Completed"') < 2:  # the second run's line
                 await asyncio.sleep(0.005)  # the loop runs while the fsync waits in its thread
         await asyncio.sleep(0.05)
         published = dev.server.get_node(state_cur)

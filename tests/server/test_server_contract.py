@@ -351,6 +351,35 @@ async def test_transition_events_arrive_with_from_and_to_state(target: Target, m
     assert received[0].Transition.Text == "IdleToStarting"
 
 
+async def test_transition_events_reach_a_server_object_subscriber_after_cycles_nobody_watched(
+        target: Target, move: Skill) -> None:
+    """Events are not built while no subscription monitors events; one that starts later (on the
+    Server object, a notifier above the skill) gets the very next transition's."""
+    await move.call("Start", 20.0, 0.0)  # nobody monitors events now
+    await move.wait_state(COMPLETED)
+    received: list[Any] = []
+
+    class Handler:
+        def event_notification(self, event: Any) -> None:
+            received.append(event)
+
+    sub = await target.client.create_subscription(
+        ua.CreateSubscriptionParameters(RequestedPublishingInterval=0, RequestedLifetimeCount=1000,
+                                        RequestedMaxKeepAliveCount=10, MaxNotificationsPerPublish=0,
+                                        PublishingEnabled=True, Priority=0), Handler())
+    evtype = target.client.get_node(ua.NodeId("SkillTransitionEventType", move.t))
+    await sub.subscribe_events(target.client.nodes.server, evtype)
+    await move.call("Reset")
+    await move.wait_state(IDLE)
+    for _ in range(100):
+        if len(received) >= 2:
+            break
+        await asyncio.sleep(0.02)
+    await sub.delete()
+    assert [(e.FromState.Text, e.ToState.Text) for e in received] == [("Completed", "Resetting"),
+                                                                      ("Resetting", "Idle")]
+
+
 async def test_device_method_refusal_is_readable_in_the_devices_last_refusal(target: Target) -> None:
     """A device method's refusal has its reason on the wire, as a skill's has in its LastRefusal."""
     station = await find_skill(target.station_client, "Move")  # for the Station's namespace indexes
