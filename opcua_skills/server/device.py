@@ -396,9 +396,9 @@ class DeviceServer:
         await self._flush()
         return status
 
-    def transition_done(self, skill: SkillRuntime, transition: Transition) -> None:
-        if transition.source.is_active is not transition.target.is_active:
-            self._dirty.set()  # the publish loop brings MachineryItemState up to date
+    async def transition_done(self, skill: SkillRuntime, transition: Transition) -> None:
+        if transition.source.is_active is not transition.target.is_active and self.machinery_state is not None:
+            await self.machinery_state.follow()
         for listener in self.transition_listeners:
             listener(skill, transition)
 

@@ -8,7 +8,10 @@ implements this Protocol, so that none of them imports ``device.py`` (which impo
 from __future__ import annotations
 
 from collections.abc import Mapping
+from datetime import datetime
 from typing import Any, Protocol
+
+from asyncua import ua
 
 from ..codec import DeviceNodes
 from ..model import DeviceSpec
@@ -54,3 +57,6 @@ class HostedDevice(Protocol):
     def skills(self) -> Mapping[str, SkillRuntime]: ...
     @property
     def alarms(self) -> _Alarms: ...
+
+    async def write_many(self, writes: list[tuple[ua.NodeId, ua.Variant]], now: datetime) -> None:
+        """Publish values that changed since they were last written (server side)."""

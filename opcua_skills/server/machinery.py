@@ -16,6 +16,7 @@ imported once per server.
 from __future__ import annotations
 
 import logging
+from datetime import UTC, datetime
 from pathlib import Path
 
 from asyncua import Node, ua
@@ -79,11 +80,10 @@ class MachineryItemState:
         if state == self.current:
             return
         self.current = state
-        server = self.device.server
-        await server.write_attribute_value(self.current_state, ua.DataValue(
-            ua.Variant(ua.LocalizedText(state), ua.VariantType.LocalizedText)))
-        await server.write_attribute_value(self.current_state_id, ua.DataValue(
-            ua.Variant(ua.NodeId(ITEM_STATES[state], self.ns), ua.VariantType.NodeId)))
+        await self.device.write_many([
+            (self.current_state, ua.Variant(ua.LocalizedText(state), ua.VariantType.LocalizedText)),
+            (self.current_state_id, ua.Variant(ua.NodeId(ITEM_STATES[state], self.ns), ua.VariantType.NodeId)),
+        ], datetime.now(UTC))
 
 
 async def present_as_machine(device: HostedDevice) -> MachineryItemState:

@@ -112,8 +112,9 @@ class SkillHost(Protocol):
     def refused(self, refusal: Refusal, skill_refusal: ua.NodeId | None) -> ua.StatusCode:
         """Record a refusal in the device's LastRefusal (and in ``skill_refusal``, a skill's own)."""
 
-    def transition_done(self, skill: SkillRuntime, transition: Transition) -> None:
-        """A transition was journalled and published (for the device's listeners)."""
+    async def transition_done(self, skill: SkillRuntime, transition: Transition) -> None:
+        """A transition was journalled and published: what follows from it on the device
+        (its MachineryItemState) is published before this returns; then the device's listeners hear it."""
 
 
 class SkillRuntime:
@@ -406,7 +407,7 @@ class SkillRuntime:
             await journal.commit()  # a final state is on the disk before anyone can see it
         await self._write_state(transition)
         await self._fire_event(transition)
-        self.host.transition_done(self, transition)
+        await self.host.transition_done(self, transition)
 
     def _journal(self, transition: Transition) -> None:
         """The transition's journal line, written before it is published (a final one synced by ``_move``)."""
