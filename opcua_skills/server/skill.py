@@ -37,7 +37,7 @@ from ..codec import (
     variant,
 )
 from ..conditions import CompiledExpression
-from ..drivers.base import DeviceState, Driver, SkillClock, SkillContext, SkillFailure
+from ..drivers.base import DeviceState, Driver, SkillClock, SkillContext, SkillFailure, SkillFunction
 from ..model import SkillSpec
 from ..security.server import current_caller
 from ..statemachine import (
@@ -138,6 +138,8 @@ class SkillRuntime:
         self._task: asyncio.Task[None] | None = None
         self._ctx: SkillContext | None = None
         self._wake = asyncio.Event()
+        self._tree: Node | None = None  # built on the first Start (_begin_run)
+        self._current_run: tuple[SkillFunction, SkillContext, dict[str, Any]]  # what F_skill runs
         self._stop_cause: str | None = None
         self._conditions = host.conditions
         #: the device values this skill's conditions read: only their changes wake its tree
@@ -299,12 +301,13 @@ class SkillRuntime:
         values = self.host.state.values
         return Condition(lambda: expr.truth(values), name=cname)
 
-    def build_tree(self, ctx: SkillContext) -> tuple[Node, Callable[[], dict[str, Any]]]:
-        """The skill's operational model: ``skill_bt(C_pre, C_inv, C_post, F_skill)``."""
-        fn = self.host.driver.skill_function(self.name)
-        outcome: dict[str, Any] = {}
+    def build_tree(self) -> Node:
+        """The skill's operational model ``skill_bt(C_pre, C_inv, C_post, F_skill)``; F_skill runs
+        the run that ``_begin_run`` started last (taken when it starts, so an earlier run's
+        F_skill that ends late still writes its own outcome)."""
 
         async def f_skill() -> bool:
+            fn, ctx, outcome = self._current_run
             try:
                 results = await fn(ctx)
             except SkillFailure as exc:
@@ -322,7 +325,22 @@ class SkillRuntime:
             name=f"{self.name}_BT",
         )
         tree.setup()
-        return tree, lambda: outcome
+        return tree
+
+    def _begin_run(self, ctx: SkillContext) -> tuple[Node, dict[str, Any]]:
+        """The tree for a run of ``ctx`` and the dict its outcome lands in: the tree is built on
+        the first run, and reset (statuses, failure and halt reasons) for every later one."""
+        tree = self._tree
+        if tree is None:
+            tree = self._tree = self.build_tree()
+            install_wake(tree, self._wake.set)
+        else:
+            tree.reset()
+            for node in tree.iterate():
+                node.failure_reason, node.last_halt_timed_out, node.last_halt_reason = "", False, ""
+        outcome: dict[str, Any] = {}
+        self._current_run = (self.host.driver.skill_function(self.name), ctx, outcome)
+        return tree, outcome
 
     async def _execute(self, ctx: SkillContext) -> None:
         """Tick the skill's tree until it ends, under the skill's lock, only when woken.
@@ -331,8 +349,7 @@ class SkillRuntime:
         Held (a tree kept RUNNING but not ticked); a halt here publishes Stopping/Aborting first
         and waits for the confirmation until a deadline (the halt timeout is checked when polled).
         """
-        tree, outcome = self.build_tree(ctx)
-        install_wake(tree, self._wake.set)
+        tree, outcome = self._begin_run(ctx)
         try:
             async with self._lock:
                 if self.state is State.STARTING:
@@ -348,7 +365,7 @@ class SkillRuntime:
                     if not ctx.held:
                         status = tree.tick()
                     if status is not Status.RUNNING:
-                        await self._finish(tree, status, outcome(), ctx)
+                        await self._finish(tree, status, outcome, ctx)
                         return
                 self._wake.clear()
                 await self._wake.wait()
