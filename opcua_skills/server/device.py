@@ -50,7 +50,7 @@ from .host import ServerHost
 from .journal import Journal
 from .machinery import MachineryItemState, present_as_machine
 from .skill import SkillRuntime
-from .valuewriter import ValueWriter
+from .valuewriter import ValueSlot, ValueWriter
 
 __all__ = ["DeviceServer"]
 
@@ -368,10 +368,11 @@ class DeviceServer:
         """Write values that changed since the last write (server side, no session)."""
         await self._writer.write(writes, source_timestamp=now)
 
-    async def write_executable(self, methods: list[tuple[ua.NodeId, ua.Variant]]) -> None:
-        """Publish the methods' Executable and UserExecutable (the ones that changed)."""
-        await self._writer.write(methods, attr=ua.AttributeIds.Executable)
-        await self._writer.write(methods, attr=ua.AttributeIds.UserExecutable)
+    def value_slot(self, nid: ua.NodeId, attr: ua.AttributeIds = ua.AttributeIds.Value) -> ValueSlot:
+        return self._writer.slot(nid, attr)
+
+    async def write_slots(self, writes: list[tuple[ValueSlot, ua.Variant]], now: datetime | None) -> None:
+        await self._writer.write_slots(writes, now)
 
     async def latch(self, values: Mapping[str, Any]) -> None:
         """Start latched these parameter values: into the state (conditions) and ParameterSet."""

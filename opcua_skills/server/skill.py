@@ -52,6 +52,7 @@ from ..statemachine import (
 from .journal import Journal
 from .publishing import events_watched
 from .typemodel import state_node_id, transition_node_id
+from .valuewriter import ValueSlot
 
 __all__ = ["SkillHost", "SkillRuntime"]
 
@@ -103,8 +104,11 @@ class SkillHost(Protocol):
     async def write_many(self, writes: list[tuple[ua.NodeId, ua.Variant]], now: datetime) -> None:
         """Publish values that changed since they were last written."""
 
-    async def write_executable(self, methods: list[tuple[ua.NodeId, ua.Variant]]) -> None:
-        """Publish whether each method can be called now (a Boolean each; unchanged ones are skipped)."""
+    def value_slot(self, nid: ua.NodeId, attr: ua.AttributeIds = ua.AttributeIds.Value) -> ValueSlot:
+        """Where ``write_slots`` writes ``nid``'s ``attr`` (kept by the caller for the next writes)."""
+
+    async def write_slots(self, writes: list[tuple[ValueSlot, ua.Variant]], now: datetime | None) -> None:
+        """Publish values that changed since they were last written (``now``: their SourceTimestamp)."""
 
     async def latch(self, values: Mapping[str, Any]) -> None:
         """Set device values (``<Skill>.<Parameter>`` keys) and publish them before returning."""
@@ -145,11 +149,9 @@ class SkillRuntime:
         #: the device values this skill's conditions read: only their changes wake its tree
         self.reads: frozenset[str] = frozenset().union(
             *(self._conditions[c].names for c in (*spec.pre, *spec.inv, *spec.post)))
-        #: (the state whose Executable values were last written, the new state) -> the writes between them
-        self._executable: dict[tuple[State | None, State], list[tuple[ua.NodeId, ua.Variant]]] = {}
-        self._executable_for: State | None = None
-        self._state_variants: dict[State, list[tuple[ua.NodeId, ua.Variant]]] = {}
-        self._part10_variants: dict[str, list[tuple[ua.NodeId, ua.Variant]]] = {}
+        self._published: State | None = None  # the state last published (_write_state)
+        self._plans: dict[tuple[State | None, State], tuple[list[tuple[ValueSlot, ua.Variant]], ...]] = {}
+        self._part10_variants: dict[str, list[tuple[ValueSlot, ua.Variant]]] = {}
         self._event_fields: dict[Transition, dict[str, Any]] = {}
 
     # -- state -------------------------------------------------------------------------------
@@ -489,58 +491,55 @@ class SkillRuntime:
             finally:
                 ev.emitting_node = source
 
-    def _state_writes(self, state: State) -> list[tuple[ua.NodeId, ua.Variant]]:
-        """The writes that publish ``state`` (harmonized, MTP, CommandEn; Part 10's state), made once per state."""
-        writes = self._state_variants.get(state)
-        if writes is None:
-            n = self.nodes
+    def _state_plan(self, before: State | None, after: State) -> tuple[list[tuple[ValueSlot, ua.Variant]], ...]:
+        """What publishing ``after`` writes when ``before`` was published last, made once per pair:
+        the state variables (harmonized, MTP, CommandEn; Part 10's state) whose value differs, and
+        the methods' Executable and UserExecutable that differ (all of them from None)."""
+        plan = self._plans.get((before, after))
+        if plan is None:
+            n, types = self.nodes, self.host.types_idx
             nodes = (n.command_en, n.exec_state, n.exec_state_id, n.exec_state_number, n.state_cur, n.current_state,
                      n.current_state_id, n.current_state_number)
-            writes = self._state_variants[state] = list(zip(nodes, _state_variants(self.host.types_idx, state),
-                                                            strict=True))
-        return writes
+            old = _state_variants(types, before) if before is not None else (None,) * len(nodes)
+            state = [(self.host.value_slot(nid), value) for nid, value, was in
+                     zip(nodes, _state_variants(types, after), old, strict=True) if was is None or was != value]
+            allowed_before = dict(_methods_allowed(before)) if before is not None else {}
+            methods = [(self.nodes.methods[m], _BOOLEANS[allowed]) for m, allowed in _methods_allowed(after)
+                       if allowed_before.get(m) is not allowed]
+            executable = [(self.host.value_slot(nid, attr), value) for attr in _EXECUTABLE_ATTRIBUTES
+                          for nid, value in methods]
+            plan = self._plans[(before, after)] = (state, executable)
+        return plan
 
-    def _last_transition_writes(self, part10: str) -> list[tuple[ua.NodeId, ua.Variant]]:
+    def _last_transition_writes(self, part10: str) -> list[tuple[ValueSlot, ua.Variant]]:
         """LastTransition's writes for a Part 10 transition, but its TransitionTime, made once per transition."""
         writes = self._part10_variants.get(part10)
         if writes is None:
-            n = self.nodes
+            n, slot = self.nodes, self.host.value_slot
             number, nid = PART10_TRANSITION_NUMBERS[part10]
             writes = self._part10_variants[part10] = [
-                (n.last_transition, ua.Variant(ua.LocalizedText(part10), ua.VariantType.LocalizedText)),
-                (n.last_transition_id, ua.Variant(ua.NodeId(nid), ua.VariantType.NodeId)),
-                (n.last_transition_number, ua.Variant(number, ua.VariantType.UInt32)),
+                (slot(n.last_transition), ua.Variant(ua.LocalizedText(part10), ua.VariantType.LocalizedText)),
+                (slot(n.last_transition_id), ua.Variant(ua.NodeId(nid), ua.VariantType.NodeId)),
+                (slot(n.last_transition_number), ua.Variant(number, ua.VariantType.UInt32)),
             ]
         return writes
 
     async def _write_state(self, transition: Transition | None) -> None:
-        n = self.nodes
+        slot = self.host.value_slot
         now = datetime.now(UTC)
+        published = self.state
+        state, executable = self._state_plan(self._published, published)
         # Result and FailureReason first: a client that reacts to the state finds them current
-        writes: list[tuple[ua.NodeId, ua.Variant]] = [
-            (n.result, _string_variant(self.result)),
-            (n.failure_reason, _string_variant(self.failure_reason)),
-            *self._state_writes(self.state),  # Part 10's CurrentState is written only when it changed
-        ]
+        writes = [(slot(self.nodes.result), _string_variant(self.result)),
+                  (slot(self.nodes.failure_reason), _string_variant(self.failure_reason)), *state]
         part10 = None if transition is None else transition.part10_name
         if part10 in PART10_TRANSITION_NUMBERS:
             writes += self._last_transition_writes(part10)
-            writes.append((n.last_transition_time, ua.Variant(now, ua.VariantType.DateTime)))
-        await self.host.write_many(writes, now)
-        await self._write_executable()
-
-    async def _write_executable(self) -> None:
-        """Publish the methods' Executable for the new state: only the ones that differ from the last state's."""
-        key = (self._executable_for, self.state)
-        writes = self._executable.get(key)
-        if writes is None:
-            before = dict(_methods_allowed(key[0])) if key[0] is not None else {}
-            writes = self._executable[key] = [
-                (self.nodes.methods[method], _BOOLEANS[allowed]) for method, allowed in _methods_allowed(key[1])
-                if before.get(method) is not allowed]
-        self._executable_for = self.state
-        if writes:
-            await self.host.write_executable(writes)
+            writes.append((slot(self.nodes.last_transition_time), ua.Variant(now, ua.VariantType.DateTime)))
+        await self.host.write_slots(writes, now)
+        if executable:
+            await self.host.write_slots(executable, None)
+        self._published = published
 
     def accept_parameter_write(self, name: str, value: ua.Variant) -> Any:
         """A client writes ParameterSet/<name>: return the checked value (now written) or raise Refusal."""
@@ -565,6 +564,7 @@ class SkillRuntime:
 
 
 
+_EXECUTABLE_ATTRIBUTES = (ua.AttributeIds.Executable, ua.AttributeIds.UserExecutable)
 _BOOLEANS = {True: ua.Variant(True, ua.VariantType.Boolean), False: ua.Variant(False, ua.VariantType.Boolean)}
 
 
@@ -592,7 +592,7 @@ def tree_failure_reason(tree: Node) -> str:
 
 @functools.cache
 def _state_variants(types_idx: int, state: State) -> tuple[ua.Variant, ...]:
-    """The values ``SkillRuntime._state_writes`` writes for ``state``: one set shared by every skill
+    """The values ``SkillRuntime._state_plan`` writes for ``state``: one set shared by every skill
     (nothing changes a Variant in place)."""
     part10 = state.part10
     return (ua.Variant(command_enable(state), ua.VariantType.UInt32),

@@ -26,9 +26,19 @@ from asyncua import ua
 
 from .nodestore import GOOD, SlimAttributes
 
-__all__ = ["ValueWriter"]
+__all__ = ["ValueSlot", "ValueWriter"]
 
 _UNWRITTEN = object()
+
+
+class ValueSlot:
+    """One attribute of one node as a ``ValueWriter`` keeps it: asyncua's ``AttributeValue`` (or
+    the node's slim attributes) and the value last written here."""
+
+    __slots__ = ("nodeid", "attr", "held", "last")
+
+    def __init__(self, nodeid: ua.NodeId, attr: ua.AttributeIds, held: Any) -> None:
+        self.nodeid, self.attr, self.held, self.last = nodeid, attr, held, _UNWRITTEN
 
 
 class ValueWriter:
@@ -36,39 +46,45 @@ class ValueWriter:
 
     def __init__(self, server: Any) -> None:
         self._aspace = server.iserver.aspace
-        #: attribute -> node -> [asyncua's AttributeValue, the value last written]
-        self._slots: dict[ua.AttributeIds, dict[ua.NodeId, list[Any]]] = {}
+        self._slots: dict[ua.AttributeIds, dict[ua.NodeId, ValueSlot]] = {}
+
+    def slot(self, nid: ua.NodeId, attr: ua.AttributeIds = ua.AttributeIds.Value) -> ValueSlot:
+        """The slot of ``nid``'s ``attr``; a caller that writes the same nodes again keeps it."""
+        slots = self._slots.get(attr)
+        if slots is None:
+            slots = self._slots[attr] = {}
+        slot = slots.get(nid)
+        if slot is None:
+            node = self._aspace.get(nid)
+            held = None if node is None else node.attributes
+            if type(held) is not SlimAttributes:
+                held = None if held is None else held.get(attr)
+            slot = slots[nid] = ValueSlot(nid, attr, held)
+        return slot
 
     async def write(self, writes: Iterable[tuple[ua.NodeId, ua.Variant]], *, source_timestamp: Any = None,
                     attr: ua.AttributeIds = ua.AttributeIds.Value) -> None:
         """Write each ``(node, value)`` unless its value is the one last written here."""
-        slots = self._slots.get(attr)
-        if slots is None:
-            slots = self._slots[attr] = {}
-        for nid, value in writes:
+        await self.write_slots([(self.slot(nid, attr), value) for nid, value in writes], source_timestamp)
+
+    async def write_slots(self, writes: Iterable[tuple[ValueSlot, ua.Variant]], source_timestamp: Any = None) -> None:
+        """Write each ``(slot, value)`` unless its value is the one last written here."""
+        for slot, value in writes:
             new = value.Value
-            slot = slots.get(nid)
-            if slot is None:
-                node = self._aspace.get(nid)
-                held = None if node is None else node.attributes
-                if type(held) is not SlimAttributes:
-                    held = None if held is None else held.get(attr)
-                slot = slots[nid] = [held, _UNWRITTEN]
-            else:
-                last = slot[1]
-                if last is new or last == new:
-                    continue
-            slot[1] = new
-            held = slot[0]
+            last = slot.last
+            if last is new or last == new:
+                continue
+            slot.last = new
+            held = slot.held
             dv = ua.DataValue(value, GOOD, source_timestamp)
             if type(held) is SlimAttributes:
-                if held.write_plain(attr, dv):
+                if held.write_plain(slot.attr, dv):
                     continue
-                held = held.peek(attr)
+                held = held.peek(slot.attr)
             if held is not None and type(held) is not ua.DataValue and _in_place(held, value):
                 held.value = dv
             else:
-                await self._aspace.write_attribute_value(nid, attr, dv)
+                await self._aspace.write_attribute_value(slot.nodeid, slot.attr, dv)
 
 
 def _in_place(attval: Any, value: ua.Variant) -> bool:
