@@ -67,6 +67,7 @@ class MachineryItemState:
         self.device, self.node, self.ns = device, node, machinery_ns
         self.current_state, self.current_state_id = current_state, current_state_id
         self.current: str | None = None
+        self._writes: dict[str, list[tuple[ua.NodeId, ua.Variant]]] = {}  # per state, made once
 
     def state_now(self) -> str:
         if any(alarm.active for alarm in self.device.alarms.alarms.values()):
@@ -80,10 +81,13 @@ class MachineryItemState:
         if state == self.current:
             return
         self.current = state
-        await self.device.write_many([
-            (self.current_state, ua.Variant(ua.LocalizedText(state), ua.VariantType.LocalizedText)),
-            (self.current_state_id, ua.Variant(ua.NodeId(ITEM_STATES[state], self.ns), ua.VariantType.NodeId)),
-        ], datetime.now(UTC))
+        writes = self._writes.get(state)
+        if writes is None:
+            writes = self._writes[state] = [
+                (self.current_state, ua.Variant(ua.LocalizedText(state), ua.VariantType.LocalizedText)),
+                (self.current_state_id, ua.Variant(ua.NodeId(ITEM_STATES[state], self.ns), ua.VariantType.NodeId)),
+            ]
+        await self.device.write_many(writes, datetime.now(UTC))
 
 
 async def present_as_machine(device: HostedDevice) -> MachineryItemState:
