@@ -19,12 +19,13 @@ buffer left behind), so a SIGKILL of the process loses nothing; at every termina
 a power loss can cost the non-terminal lines since the last terminal one. The line is written
 *before* the state is published, so no client can see a transition the journal does not hold.
 A server's skills use ``transition(..., sync=False)`` then ``await commit()`` before publishing.
-While the disk answers fast (the last fsync took under ``INLINE_FSYNC_S``, 1 ms) and no commit
-is in flight, ``commit`` fsyncs at once on the loop: handing a fraction of a millisecond to a
-thread costs about as much again. Once an fsync is slow, commits become group commits: the fsync
-runs in a worker thread, the event loop serves everyone else meanwhile, and one fsync covers
-every line written before it started - many skills ending at once cost a few fsyncs, not one
-each on the loop. Every fsync is timed, so a disk that is fast again brings the inline path back.
+A lone commit on a fast disk fsyncs at once on the loop: the last fsync took under
+``INLINE_FSYNC_S`` (1 ms), no commit is in flight and none ended in the last
+``INLINE_QUIET_S`` (1 ms) - handing a fraction of a millisecond to a thread costs about as
+much again. Otherwise commits are group commits: the fsync runs in a worker thread, the event
+loop serves everyone else meanwhile, and one fsync covers every line written before it started -
+many skills ending at once cost a few fsyncs, not one each on the loop. Every fsync is timed, so
+a disk that is fast again brings the inline path back.
 
 On open the journal reads its file: the sequence number continues, a line cut short by a crash
 is closed with a newline (``opcua-skills journal`` warns about it), and every skill whose last
@@ -61,6 +62,7 @@ DEFAULT_KEEP = 3
 _SCALARS = (str, int, float, bool, type(None))
 _FIELDS_KEPT = 1024
 INLINE_FSYNC_S = 0.001  # an fsync this fast runs on the loop; a slower one moves commits to a thread
+INLINE_QUIET_S = 0.001  # a commit this soon after the last one is part of a burst: a group commit
 
 
 _second: list[Any] = [None, ""]  # the last whole second _now formatted, and its text
@@ -132,6 +134,7 @@ class Journal:
         self._syncing: asyncio.Future[None] | None = None  # the group commit in flight
         self._fields: dict[tuple[Any, ...], str] = {}  # see _transition_fields
         self._last_fsync_s = 0.0  # how long the last fsync took (module docstring: inline or thread)
+        self._last_commit = -1.0  # when the last commit ended (time.monotonic)
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -226,12 +229,14 @@ class Journal:
         A group commit's fsync runs in a worker thread on a duplicate of the file descriptor, so
         closing or rotating the journal meanwhile is safe; an fsync error is raised to every waiter."""
         wanted = self.seq
-        if self._synced_seq < wanted and self._syncing is None and self._last_fsync_s < INLINE_FSYNC_S:
+        if (self._synced_seq < wanted and self._syncing is None and self._last_fsync_s < INLINE_FSYNC_S
+                and time.monotonic() - self._last_commit >= INLINE_QUIET_S):
             self.sync()
         while self._synced_seq < wanted and self._fd is not None:
             if self._syncing is None:
                 self._syncing = asyncio.ensure_future(self._sync_in_thread(os.dup(self._fd), self.seq))
             await asyncio.shield(self._syncing)
+        self._last_commit = time.monotonic()
         self._rotate_if_full()
 
     async def _sync_in_thread(self, fd: int, upto: int) -> None:

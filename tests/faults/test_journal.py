@@ -281,14 +281,28 @@ def slow_disk(monkeypatch: pytest.MonkeyPatch, seconds: float = SLOW) -> list[bo
     return ran_off_loop
 
 
-async def test_a_commit_fsyncs_on_the_loop_while_the_disk_is_fast(tmp_path: Path,
-                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+async def test_a_lone_commit_fsyncs_on_the_loop_while_the_disk_is_fast(tmp_path: Path,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
     with Journal(tmp_path / "j.jsonl", "Cell") as j:
         ran_off_loop = slow_disk(monkeypatch, seconds=0.0)
         for _ in range(3):
+            await asyncio.sleep(journal_module.INLINE_QUIET_S * 2)
             j.transition("S", "Completing", "Completed", "StateComplete", sync=False)
             await j.commit()
         assert ran_off_loop == [False, False, False]
+
+
+async def test_commits_in_a_burst_share_a_threads_fsync_even_on_a_fast_disk(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    with Journal(tmp_path / "j.jsonl", "Cell") as j:
+        ran_off_loop = slow_disk(monkeypatch, seconds=0.0)
+        monkeypatch.setattr(journal_module, "INLINE_QUIET_S", 10.0)  # every commit after the first is "soon"
+        j.transition("S0", "Completing", "Completed", "StateComplete", sync=False)
+        await j.commit()
+        for i in range(1, 11):  # ten skills end at once, right after
+            j.transition(f"S{i}", "Completing", "Completed", "StateComplete", sync=False)
+        await asyncio.gather(*(j.commit() for _ in range(10)))
+        assert ran_off_loop == [False, True]
 
 
 async def test_group_commit_one_fsync_in_a_thread_covers_every_final_line_written_before_it(
@@ -310,6 +324,7 @@ async def test_group_commit_one_fsync_in_a_thread_covers_every_final_line_writte
         monkeypatch.undo()  # the disk is fast again: the next commit after a fast fsync is inline
         ran_off_loop = slow_disk(monkeypatch, seconds=0.0)
         for _ in range(2):
+            await asyncio.sleep(journal_module.INLINE_QUIET_S * 2)  # lone commits, not a burst
             j.transition("S0", "Resetting", "Idle", "StateComplete", sync=False)
             await j.commit()
         assert ran_off_loop == [True, False]
