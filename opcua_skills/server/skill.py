@@ -282,8 +282,18 @@ class SkillRuntime:
             await self._move(self.sm.complete())  # Completed
             return
         self._stop_cause = None
-        self._ctx = SkillContext(self.name, params, self.host.state, self.host.clock)
-        self._task = asyncio.create_task(self._execute(self._ctx), name=f"{self.host.name}.{self.name}")
+        ctx = self._ctx = SkillContext(self.name, params, self.host.state, self.host.clock)
+        tree, outcome = self._begin_run(ctx)
+        # Execute and the first tick (which starts F_skill) before Start returns: one loop turn
+        # less until F_skill runs; the rest of the run is the task's
+        await self._move(self.sm.complete())  # Execute
+        self._wake.clear()
+        try:
+            first: Status | Exception = tree.tick()
+        except Exception as exc:  # handled by the task, as any later tick's
+            first = exc
+        self._task = asyncio.create_task(self._execute(tree, outcome, ctx, first),
+                                         name=f"{self.host.name}.{self.name}")
 
     async def _stop(self, command: Command) -> None:
         await self._move(self.sm.command(command))
@@ -344,33 +354,34 @@ class SkillRuntime:
         self._current_run = (self.host.driver.skill_function(self.name), ctx, outcome)
         return tree, outcome
 
-    async def _execute(self, ctx: SkillContext) -> None:
-        """Tick the skill's tree until it ends, under the skill's lock, only when woken.
+    async def _execute(self, tree: Node, outcome: dict[str, Any], ctx: SkillContext,
+                       first: Status | Exception) -> None:
+        """Tick the skill's tree until it ends, under the skill's lock, only when woken; ``first``
+        is what the first tick (made by Start) returned or raised.
 
         Not ``bt.Runner``: a Runner also ticks every ``period``, outside any lock, and knows no
         Held (a tree kept RUNNING but not ticked); a halt here publishes Stopping/Aborting first
         and waits for the confirmation until a deadline (the halt timeout is checked when polled).
         """
-        tree, outcome = self._begin_run(ctx)
         try:
-            async with self._lock:
-                if self.state is State.STARTING:
-                    await self._move(self.sm.complete())  # Execute
-            status = Status.RUNNING
+            if isinstance(first, Exception):
+                raise first
+            status = first
             while True:
+                if status is Status.RUNNING:
+                    await self._wake.wait()
+                    self._wake.clear()
                 async with self._lock:
                     if self._stop_cause is not None:
                         await self._halt_tree(tree)
                         self.result = self._stop_cause
                         await self._move(self.sm.complete())
                         return
-                    if not ctx.held:
+                    if status is Status.RUNNING and not ctx.held:
                         status = tree.tick()
                     if status is not Status.RUNNING:
                         await self._finish(tree, status, outcome, ctx)
                         return
-                self._wake.clear()
-                await self._wake.wait()
         except Exception as exc:  # a bug in a driver must not leave the skill running
             log.exception("%s.%s: execution failed", self.host.name, self.name)
             async with self._lock:

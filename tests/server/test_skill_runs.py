@@ -83,3 +83,28 @@ async def test_a_skill_runs_again_after_it_completed_stopped_and_failed() -> Non
             assert fail.failure_reason == "Fail always fails"
             assert (await fail.command(Command.RESET)).is_good()
         assert dev.state["Counter"] == 6  # Count and Fail each ran three times
+
+
+async def test_start_returns_with_the_skill_executing_and_its_f_skill_starting_on_the_next_loop_turn() -> None:
+    spec = load_device(DEVICES / "station.yaml")
+    driver = LateDriver(spec, DeviceState(spec))
+    driver.starts = 1  # every run waits for release
+    async with DeviceServer(spec, driver, journal=None) as dev:
+        count = dev.skills["Count"]
+        assert (await count.command(Command.START)).is_good()
+        assert count.state is State.EXECUTE and driver.starts == 1
+        await asyncio.sleep(0)
+        assert driver.starts == 2  # F_skill runs
+        driver.release.set()
+        await wait_state(count, State.COMPLETED)
+
+
+async def test_an_invariant_false_at_the_first_tick_stops_the_skill_after_start_returned() -> None:
+    spec = load_device(DEVICES / "station.yaml")
+    async with DeviceServer(spec, journal=None) as dev:
+        dev.driver.set_error(True)  # type: ignore[attr-defined]
+        count = dev.skills["Count"]
+        assert (await count.command(Command.START)).is_good()  # no precondition: Start is accepted
+        await wait_state(count, State.STOPPED)
+        assert count.result == "Failure" and "NoError" in count.failure_reason
+        assert dev.state["Counter"] == 0  # F_skill never ran
