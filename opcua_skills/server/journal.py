@@ -206,11 +206,13 @@ class Journal:
         """A transition line's fields (all but seq and time), JSON-encoded once per distinct line
         whose extra fields are all scalars (a user, a result), at most ``_FIELDS_KEPT`` of them."""
         key: tuple[Any, ...] = (skill, source, target, cause)
-        for item in extra.items():
-            if type(item[1]) not in _SCALARS:
-                key = ()  # a value such as a dict: not kept
+        for name, value in extra.items():
+            if type(value) is dict and all(type(v) in _SCALARS for v in value.values()):
+                value = tuple(value.items())  # parameters or results of scalars
+            elif type(value) not in _SCALARS:
+                key = ()  # any other value: not kept
                 break
-            key += item
+            key += (name, value)
         fields = self._fields.get(key) if key else None
         if fields is None:
             fields = _encode_fields({"device": self.device, "skill": skill, "from": source, "to": target,
