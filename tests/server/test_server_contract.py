@@ -322,8 +322,8 @@ async def test_invariant_violation_halts_the_skill(target: Target, move: Skill) 
     assert await move.value(f"{move.t}:FailureReason") == ""
 
 
-async def test_transition_events_arrive_with_from_and_to_state(target: Target, move: Skill) -> None:
-    client = target.client
+async def transition_events(client: Client, notifier: Any, move: Skill) -> tuple[Any, list[Any]]:
+    """A subscription to ``move``'s SkillTransitionEventType events on ``notifier``, and the list they land in."""
     received: list[Any] = []
 
     class Handler:
@@ -334,17 +334,26 @@ async def test_transition_events_arrive_with_from_and_to_state(target: Target, m
         ua.CreateSubscriptionParameters(RequestedPublishingInterval=0, RequestedLifetimeCount=1000,
                                         RequestedMaxKeepAliveCount=10, MaxNotificationsPerPublish=0,
                                         PublishingEnabled=True, Priority=0), Handler())
-    evtype = client.get_node(ua.NodeId("SkillTransitionEventType", move.t))
-    await sub.subscribe_events(move.node, evtype)
+    await sub.subscribe_events(notifier, client.get_node(ua.NodeId("SkillTransitionEventType", move.t)))
+    return sub, received
+
+
+async def collect(sub: Any, received: list[Any], n: int) -> None:
+    """Wait up to 2 s for ``n`` events in ``received``, then delete the subscription."""
+    for _ in range(100):
+        if len(received) >= n:
+            break
+        await asyncio.sleep(0.02)
+    await sub.delete()
+
+
+async def test_transition_events_arrive_with_from_and_to_state(target: Target, move: Skill) -> None:
+    sub, received = await transition_events(target.client, move.node, move)
     await move.call("Start", 80.0, 0.0)
     await move.wait_state(COMPLETED)
     await move.call("Reset")
     await move.wait_state(IDLE)
-    for _ in range(100):
-        if len(received) >= 6:
-            break
-        await asyncio.sleep(0.02)
-    await sub.delete()
+    await collect(sub, received, 6)
     pairs = [(e.FromState.Text, e.ToState.Text) for e in received]
     assert pairs == [("Idle", "Starting"), ("Starting", "Execute"), ("Execute", "Completing"),
                      ("Completing", "Completed"), ("Completed", "Resetting"), ("Resetting", "Idle")]
@@ -357,25 +366,10 @@ async def test_transition_events_reach_a_server_object_subscriber_after_cycles_n
     Server object, a notifier above the skill) gets the very next transition's."""
     await move.call("Start", 20.0, 0.0)  # nobody monitors events now
     await move.wait_state(COMPLETED)
-    received: list[Any] = []
-
-    class Handler:
-        def event_notification(self, event: Any) -> None:
-            received.append(event)
-
-    sub = await target.client.create_subscription(
-        ua.CreateSubscriptionParameters(RequestedPublishingInterval=0, RequestedLifetimeCount=1000,
-                                        RequestedMaxKeepAliveCount=10, MaxNotificationsPerPublish=0,
-                                        PublishingEnabled=True, Priority=0), Handler())
-    evtype = target.client.get_node(ua.NodeId("SkillTransitionEventType", move.t))
-    await sub.subscribe_events(target.client.nodes.server, evtype)
+    sub, received = await transition_events(target.client, target.client.nodes.server, move)
     await move.call("Reset")
     await move.wait_state(IDLE)
-    for _ in range(100):
-        if len(received) >= 2:
-            break
-        await asyncio.sleep(0.02)
-    await sub.delete()
+    await collect(sub, received, 2)
     assert [(e.FromState.Text, e.ToState.Text) for e in received] == [("Completed", "Resetting"),
                                                                       ("Resetting", "Idle")]
 
