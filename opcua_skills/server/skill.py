@@ -449,7 +449,7 @@ class SkillRuntime:
         if transition.cause == Command.START.label:
             extra["parameters"] = self.parameter_values()
         caller = current_caller()
-        if caller is not None:
+        if caller is not None and transition.cause in _COMMAND_LABELS:
             extra["user"] = caller  # who commanded it (a client's user name, or "anonymous")
         if transition.target.is_final:
             extra["result"] = self.result
@@ -575,6 +575,9 @@ class SkillRuntime:
 
 
 
+#: the causes a client commands; a transition the skill makes itself (StateComplete, Fail) names no
+#: user, though its task runs in the context of the Start call that made it
+_COMMAND_LABELS = frozenset(command.label for command in Command)
 _EXECUTABLE_ATTRIBUTES = (ua.AttributeIds.Executable, ua.AttributeIds.UserExecutable)
 _BOOLEANS = {True: ua.Variant(True, ua.VariantType.Boolean), False: ua.Variant(False, ua.VariantType.Boolean)}
 

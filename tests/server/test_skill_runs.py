@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import asyncio
+import json
 from pathlib import Path
 from typing import Any
+
+from asyncua import Client
 
 from opcua_skills.drivers.base import DeviceState, SkillContext, SkillFailure, SkillFunction
 from opcua_skills.drivers.testdouble import TestDoubleDriver
@@ -108,3 +111,20 @@ async def test_an_invariant_false_at_the_first_tick_stops_the_skill_after_start_
         await wait_state(count, State.STOPPED)
         assert count.result == "Failure" and "NoError" in count.failure_reason
         assert dev.state["Counter"] == 0  # F_skill never ran
+
+
+async def test_the_journal_names_a_user_only_for_commanded_transitions(tmp_path: Path) -> None:
+    """The skill's own transitions run in the task the Start call made, in that call's context;
+    they are StateComplete, not the caller's."""
+    path = tmp_path / "journal.jsonl"
+    async with DeviceServer(load_device(DEVICES / "station.yaml"), journal=path) as dev:
+        nodes = dev.skills["Count"].nodes
+        async with Client(dev.endpoint) as client:
+            skill = client.get_node(nodes.root)
+            await skill.call_method(nodes.methods["Start"])
+            await wait_state(dev.skills["Count"], State.COMPLETED)
+            await skill.call_method(nodes.methods["Reset"])
+    lines = [json.loads(line) for line in path.read_text().splitlines()]
+    users = [(e["cause"], e.get("user")) for e in lines if e.get("skill") == "Count"]
+    assert users == [("Start", "anonymous"), ("StateComplete", None), ("StateComplete", None),
+                     ("StateComplete", None), ("Reset", "anonymous"), ("StateComplete", None)]
