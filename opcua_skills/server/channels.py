@@ -37,7 +37,7 @@ from asyncua.server.uaprocessor import UaProcessor
 from asyncua.ua.ua_binary import struct_from_binary, uatcp_to_binary
 from cryptography import x509
 
-from .limits import add_connection_hook
+from .limits import add_connection_hook, peer_host
 from .sessions import SessionPolicy, SkillSession
 
 __all__ = ["SkillProcessor", "bind_sessions"]
@@ -56,6 +56,7 @@ _SESSIONLESS = {ua.NodeId(_ENC.GetEndpointsRequest_Encoding_DefaultBinary),
                 ua.NodeId(_ENC.FindServersRequest_Encoding_DefaultBinary),
                 ua.NodeId(_ENC.CloseSecureChannelRequest_Encoding_DefaultBinary)} | _REGISTER
 
+_NO_SECURITY = "http://opcfoundation.org/UA/SecurityPolicy#None"  # an OPN under it costs no key operation
 _SECURITY_RANK = {ua.MessageSecurityMode.None_: 0, ua.MessageSecurityMode.Sign: 1,
                   ua.MessageSecurityMode.SignAndEncrypt: 2}
 
@@ -78,12 +79,16 @@ class SkillProcessor(UaProcessor):
 
     async def process(self, header: Any, body: Any) -> bool:
         """An OPN's certificate is checked from its clear header, before asyncua decrypts and
-        verifies the message (an RSA private-key operation an untrusted peer must not buy)."""
-        if (header.MessageType == ua.MessageType.SecureOpen and self.policy.trust is not None
-                and not self._connection.is_open()):
+        verifies the message (an RSA private-key operation an untrusted peer must not buy); a
+        secured OPN then spends one of its address's key operations (``max_key_operations_per_peer``)."""
+        if header.MessageType == ua.MessageType.SecureOpen:
             algohdr = struct_from_binary(ua.AsymmetricAlgorithmHeader, body.copy(header.body_size))
-            if algohdr.SenderCertificate and not self._trusted(algohdr.SenderCertificate):
+            if (self.policy.trust is not None and not self._connection.is_open() and algohdr.SenderCertificate
+                    and not self._trusted(algohdr.SenderCertificate)):
                 self._refuse_untrusted()
+                return False
+            if algohdr.SecurityPolicyURI != _NO_SECURITY and not self.policy.key_budget.take(peer_host(self.name)):
+                self._refuse_busy("secure channel")
                 return False
         return await super().process(header, body)  # type: ignore[no-any-return]
 
@@ -97,8 +102,15 @@ class SkillProcessor(UaProcessor):
 
     def _refuse_untrusted(self) -> None:
         log.warning("refused a secure channel from %s: untrusted certificate", self.name)
-        error = ua.ErrorMessage(ua.StatusCode(ua.StatusCodes.BadCertificateUntrusted), "untrusted certificate")
-        self._transport.write(uatcp_to_binary(ua.MessageType.Error, error))
+        self._close_with(ua.StatusCodes.BadCertificateUntrusted, "untrusted certificate")
+
+    def _refuse_busy(self, what: str) -> None:
+        log.warning("refused a %s from %s: its address spent its key operations (max_key_operations_per_peer)",
+                    what, self.name)
+        self._close_with(ua.StatusCodes.BadTcpServerTooBusy, "too many secure channels and sessions from this address")
+
+    def _close_with(self, code: int, reason: str) -> None:
+        self._transport.write(uatcp_to_binary(ua.MessageType.Error, ua.ErrorMessage(ua.StatusCode(code), reason)))
         self._transport.close()
 
     async def _process_message(self, typeid: ua.NodeId, requesthdr: ua.RequestHeader, seqhdr: Any,
@@ -168,6 +180,9 @@ class SkillProcessor(UaProcessor):
         if self._creations > limits.max_session_creations_per_connection:
             log.warning("refused CreateSession from %s: %d on one connection", self.name, self._creations)
             raise ServiceError(ua.StatusCodes.BadTooManySessions)
+        if self._mode is not ua.MessageSecurityMode.None_ and not self.policy.key_budget.take(peer_host(self.name)):
+            log.warning("refused CreateSession from %s: its address spent its key operations", self.name)
+            raise ServiceError(ua.StatusCodes.BadTcpServerTooBusy)  # the nonce would be signed
         if len(self.sessions) >= limits.max_sessions_per_connection:
             waiting = [s for s in self.sessions.values() if not s.is_activated()]
             if not waiting:

@@ -14,6 +14,12 @@ states tighter bounds and ``apply_limits`` installs them on an asyncua ``Server`
 - ``max_connections_per_peer`` 16: a connection from an address (IP, not port) that already holds
   that many is answered ``BadMaxConnectionsReached`` and closed at accept, so one host's flood
   leaves room for others (a gateway or NAT in front of many clients needs a higher figure).
+- ``max_key_operations_per_peer`` 20 a second, 40 at once: the private-key operations one address
+  may make the server do - each OPN of a secure channel (asyncua decrypts it with the server's RSA
+  key) and each CreateSession on a secure channel (the server signs the client's nonce). Past it
+  the OPN is answered ``BadTcpServerTooBusy`` and the connection closed, the CreateSession
+  ``BadTcpServerTooBusy``; the budget refills with time. A client needs two to connect, so a
+  trusted peer that loops reconnecting costs the server a bounded share of a core.
 - ``max_pending_messages`` 128 chunks queued per connection (at most 8 MiB) behind the processor.
 - ``activation_timeout_s`` 10 s: a connection that has had no activated session for that long is
   closed: one that never sends HEL, one that stops after HEL, OPN or CreateSession, and one whose
@@ -59,6 +65,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -67,7 +74,7 @@ from asyncua import Server, ua
 from asyncua.common.connection import TransportLimits
 from asyncua.ua.ua_binary import uatcp_to_binary
 
-__all__ = ["DEFAULT_LIMITS", "ServerLimits", "apply_limits", "add_connection_hook"]
+__all__ = ["DEFAULT_LIMITS", "KeyOperationBudget", "ServerLimits", "add_connection_hook", "apply_limits", "peer_host"]
 
 log = logging.getLogger(__name__)
 
@@ -83,6 +90,7 @@ class ServerLimits:
     max_chunk_count: int = 66  # ceil(4 MiB / 65535) + 1: a full-size message in full-size chunks
     max_connections: int = 64
     max_connections_per_peer: int = 16
+    max_key_operations_per_peer: float = 20.0
     max_send_backlog: int = 4 * 1024 * 1024
     max_pending_messages: int = 128
     activation_timeout_s: float = 10.0
@@ -104,7 +112,7 @@ class ServerLimits:
         if self.max_chunk_size < 8192:
             raise ValueError("max_chunk_size must be at least 8192 (OPC UA Part 6)")
         for name in ("max_message_size", "max_chunk_count", "max_connections", "max_connections_per_peer",
-                     "max_send_backlog", "max_pending_messages",
+                     "max_key_operations_per_peer", "max_send_backlog", "max_pending_messages",
                      "max_sessions_per_connection", "max_session_creations_per_connection", "max_sessions_per_user", "max_subscriptions_per_session",
                      "max_subscriptions_per_user", "max_monitored_items_per_session",
                      "max_monitored_items_per_node", "max_queue_size", "max_retained_messages", "max_operations_per_request",
@@ -223,14 +231,39 @@ def _refuse(protocol: Any, code: int, reason: str) -> None:
         transport.close()
 
 
-def _host(peer_name: Any) -> Any:
+def peer_host(peer_name: Any) -> Any:
+    """The address of a peer (``(host, port)`` from the transport): connections of one host share it."""
     return peer_name[0] if isinstance(peer_name, tuple) and peer_name else peer_name
+
+
+class KeyOperationBudget:
+    """The private-key operations each peer address may still make a server do (a token bucket
+    per address: ``rate`` a second, at most ``2 * rate`` at once; ``max_key_operations_per_peer``)."""
+
+    _KEPT = 1024  # addresses kept; past it, the ones whose budget is full again are forgotten
+
+    def __init__(self, rate: float) -> None:
+        self.rate = rate
+        self._left: dict[Any, tuple[float, float]] = {}  # address -> (operations left, when counted)
+
+    def take(self, host: Any) -> bool:
+        """Spend one operation of ``host``'s budget; False (nothing spent) if none is left."""
+        now, most = time.monotonic(), 2 * self.rate
+        left, at = self._left.get(host, (most, now))
+        left = min(most, left + (now - at) * self.rate)
+        if left < 1:
+            self._left[host] = (left, now)
+            return False
+        if len(self._left) >= self._KEPT and host not in self._left:
+            self._left = {h: (n, t) for h, (n, t) in self._left.items() if n + (now - t) * self.rate < most}
+        self._left[host] = (left - 1, now)
+        return True
 
 
 def _cap_per_peer(protocol: Any, limit: int) -> None:
     """Refuse a connection from an address that already holds ``limit`` live connections."""
-    host = _host(protocol.peer_name)
-    live = sum(1 for other in protocol.clients if _host(other.peer_name) == host
+    host = peer_host(protocol.peer_name)
+    live = sum(1 for other in protocol.clients if peer_host(other.peer_name) == host
                and other.transport is not None and not other.transport.is_closing())
     if live >= limit:
         log.warning("refusing connection from %s: %d connections from that address already, limit %d",

@@ -51,7 +51,7 @@ from asyncua.crypto.permission_rules import User, UserRole
 from asyncua.server.internal_session import InternalSession, SessionState
 from cryptography import x509
 
-from .limits import ServerLimits
+from .limits import KeyOperationBudget, ServerLimits
 from .publishing import serve_subscription
 
 if TYPE_CHECKING:
@@ -102,6 +102,8 @@ class SessionPolicy:
         self.trust: TrustList | None = None  # secure mode: activation over a trusted, signed channel only
         self.accept_registrations = False  # RegisterServer(2): only a discovery server takes them
         self.sessions: dict[ua.NodeId, SkillSession] = {}  # by session id
+        #: what each peer address may still make the server do with its private key (OPN, CreateSession)
+        self.key_budget = KeyOperationBudget(limits.max_key_operations_per_peer)
 
     @property
     def secure(self) -> bool:

@@ -21,7 +21,8 @@ from asyncua.ua.uaerrors import UaStatusCodeError
 from hostile import ask
 
 from opcua_skills.server import ServerHost
-from opcua_skills.server.limits import ServerLimits
+from opcua_skills.server import limits as limits_module
+from opcua_skills.server.limits import KeyOperationBudget, ServerLimits
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -176,3 +177,16 @@ async def test_per_peer_cap_and_backlog_are_checked() -> None:
     for bad in ({"max_connections_per_peer": 0}, {"max_send_backlog": 0}, {"max_retained_messages": 0}):
         with pytest.raises(ValueError):
             ServerLimits(**bad)  # type: ignore[arg-type]
+
+
+async def test_the_key_budget_allows_a_burst_then_its_rate_per_address(monkeypatch: pytest.MonkeyPatch) -> None:
+    now = [1000.0]
+    monkeypatch.setattr(limits_module.time, "monotonic", lambda: now[0])
+    budget = KeyOperationBudget(rate=5.0)
+    assert all(budget.take("10.0.0.1") for _ in range(10))  # 2 * rate at once
+    assert not budget.take("10.0.0.1")
+    assert budget.take("10.0.0.2")  # another address has its own
+    now[0] += 0.2  # one operation refilled
+    assert budget.take("10.0.0.1") and not budget.take("10.0.0.1")
+    now[0] += 60
+    assert sum(budget.take("10.0.0.1") for _ in range(20)) == 10  # refilled to the burst, not beyond
