@@ -206,13 +206,13 @@ class Journal:
         """A transition line's fields (all but seq and time), JSON-encoded once per distinct line
         whose extra fields are all scalars (a user, a result), at most ``_FIELDS_KEPT`` of them."""
         key: tuple[Any, ...] = (skill, source, target, cause)
-        for name, value in extra.items():
+        for name, value in extra.items():  # a value's type too: 1, 1.0 and True are equal keys, not equal JSON
             if type(value) is dict and all(type(v) in _SCALARS for v in value.values()):
-                value = tuple(value.items())  # parameters or results of scalars
+                value = tuple((k, type(v), v) for k, v in value.items())  # parameters or results of scalars
             elif type(value) not in _SCALARS:
                 key = ()  # any other value: not kept
                 break
-            key += (name, value)
+            key += (name, type(value), value)
         fields = self._fields.get(key) if key else None
         if fields is None:
             fields = _encode_fields({"device": self.device, "skill": skill, "from": source, "to": target,

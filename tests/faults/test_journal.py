@@ -374,3 +374,15 @@ async def test_a_final_state_is_published_after_its_fsync_and_the_loop_serves_ot
             while await published.read_value() != int(State.COMPLETED):
                 await asyncio.sleep(0.005)
         monkeypatch.setattr(os, "fsync", real)
+
+
+async def test_lines_encoded_once_keep_each_values_own_json_type(tmp_path: Path) -> None:
+    """1, 1.0 and True are equal as Python keys; the lines made from them must not be shared."""
+    path = tmp_path / "j.jsonl"
+    values = [1, 1.0, True, 1, {"A": 1}, {"A": 1.0}, {"A": True}]
+    with Journal(path, "Cell") as j:
+        for value in values:
+            j.transition("S", "Idle", "Starting", "Start", sync=False,
+                         parameters=value if isinstance(value, dict) else {"X": value})
+    written = [e.entry["parameters"] for e in read_journal(path) if e.entry and "parameters" in e.entry]
+    assert [json.dumps(p) for p in written] == [json.dumps(v if isinstance(v, dict) else {"X": v}) for v in values]
