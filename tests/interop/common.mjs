@@ -3,6 +3,7 @@
 // as the last stdout line, exit 0 when the script got that far).
 
 import opcua from "node-opcua-client";
+import { OPCUACertificateManager } from "node-opcua-certificate-manager";
 
 const {
   AttributeIds, BrowseDirection, ClientSubscription, MessageSecurityMode, OPCUAClient, SecurityPolicy, Variant,
@@ -91,6 +92,19 @@ export async function inSession(client, endpoint, out, body) {
     }
   }
   return out;
+}
+
+/** A client for a secure channel with the script's own certificate (`o.cert`, `o.key`), accepting
+ * only a server whose certificate is in `o.pki`/trusted; `options` (securityMode,
+ * connectionStrategy, ...) go on top of the shared ones. */
+export async function secureClient(o, options) {
+  const clientCertificateManager = new OPCUACertificateManager({ rootFolder: o.pki, automaticallyAcceptUnknownCertificate: false });
+  await clientCertificateManager.initialize();
+  return OPCUAClient.create({
+    applicationName: "opcua-skills-node-interop", applicationUri: o.appUri, securityPolicy: SecurityPolicy[o.policy],
+    certificateFile: o.cert, privateKeyFile: o.key, clientCertificateManager, endpointMustExist: false,
+    requestedSessionTimeout: 60000, ...options,
+  });
 }
 
 /** Close `session` (if any) and disconnect `client`, ignoring what fails: the end of a script

@@ -12,11 +12,9 @@
 // one it had (same id), the subscription's values after the reconnect, and a read's status.
 
 import opcua from "node-opcua-client";
-import { OPCUACertificateManager } from "node-opcua-certificate-manager";
-import { closeQuietly, parseArgs as parseOptions, run } from "./common.mjs";
+import { closeQuietly, parseArgs as parseOptions, run, secureClient } from "./common.mjs";
 
-const { AttributeIds, ClientSubscription, MessageSecurityMode, OPCUAClient, SecurityPolicy, TimestampsToReturn,
-  UserTokenType } = opcua;
+const { AttributeIds, ClientSubscription, MessageSecurityMode, TimestampsToReturn, UserTokenType } = opcua;
 
 const parseArgs = (argv) => parseOptions(argv, { pki: null, cert: null, key: null, user: null, node: null,
   policy: "Basic256Sha256", value: 77.5, appUri: "urn:opcua-skills:node-interop" }, ["pki", "cert", "key", "user", "node"],
@@ -29,14 +27,9 @@ const within = (ms, what, promise) => Promise.race([promise,
 async function main() {
   const o = parseArgs(process.argv.slice(2));
   const out = { stack: "node-opcua-client", user: o.user };
-  const certificateManager = new OPCUACertificateManager({ rootFolder: o.pki, automaticallyAcceptUnknownCertificate: false });
-  await certificateManager.initialize();
-  const client = OPCUAClient.create({
-    applicationName: "opcua-skills-node-interop", applicationUri: o.appUri,
-    securityMode: MessageSecurityMode.SignAndEncrypt, securityPolicy: SecurityPolicy[o.policy],
-    certificateFile: o.cert, privateKeyFile: o.key, clientCertificateManager: certificateManager,
-    endpointMustExist: false, connectionStrategy: { maxRetry: 50, initialDelay: 100, maxDelay: 300 },
-    requestedSessionTimeout: 60000, keepSessionAlive: false,
+  const client = await secureClient(o, {
+    securityMode: MessageSecurityMode.SignAndEncrypt, connectionStrategy: { maxRetry: 50, initialDelay: 100, maxDelay: 300 },
+    keepSessionAlive: false,
   });
   let session = null;
   try {

@@ -10,12 +10,12 @@
 // StateCur before and after as its last stdout line; exit 0 when it got that far.
 
 import opcua from "node-opcua-client";
-import { OPCUACertificateManager } from "node-opcua-certificate-manager";
 import {
-  NS0_NAMESPACE_ARRAY, NS0_OBJECTS, browsePath, closeQuietly, parseArgs as parseOptions, readValue, run, writeValue,
+  NS0_NAMESPACE_ARRAY, NS0_OBJECTS, browsePath, closeQuietly, parseArgs as parseOptions, readValue, run, secureClient,
+  writeValue,
 } from "./common.mjs";
 
-const { DataType, MessageSecurityMode, OPCUAClient, SecurityPolicy, UserTokenType } = opcua;
+const { DataType, MessageSecurityMode, UserTokenType } = opcua;
 
 const parseArgs = (argv) => parseOptions(argv, { pki: null, cert: null, key: null, user: null,
   policy: "Basic256Sha256", mode: "SignAndEncrypt", device: "Station", appUri: "urn:opcua-skills:node-interop" },
@@ -24,14 +24,8 @@ const parseArgs = (argv) => parseOptions(argv, { pki: null, cert: null, key: nul
 async function main() {
   const o = parseArgs(process.argv.slice(2));
   const out = { stack: "node-opcua-client", user: o.user, policy: o.policy, mode: o.mode };
-  const certificateManager = new OPCUACertificateManager({ rootFolder: o.pki, automaticallyAcceptUnknownCertificate: false });
-  await certificateManager.initialize();
-  const client = OPCUAClient.create({
-    applicationName: "opcua-skills-node-interop", applicationUri: o.appUri,
-    securityMode: MessageSecurityMode[o.mode], securityPolicy: SecurityPolicy[o.policy],
-    certificateFile: o.cert, privateKeyFile: o.key, clientCertificateManager: certificateManager,
-    endpointMustExist: false, connectionStrategy: { maxRetry: 0, initialDelay: 100, maxDelay: 200 },
-    requestedSessionTimeout: 60000,
+  const client = await secureClient(o, {
+    securityMode: MessageSecurityMode[o.mode], connectionStrategy: { maxRetry: 0, initialDelay: 100, maxDelay: 200 },
   });
   let session = null;
   try {
