@@ -34,10 +34,10 @@ from typing import Any
 from asyncua import Server, ua
 from asyncua.common.utils import ServiceError
 from asyncua.server.uaprocessor import UaProcessor
-from asyncua.ua.ua_binary import struct_from_binary, uatcp_to_binary
+from asyncua.ua.ua_binary import struct_from_binary
 from cryptography import x509
 
-from .limits import add_connection_hook, peer_host
+from .limits import add_connection_hook, peer_host, refuse_transport
 from .sessions import SessionPolicy, SkillSession
 
 __all__ = ["SkillProcessor", "bind_sessions"]
@@ -102,16 +102,13 @@ class SkillProcessor(UaProcessor):
 
     def _refuse_untrusted(self) -> None:
         log.warning("refused a secure channel from %s: untrusted certificate", self.name)
-        self._close_with(ua.StatusCodes.BadCertificateUntrusted, "untrusted certificate")
+        refuse_transport(self._transport, ua.StatusCodes.BadCertificateUntrusted, "untrusted certificate")
 
     def _refuse_busy(self, what: str) -> None:
         log.warning("refused a %s from %s: its address spent its key operations (max_key_operations_per_peer)",
                     what, self.name)
-        self._close_with(ua.StatusCodes.BadTcpServerTooBusy, "too many secure channels and sessions from this address")
-
-    def _close_with(self, code: int, reason: str) -> None:
-        self._transport.write(uatcp_to_binary(ua.MessageType.Error, ua.ErrorMessage(ua.StatusCode(code), reason)))
-        self._transport.close()
+        refuse_transport(self._transport, ua.StatusCodes.BadTcpServerTooBusy,
+                         "too many secure channels and sessions from this address")
 
     async def _process_message(self, typeid: ua.NodeId, requesthdr: ua.RequestHeader, seqhdr: Any,
                                body: Any) -> bool:

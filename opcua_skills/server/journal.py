@@ -255,9 +255,7 @@ class Journal:
     def sync(self) -> None:
         """Force what was written onto the disk, here and now."""
         if self._fd is not None:
-            started = time.perf_counter()
-            os.fsync(self._fd)
-            self._last_fsync_s = time.perf_counter() - started
+            self._last_fsync_s = _timed_fsync(self._fd)
             self._synced_seq = self.seq
 
     def _rotate_if_full(self) -> None:
@@ -295,12 +293,17 @@ class Journal:
         self.sync()
 
 
+def _timed_fsync(fd: int) -> float:
+    """fsync ``fd``; how long it took, in seconds."""
+    started = time.perf_counter()
+    os.fsync(fd)
+    return time.perf_counter() - started
+
+
 def _timed_fsync_and_close(fd: int) -> float:
-    """fsync ``fd`` and close it; how long the fsync took, in seconds."""
+    """``_timed_fsync`` in a worker thread, on a duplicate descriptor it closes."""
     try:
-        started = time.perf_counter()
-        os.fsync(fd)
-        return time.perf_counter() - started
+        return _timed_fsync(fd)
     finally:
         os.close(fd)
 

@@ -74,7 +74,7 @@ from asyncua import Server, ua
 from asyncua.common.connection import TransportLimits
 from asyncua.ua.ua_binary import uatcp_to_binary
 
-__all__ = ["DEFAULT_LIMITS", "KeyOperationBudget", "ServerLimits", "add_connection_hook", "apply_limits", "peer_host"]
+__all__ = ["DEFAULT_LIMITS", "KeyOperationBudget", "ServerLimits", "add_connection_hook", "apply_limits", "peer_host", "refuse_transport"]
 
 log = logging.getLogger(__name__)
 
@@ -225,7 +225,11 @@ def _guard_chunk_size(protocol: Any, limit: int) -> None:
 
 def _refuse(protocol: Any, code: int, reason: str) -> None:
     """Answer ``protocol``'s peer with an ERR message and close the connection."""
-    transport = protocol.transport
+    refuse_transport(protocol.transport, code, reason)
+
+
+def refuse_transport(transport: Any, code: int, reason: str) -> None:
+    """Answer the peer of ``transport`` with an ERR message of ``code`` and close it."""
     if transport is not None and not transport.is_closing():
         transport.write(uatcp_to_binary(ua.MessageType.Error, ua.ErrorMessage(ua.StatusCode(code), reason)))
         transport.close()
