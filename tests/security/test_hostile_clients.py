@@ -667,29 +667,3 @@ async def test_one_connection_may_not_loop_create_session(rig: Cell) -> None:
     async with rig.session() as good:  # a new connection is a new budget
         await victim_still_served(good)
 
-
-async def test_a_trusted_peer_that_loops_opening_secure_channels_is_refused_once_its_key_budget_is_spent(
-        rig: Cell) -> None:
-    """Each OPN of a secure channel costs the server an RSA decryption; a trusted certificate
-    looping OPNs could make it do that without end. Past its address's budget the OPN is answered
-    BadTcpServerTooBusy and closed; the budget refills, so a good client connects again."""
-    rate = LIMITS.max_key_operations_per_peer
-    burst = int(2 * rate)
-
-    async def open_one() -> None:
-        client = await rig.channel(rig.secure, app="intruder")
-        client.disconnect_socket()
-
-    opened, refused, started = 0, None, time.monotonic()
-    while refused is None and opened < burst * 6:
-        outcomes = await asyncio.gather(*(open_one() for _ in range(8)), return_exceptions=True)
-        opened += sum(1 for o in outcomes if o is None)
-        refused = next((o for o in outcomes if isinstance(o, Exception)), None)
-    elapsed = time.monotonic() - started
-    assert refused is not None, f"{opened} secure channels opened from one address in {elapsed:.1f} s, none refused"
-    assert opened <= burst + rate * elapsed + 8, (opened, elapsed)  # the burst and what refilled meanwhile
-    if isinstance(refused, UaStatusCodeError):
-        assert refused.code == S.BadTcpServerTooBusy
-    await asyncio.sleep(burst / rate + 0.5)  # refilled
-    async with rig.session("otto") as good:
-        await victim_still_served(good)

@@ -17,6 +17,7 @@ from typing import Any
 import pytest
 import pytest_asyncio
 from asyncua import Client, ua
+from asyncua.ua.uaerrors import UaStatusCodeError
 
 from opcua_skills.client import Module
 from opcua_skills.client.composite import CompositeSkill
@@ -27,6 +28,7 @@ from opcua_skills.security.pki import TrustList
 from opcua_skills.security.roles import Role
 from opcua_skills.security.users import UserStore
 from opcua_skills.server import DeviceServer
+from opcua_skills.server.limits import KeyOperationBudget
 
 IDLE, COMPLETED = 16, 131072
 PASSWORDS = {"olga": ("observer-pw", Role.OBSERVER), "otto": ("operator-pw", Role.OPERATOR),
@@ -409,3 +411,32 @@ async def test_an_alarm_is_acknowledged_by_an_operator_not_an_observer(as_user: 
     journal = [json.loads(line) for line in (cell.root / "journal.jsonl").read_text().splitlines()]
     assert {"event": "alarm", "alarm": "Fault", "action": "acknowledged", "user": "otto", "comment": "ok"} in [
         {k: v for k, v in e.items() if k not in ("seq", "time", "device")} for e in journal]
+
+
+async def test_a_trusted_peer_that_loops_connecting_is_refused_once_its_key_budget_is_spent(cell: SecureCell) -> None:
+    """Each connect costs the server two private-key operations (the OPN's decryption, the
+    CreateSession's signature); a trusted certificate looping reconnects could make it do that
+    without end. Past its address's budget it gets BadTcpServerTooBusy; the budget refills.
+    (A budget of 2 a second, 4 at once, so that any machine's client outruns it.)"""
+    rate = 2.0
+    policy = cell.device.host.sessions
+    saved, policy.key_budget = policy.key_budget, KeyOperationBudget(rate)
+    try:
+        connected, refused, started = 0, None, asyncio.get_running_loop().time()
+        while refused is None and connected < 40:
+            try:
+                client = await cell.connect(cell.client_config("olga"))
+            except UaStatusCodeError as exc:
+                refused = exc
+                break
+            connected += 1
+            await client.disconnect()
+        elapsed = asyncio.get_running_loop().time() - started
+        assert refused is not None, f"{connected} connects from one address in {elapsed:.1f} s, none refused"
+        assert refused.code == ua.StatusCodes.BadTcpServerTooBusy
+        assert connected <= (2 * rate + rate * elapsed) / 2 + 1, (connected, elapsed)  # the burst, and the refill
+        await asyncio.sleep(2 * rate / rate + 0.5)  # refilled
+        client = await cell.connect(cell.client_config("olga"))
+        await client.disconnect()
+    finally:
+        policy.key_budget = saved
