@@ -5,8 +5,11 @@ The source is the devices' OPC UA alarms as the module's client sees them
 every condition that turns active (or arrives unacknowledged) into one entry of an
 :class:`AlarmList`, keeps it in step with the condition's later events (cleared, acknowledged,
 confirmed, by whom) and adds where things came to rest: the skills that were running when it
-was raised (or whose run ended just before its event came) and then stopped or aborted, each with its device's first reading with a unit
-("Emergency stop pressed on Safety: Axis.MoveAbsolute stopped at 0.25 m").
+was raised and then stopped or aborted, each with its device's first reading with a unit
+("Emergency stop pressed on Safety: Axis.MoveAbsolute stopped at 0.25 m"). The alarm's event
+and the skills' notifications come from different servers, so either may arrive first: a run
+that ended stopped or aborted up to ``window_s`` before the event came counts (also when its
+skill was reset since), and so does a run that began up to ``window_s`` after it.
 
 An entry latches: it stays listed after its condition is gone; it ``needs`` a person while the
 condition is unacknowledged, or cleared but unconfirmed. ``acknowledge(id, user)`` calls the
@@ -115,12 +118,14 @@ def _reading(dev: DeviceHandle | None) -> str:
 class OpcUaAlarmSource:
     """Keeps ``alarms`` in step with the module's OPC UA alarms (see the module docstring)."""
 
-    def __init__(self, module: Module, alarms: AlarmList) -> None:
+    def __init__(self, module: Module, alarms: AlarmList, window_s: float = 1.0) -> None:
         self.module = module
         self.alarms = alarms
+        self.window_s = window_s
         self._labels: dict[str, str] = {}  # Device.Skill -> its state's label, as last seen
-        self._ended: dict[str, float] = {}  # Device.Skill -> monotonic time a run last ended stopped/aborted
+        self._ended: dict[str, tuple[str, float]] = {}  # Device.Skill -> how and when (monotonic) a run last ended stopped/aborted
         self._current: dict[str, Alarm] = {}  # Device.Condition -> its occurrence now
+        self._latched_at: dict[str, float] = {}  # Device.Condition -> when (monotonic) its occurrence now came
         self._acting: dict[str, str] = {}  # Device.Condition -> the dashboard user acknowledging it
 
     def start(self) -> Callable[[], None]:
@@ -138,10 +143,14 @@ class OpcUaAlarmSource:
             self._condition(change.key, change.value)
         elif change.kind == "skill" and change.value is not None:
             before, label = self._labels.get(change.key), change.value.label
+            now = time.monotonic()
             if label in ENDED and before in MOVING_STATES:
-                self._ended[change.key] = time.monotonic()
+                self._ended[change.key] = (label, now)
             self._labels[change.key] = label
-            for entry in self._current.values():
+            began = label in MOVING_STATES and before not in MOVING_STATES
+            for key, entry in self._current.items():
+                if began and entry.active and now - self._latched_at.get(key, -self.window_s) < self.window_s:
+                    entry.running.setdefault(change.key, label)  # started as the alarm's event came
                 if change.key in entry.running and label in ENDED:
                     entry.running[change.key] = label  # how its run ended, kept after a Reset
             self._retext(change.key.split(".", 1)[0])
@@ -154,6 +163,7 @@ class OpcUaAlarmSource:
             if entry is not None and (entry.acknowledged_at is not None or entry.confirmed):
                 entry.current = False
                 del self._current[key]
+                self._latched_at.pop(key, None)
                 self.alarms.changed()
             return
         if entry is None or (condition.active and not entry.active and entry.acknowledged_at is not None):
@@ -166,6 +176,7 @@ class OpcUaAlarmSource:
             entry.what = condition.what
             entry.running = self._running()
             self._current[key] = entry
+            self._latched_at[key] = time.monotonic()
         entry.active, entry.confirmed, entry.severity = condition.active, condition.confirmed, condition.severity
         if condition.acked and entry.acknowledged_at is None:
             entry.acknowledged_by = self._acting.get(key) or condition.user or "?"
@@ -173,12 +184,15 @@ class OpcUaAlarmSource:
         entry.text = self._text(entry)
         self.alarms.changed()
 
-    def _running(self, window_s: float = 1.0) -> dict[str, str]:
-        """The skills running now, and those whose run ended stopped or aborted just before (the
-        alarm's event may come after the notifications of what it stopped)."""
+    def _running(self) -> dict[str, str]:
+        """The skills running now, and those whose run ended stopped or aborted within
+        ``window_s`` (with how it ended, though they may have been reset since)."""
         now = time.monotonic()
-        return {s: label for s, label in self._labels.items()
-                if label in MOVING_STATES or (label in ENDED and now - self._ended.get(s, -window_s) < window_s)}
+        running = {s: label for s, label in self._labels.items() if label in MOVING_STATES}
+        for s, (label, at) in self._ended.items():
+            if now - at < self.window_s:
+                running.setdefault(s, label)
+        return running
 
     def _retext(self, device: str) -> None:
         for entry in self._current.values():

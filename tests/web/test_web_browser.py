@@ -267,6 +267,8 @@ async def test_after_estop_release_the_same_task_resumes_and_ends_at_the_operato
     await page.click("#req-confirm")
     await observer.wait_for_function("document.getElementById('now').textContent.includes('Axis.MoveAbsolute')",
                                      timeout=15_000)
+    await observer.wait_for_function(  # moving, not only ticked: the E-STOP is to stop it
+        "document.querySelector('[data-skill-state=\"Axis.MoveAbsolute\"]')?.textContent === 'Execute'", timeout=10_000)
     assert await observer.is_disabled("#release") and await observer.is_disabled("#ack")
     await observer.click("#estop")  # an Observer may stop
     await observer.wait_for_function("document.getElementById('safety-state').textContent.includes('EMERGENCY STOP')",
