@@ -10,16 +10,25 @@ states tighter bounds and ``apply_limits`` installs them on an asyncua ``Server`
   buffered (asyncua reads the whole declared body first).
 - ``max_message_size`` 4 MiB and ``max_chunk_count`` 66: a message being reassembled is dropped,
   with ``BadRequestTooLarge`` and a closed connection, as soon as it passes either.
-- ``max_connections`` 64: a connection beyond it is closed at accept.
-- ``max_connections_per_peer`` 16: a connection from an address (IP, not port) that already holds
-  that many is answered ``BadMaxConnectionsReached`` and closed at accept, so one host's flood
-  leaves room for others (a gateway or NAT in front of many clients needs a higher figure).
-- ``max_key_operations_per_peer`` 20 a second, 40 at once: the private-key operations one address
-  may make the server do - each OPN of a secure channel (asyncua decrypts it with the server's RSA
-  key) and each CreateSession on a secure channel (the server signs the client's nonce). Past it
-  the OPN is answered ``BadTcpServerTooBusy`` and the connection closed, the CreateSession
-  ``BadTcpServerTooBusy``; the budget refills with time. A client needs two to connect, so a
-  trusted peer that loops reconnecting costs the server a bounded share of a core.
+- ``max_connections`` 64, ``max_connections_per_peer`` 16: connections are counted per address
+  (``peer_host``: the IP address, not the port; an IPv6 address by its /64 network, which one host
+  is given whole). A connection from an address that already holds ``max_connections_per_peer`` is
+  answered ``BadMaxConnectionsReached`` and closed at accept, so one host's flood leaves room for
+  others (a gateway or NAT in front of many clients needs a higher figure). When the server holds
+  ``max_connections``, a newcomer takes the place of a connection of the address that holds the
+  most, if that address holds at least two more than the newcomer's: that connection (one without
+  an activated session if it has any, else its newest) is answered ``BadMaxConnectionsReached``
+  and closed. So a few addresses at their cap cannot lock others out: every address keeps its
+  share of the total, and only an address above its share loses a connection. Otherwise the
+  newcomer is refused the same way.
+- ``max_key_operations_per_peer`` 20 a second (40 at once) and ``max_key_operations`` 100 a second
+  (200 at once) for all peers together: the private-key operations peers may make the server do -
+  each OPN of a secure channel (asyncua decrypts it with the server's RSA key) and each
+  CreateSession on a secure channel (the server signs the client's nonce). Past either, the OPN is
+  answered ``BadTcpServerTooBusy`` and the connection closed, the CreateSession
+  ``BadTcpServerTooBusy``; the budgets refill with time. A client needs two to connect, so a
+  trusted peer that loops reconnecting costs the server a bounded share of a core, and so do
+  many addresses together (the sessions already open keep their share of the CPU).
 - ``max_pending_messages`` 128 chunks queued per connection (at most 8 MiB) behind the processor.
 - ``activation_timeout_s`` 10 s: a connection that has had no activated session for that long is
   closed: one that never sends HEL, one that stops after HEL, OPN or CreateSession, and one whose
@@ -64,8 +73,10 @@ in open mode. The global caps are set above what every connection at its quota w
 from __future__ import annotations
 
 import asyncio
+import ipaddress
 import logging
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -91,6 +102,7 @@ class ServerLimits:
     max_connections: int = 64
     max_connections_per_peer: int = 16
     max_key_operations_per_peer: float = 20.0
+    max_key_operations: float = 100.0
     max_send_backlog: int = 4 * 1024 * 1024
     max_pending_messages: int = 128
     activation_timeout_s: float = 10.0
@@ -112,7 +124,7 @@ class ServerLimits:
         if self.max_chunk_size < 8192:
             raise ValueError("max_chunk_size must be at least 8192 (OPC UA Part 6)")
         for name in ("max_message_size", "max_chunk_count", "max_connections", "max_connections_per_peer",
-                     "max_key_operations_per_peer", "max_send_backlog", "max_pending_messages",
+                     "max_key_operations_per_peer", "max_key_operations", "max_send_backlog", "max_pending_messages",
                      "max_sessions_per_connection", "max_session_creations_per_connection", "max_sessions_per_user", "max_subscriptions_per_session",
                      "max_subscriptions_per_user", "max_monitored_items_per_session",
                      "max_monitored_items_per_node", "max_queue_size", "max_retained_messages", "max_operations_per_request",
@@ -145,7 +157,7 @@ def apply_limits(server: Server, limits: ServerLimits = DEFAULT_LIMITS) -> None:
     """Install ``limits`` on ``server`` (before ``server.start()``)."""
     server.limits = limits.transport_limits()
     iserver = server.iserver
-    iserver.max_connections = limits.max_connections
+    iserver.max_connections = 2 * limits.max_connections  # a backstop: ``_cap_connections`` refuses and makes room
     iserver.max_pending_messages_per_connection = limits.max_pending_messages
     iserver.max_pending_activation_seconds = 0  # asyncua's one-shot check; ``_watch_idle`` replaces it
     iserver.max_session_timeout_ms = limits.max_session_timeout_s * 1000
@@ -153,7 +165,8 @@ def apply_limits(server: Server, limits: ServerLimits = DEFAULT_LIMITS) -> None:
     iserver.max_subscriptions = limits.max_subscriptions
     iserver.max_monitored_item_queue_size = limits.max_queue_size
     iserver.max_unacked_messages_per_subscription = limits.max_retained_messages
-    add_connection_hook(server, lambda protocol: _cap_per_peer(protocol, limits.max_connections_per_peer))
+    add_connection_hook(server, lambda protocol: _cap_connections(protocol, limits.max_connections,
+                                                                  limits.max_connections_per_peer))
     add_connection_hook(server, lambda protocol: _guard_chunk_size(protocol, limits.max_chunk_size))
     add_connection_hook(server, lambda protocol: _bound_send_backlog(protocol, limits.max_send_backlog))
     add_connection_hook(server, lambda protocol: _watch_idle(protocol, limits.activation_timeout_s))
@@ -236,43 +249,82 @@ def refuse_transport(transport: Any, code: int, reason: str) -> None:
 
 
 def peer_host(peer_name: Any) -> Any:
-    """The address of a peer (``(host, port)`` from the transport): connections of one host share it."""
-    return peer_name[0] if isinstance(peer_name, tuple) and peer_name else peer_name
+    """The address a peer's connections are counted under (``peer_name`` is the transport's
+    ``(host, port, ...)``): its IP address; an IPv6 one by its /64 network, an IPv4-mapped one as
+    IPv4, so that a host cannot multiply its allowance with the addresses of its own network."""
+    host = peer_name[0] if isinstance(peer_name, tuple) and peer_name else peer_name
+    if not isinstance(host, str) or ":" not in host:
+        return host
+    try:
+        address = ipaddress.IPv6Address(host.split("%", 1)[0])
+    except ValueError:
+        return host
+    if address.ipv4_mapped is not None:
+        return str(address.ipv4_mapped)
+    return str(ipaddress.IPv6Network((address, 64), strict=False))
 
 
 class KeyOperationBudget:
-    """The private-key operations each peer address may still make a server do (a token bucket
-    per address: ``rate`` a second, at most ``2 * rate`` at once; ``max_key_operations_per_peer``)."""
+    """The private-key operations peers may still make a server do: a token bucket per address
+    (``rate`` a second, at most ``2 * rate`` at once; ``max_key_operations_per_peer``) and one for
+    all of them (``total_rate``; ``max_key_operations``)."""
 
     _KEPT = 1024  # addresses kept; past it, the ones whose budget is full again are forgotten
+    _ALL = object()  # the key of the bucket all peers share
 
-    def __init__(self, rate: float) -> None:
+    def __init__(self, rate: float, total_rate: float = float("inf")) -> None:
         self.rate = rate
+        self.total_rate = total_rate
         self._left: dict[Any, tuple[float, float]] = {}  # address -> (operations left, when counted)
+        self._total = (2 * total_rate, time.monotonic())
 
     def take(self, host: Any) -> bool:
-        """Spend one operation of ``host``'s budget; False (nothing spent) if none is left."""
-        now, most = time.monotonic(), 2 * self.rate
-        left, at = self._left.get(host, (most, now))
-        left = min(most, left + (now - at) * self.rate)
-        if left < 1:
-            self._left[host] = (left, now)
+        """Spend one operation of ``host``'s budget and of the total; False (nothing spent) if
+        either has none left."""
+        now = time.monotonic()
+        left = _refilled(self._left.get(host), now, self.rate)
+        total = _refilled(self._total, now, self.total_rate)
+        if left < 1 or total < 1:
+            self._left[host], self._total = (left, now), (total, now)
             return False
         if len(self._left) >= self._KEPT and host not in self._left:
-            self._left = {h: (n, t) for h, (n, t) in self._left.items() if n + (now - t) * self.rate < most}
-        self._left[host] = (left - 1, now)
+            self._left = {h: (n, t) for h, (n, t) in self._left.items() if _refilled((n, t), now, self.rate) < 2 * self.rate}
+        self._left[host], self._total = (left - 1, now), (total - 1, now)
         return True
 
 
-def _cap_per_peer(protocol: Any, limit: int) -> None:
-    """Refuse a connection from an address that already holds ``limit`` live connections."""
+def _refilled(bucket: tuple[float, float] | None, now: float, rate: float) -> float:
+    """A token bucket's operations at ``now`` (full, ``2 * rate``, if it was never counted)."""
+    most = 2 * rate
+    if bucket is None:
+        return most
+    left, at = bucket
+    return min(most, left + (now - at) * rate)
+
+
+def _cap_connections(protocol: Any, total: int, per_peer: int) -> None:
+    """Refuse a connection from an address that holds ``per_peer`` live connections; at ``total``,
+    make room by closing one of the address that holds the most, or refuse (module docstring)."""
     host = peer_host(protocol.peer_name)
-    live = sum(1 for other in protocol.clients if peer_host(other.peer_name) == host
-               and other.transport is not None and not other.transport.is_closing())
-    if live >= limit:
+    live = [p for p in protocol.clients if p.transport is not None and not p.transport.is_closing()]
+    held = Counter(peer_host(p.peer_name) for p in live)
+    if held[host] >= per_peer:
         log.warning("refusing connection from %s: %d connections from that address already, limit %d",
-                    protocol.peer_name, live, limit)
-        _refuse(protocol, ua.StatusCodes.BadMaxConnectionsReached, f"at most {limit} connections per address")
+                    protocol.peer_name, held[host], per_peer)
+        _refuse(protocol, ua.StatusCodes.BadMaxConnectionsReached, f"at most {per_peer} connections per address")
+        return
+    if len(live) < total:
+        return
+    top, most = held.most_common(1)[0]
+    if most < held[host] + 2:
+        log.warning("refusing connection from %s: %d connections held, limit %d", protocol.peer_name, len(live), total)
+        _refuse(protocol, ua.StatusCodes.BadMaxConnectionsReached, f"the server holds its {total} connections")
+        return
+    theirs = [p for p in reversed(live) if peer_host(p.peer_name) == top]
+    victim = next((p for p in theirs if not _activated(p.processor)), theirs[0])
+    log.warning("closing a connection from %s (its address holds %d) to make room for %s", victim.peer_name, most,
+                protocol.peer_name)
+    _refuse(victim, ua.StatusCodes.BadMaxConnectionsReached, "closed to make room for another address")
 
 
 def _activated(processor: Any) -> bool:

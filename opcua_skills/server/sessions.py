@@ -103,7 +103,7 @@ class SessionPolicy:
         self.accept_registrations = False  # RegisterServer(2): only a discovery server takes them
         self.sessions: dict[ua.NodeId, SkillSession] = {}  # by session id
         #: what each peer address may still make the server do with its private key (OPN, CreateSession)
-        self.key_budget = KeyOperationBudget(limits.max_key_operations_per_peer)
+        self.key_budget = KeyOperationBudget(limits.max_key_operations_per_peer, limits.max_key_operations)
 
     @property
     def secure(self) -> bool:

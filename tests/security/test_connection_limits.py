@@ -22,7 +22,7 @@ from hostile import ask
 
 from opcua_skills.server import ServerHost
 from opcua_skills.server import limits as limits_module
-from opcua_skills.server.limits import KeyOperationBudget, ServerLimits
+from opcua_skills.server.limits import KeyOperationBudget, ServerLimits, peer_host
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -84,6 +84,53 @@ async def test_a_flood_from_one_address_is_capped_below_the_total_and_a_good_cli
         assert await good.nodes.server_state.read_value() == ua.ServerState.Running
     for _, writer in flood + [other]:
         writer.close()
+
+
+async def acked(host: ServerHost, source: str) -> tuple[asyncio.StreamReader, asyncio.StreamWriter]:
+    """A raw connection from ``source`` that the server has taken (HEL answered with ACK)."""
+    peer = await connect(host, source)
+    peer[1].write(hello(host.endpoint))
+    assert (await reply(peer[0]))[0] == b"ACK"
+    return peer
+
+
+async def test_a_full_server_makes_room_for_a_new_address_from_the_one_that_holds_the_most() -> None:
+    """Four addresses at their cap filled the total and locked every other out. Now a newcomer
+    takes the place of a connection without an activated session of the biggest holder, as long
+    as that one holds two more than the newcomer; an activated session stays."""
+    host = ServerHost("Fair", limits=ServerLimits(max_connections=8, max_connections_per_peer=3))
+    await host.start()
+    held: list[tuple[asyncio.StreamReader, asyncio.StreamWriter]] = []
+    try:
+        async with Client(host.endpoint, timeout=3) as good:  # 127.0.0.1: an activated session ...
+            held += [await acked(host, "127.0.0.1") for _ in range(2)]  # ... and two raw connections
+            held += [await acked(host, "127.0.0.2") for _ in range(3)]
+            held += [await acked(host, "127.0.0.3") for _ in range(2)]
+            assert await live_connections(host) == 8
+            answers = {asyncio.ensure_future(reply(reader, timeout=30)): n for n, (reader, _) in enumerate(held)}
+            newcomers, closed = [], []
+            for _ in range(2):  # .1 holds 3, .2 holds 3: one each makes room
+                newcomers.append(await acked(host, "127.0.0.6"))
+                done, _pending = await asyncio.wait(answers, timeout=3, return_when=asyncio.FIRST_COMPLETED)
+                assert len(done) == 1
+                assert done.pop().result() == (b"ERR", ua.StatusCodes.BadMaxConnectionsReached)
+                closed += [answers.pop(t) for t in [t for t in answers if t.done()]]
+            assert len(closed) == 2 and {held[n][1].get_extra_info("sockname")[0] for n in closed} \
+                == {"127.0.0.1", "127.0.0.2"}
+            assert await live_connections(host) == 8
+            # every address now holds 2: no one holds two more than .6, so the next is refused
+            refused = await connect(host, "127.0.0.6")
+            refused[1].write(hello(host.endpoint))
+            assert await reply(refused[0]) == (b"ERR", ua.StatusCodes.BadMaxConnectionsReached)
+            refused[1].close()
+            assert await good.nodes.server_state.read_value() == ua.ServerState.Running  # never the activated one
+            assert not [t for t in answers if t.done()]
+            for task in answers:
+                task.cancel()
+            for _, writer in held + newcomers:
+                writer.close()
+    finally:
+        await host.stop()
 
 
 async def test_a_connection_that_never_sends_hello_is_closed_after_the_activation_timeout(host: ServerHost) -> None:
@@ -190,3 +237,27 @@ async def test_the_key_budget_allows_a_burst_then_its_rate_per_address(monkeypat
     assert budget.take("10.0.0.1") and not budget.take("10.0.0.1")
     now[0] += 60
     assert sum(budget.take("10.0.0.1") for _ in range(20)) == 10  # refilled to the burst, not beyond
+
+
+async def test_many_addresses_together_stay_within_the_total_key_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each address had its own budget only, so many addresses could buy RSA work without end."""
+    now = [1000.0]
+    monkeypatch.setattr(limits_module.time, "monotonic", lambda: now[0])
+    budget = KeyOperationBudget(rate=5.0, total_rate=10.0)
+    spent = sum(budget.take(f"10.0.0.{n}") for n in range(1, 11) for _ in range(10))
+    assert spent == 20  # 2 * total_rate at once, though ten addresses had 10 each
+    now[0] += 0.1  # one operation of the total refilled
+    assert budget.take("10.0.0.9") and not budget.take("10.0.0.10")
+    now[0] += 60
+    assert sum(budget.take("10.0.0.1") for _ in range(20)) == 10  # the address's own bound still holds
+
+
+async def test_addresses_are_counted_by_host_and_an_ipv6_host_by_its_64_network() -> None:
+    """One IPv6 host has a whole /64 to connect from: counted per address, it had 2**64 allowances."""
+    assert peer_host(("10.0.0.1", 50000)) == peer_host(("10.0.0.1", 50001)) == "10.0.0.1"
+    assert peer_host(("2001:db8:1:2::5", 50000, 0, 0)) == peer_host(("2001:db8:1:2:ffff::9", 1, 0, 0)) \
+        == "2001:db8:1:2::/64"
+    assert peer_host(("2001:db8:1:3::5", 50000, 0, 0)) != peer_host(("2001:db8:1:2::5", 50000, 0, 0))
+    assert peer_host(("::ffff:10.0.0.1", 50000, 0, 0)) == "10.0.0.1"  # a dual-stack socket's IPv4 peer
+    assert peer_host(("fe80::1%lo", 50000, 0, 1)) == "fe80::/64"
+    assert peer_host(("::1", 50000, 0, 0)) == "::/64"

@@ -256,14 +256,16 @@ async def sample_rss(served: Served, stop: asyncio.Event) -> None:
 
 
 async def flood_connections(served: Served) -> tuple[int, int, float]:
-    """Open 20 more connections than the cap allows; return (acknowledged, refused, slowest refusal)."""
+    """Open 20 more connections than the cap allows, spread evenly over eight addresses (so none
+    holds enough more than another to make room); return (acknowledged, refused with an ERR,
+    slowest refusal)."""
     peers = [await Peer.connect(served) for _ in range(LIMITS.max_connections + 20)]
     t0 = time.perf_counter()
     kinds = await asyncio.gather(*(p.hello(served.endpoint) for p in peers))
     refused_after = time.perf_counter() - t0
     for p in peers:
         p.close()
-    return kinds.count(b"ACK"), kinds.count(b""), refused_after
+    return kinds.count(b"ACK"), kinds.count(b"ERR"), refused_after
 
 
 async def flood_oversized(served: Served, connections: int = 8) -> list[tuple[int | None, int]]:
@@ -381,18 +383,18 @@ def test_limits_are_configurable_and_checked() -> None:
 
 
 async def test_a_host_applies_its_limits() -> None:
-    """ServerHost takes a ServerLimits; with a cap of 2 the third connection is closed at accept."""
+    """ServerHost takes a ServerLimits; with a cap of 2 the third connection (from a third
+    address) is answered with an ERR and closed at accept."""
     from opcua_skills.server import ServerHost
 
     host = ServerHost("Capped", limits=ServerLimits(max_connections=2))
     await host.start()
     try:
         assert host.server.limits.max_message_size == DEFAULT_LIMITS.max_message_size
-        assert host.server.iserver.max_connections == 2
         served = Served(proc=None, endpoint=host.endpoint, port=host.port)  # type: ignore[arg-type]
         peers = [await Peer.connect(served) for _ in range(3)]
         kinds = [await p.hello(host.endpoint) for p in peers]
-        assert kinds == [b"ACK", b"ACK", b""]
+        assert kinds == [b"ACK", b"ACK", b"ERR"]
         for p in peers:
             p.close()
     finally:
