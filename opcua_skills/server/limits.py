@@ -15,12 +15,13 @@ states tighter bounds and ``apply_limits`` installs them on an asyncua ``Server`
   is given whole). A connection from an address that already holds ``max_connections_per_peer`` is
   answered ``BadMaxConnectionsReached`` and closed at accept, so one host's flood leaves room for
   others (a gateway or NAT in front of many clients needs a higher figure). When the server holds
-  ``max_connections``, a newcomer takes the place of a connection of the address that holds the
-  most, if that address holds at least two more than the newcomer's: that connection (one without
-  an activated session if it has any, else its newest) is answered ``BadMaxConnectionsReached``
-  and closed. So a few addresses at their cap cannot lock others out: every address keeps its
-  share of the total, and only an address above its share loses a connection. Otherwise the
-  newcomer is refused the same way.
+  ``max_connections``, a newcomer takes the place of the oldest connection without an activated
+  session of the address that holds the most of those that hold at least two more than the
+  newcomer's: that connection is answered ``BadMaxConnectionsReached`` and closed. So a few
+  addresses at their cap cannot lock others out, and only an address above its share loses a
+  connection; an activated session is never closed to make room (in secure mode that needs a
+  trusted certificate and a user, and a user holds at most ``max_sessions_per_user``). Otherwise
+  the newcomer is refused the same way.
 - ``max_key_operations_per_peer`` 20 a second (40 at once) and ``max_key_operations`` 100 a second
   (200 at once) for all peers together: the private-key operations peers may make the server do -
   each OPN of a secure channel (asyncua decrypts it with the server's RSA key) and each
@@ -315,15 +316,17 @@ def _cap_connections(protocol: Any, total: int, per_peer: int) -> None:
         return
     if len(live) < total:
         return
-    top, most = held.most_common(1)[0]
-    if most < held[host] + 2:
+    idle = [p for p in live if not _activated(p.processor)]  # the oldest first
+    spare = Counter(peer_host(p.peer_name) for p in idle)
+    room = [a for a in spare if held[a] >= held[host] + 2]
+    if not room:
         log.warning("refusing connection from %s: %d connections held, limit %d", protocol.peer_name, len(live), total)
         _refuse(protocol, ua.StatusCodes.BadMaxConnectionsReached, f"the server holds its {total} connections")
         return
-    theirs = [p for p in reversed(live) if peer_host(p.peer_name) == top]
-    victim = next((p for p in theirs if not _activated(p.processor)), theirs[0])
-    log.warning("closing a connection from %s (its address holds %d) to make room for %s", victim.peer_name, most,
-                protocol.peer_name)
+    top = max(room, key=lambda a: held[a])
+    victim = next(p for p in idle if peer_host(p.peer_name) == top)
+    log.warning("closing a connection from %s (its address holds %d) to make room for %s", victim.peer_name,
+                held[top], protocol.peer_name)
     _refuse(victim, ua.StatusCodes.BadMaxConnectionsReached, "closed to make room for another address")
 
 

@@ -8,6 +8,7 @@ routes all of 127/8 to ``lo``) while the good client connects from 127.0.0.1 as 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import socket
 import struct
 import time
@@ -96,38 +97,32 @@ async def acked(host: ServerHost, source: str) -> tuple[asyncio.StreamReader, as
 
 async def test_a_full_server_makes_room_for_a_new_address_from_the_one_that_holds_the_most() -> None:
     """Four addresses at their cap filled the total and locked every other out. Now a newcomer
-    takes the place of a connection without an activated session of the biggest holder, as long
-    as that one holds two more than the newcomer; an activated session stays."""
+    takes the place of the oldest connection without an activated session of the biggest holder
+    that holds two more than the newcomer; an activated session is never taken."""
     host = ServerHost("Fair", limits=ServerLimits(max_connections=8, max_connections_per_peer=3))
     await host.start()
-    held: list[tuple[asyncio.StreamReader, asyncio.StreamWriter]] = []
     try:
-        async with Client(host.endpoint, timeout=3) as good:  # 127.0.0.1: an activated session ...
-            held += [await acked(host, "127.0.0.1") for _ in range(2)]  # ... and two raw connections
-            held += [await acked(host, "127.0.0.2") for _ in range(3)]
-            held += [await acked(host, "127.0.0.3") for _ in range(2)]
+        async with contextlib.AsyncExitStack() as stack:
+            goods = [await stack.enter_async_context(Client(host.endpoint, timeout=3)) for _ in range(3)]  # 127.0.0.1
+            held = [await acked(host, "127.0.0.2") for _ in range(3)] + [await acked(host, "127.0.0.3") for _ in range(2)]
             assert await live_connections(host) == 8
             answers = {asyncio.ensure_future(reply(reader, timeout=30)): n for n, (reader, _) in enumerate(held)}
-            newcomers, closed = [], []
-            for _ in range(2):  # .1 holds 3, .2 holds 3: one each makes room
-                newcomers.append(await acked(host, "127.0.0.6"))
-                done, _pending = await asyncio.wait(answers, timeout=3, return_when=asyncio.FIRST_COMPLETED)
-                assert len(done) == 1
-                assert done.pop().result() == (b"ERR", ua.StatusCodes.BadMaxConnectionsReached)
-                closed += [answers.pop(t) for t in [t for t in answers if t.done()]]
-            assert len(closed) == 2 and {held[n][1].get_extra_info("sockname")[0] for n in closed} \
-                == {"127.0.0.1", "127.0.0.2"}
+            newcomer = await acked(host, "127.0.0.6")  # .1 holds 3 but all activated: .2's oldest goes
+            done, _pending = await asyncio.wait(answers, timeout=3, return_when=asyncio.FIRST_COMPLETED)
+            assert [answers[t] for t in done] == [0]
+            assert done.pop().result() == (b"ERR", ua.StatusCodes.BadMaxConnectionsReached)
             assert await live_connections(host) == 8
-            # every address now holds 2: no one holds two more than .6, so the next is refused
+            # .6 holds 1, .2 and .3 hold 2: no one with a connection to spare holds two more
             refused = await connect(host, "127.0.0.6")
             refused[1].write(hello(host.endpoint))
             assert await reply(refused[0]) == (b"ERR", ua.StatusCodes.BadMaxConnectionsReached)
             refused[1].close()
-            assert await good.nodes.server_state.read_value() == ua.ServerState.Running  # never the activated one
-            assert not [t for t in answers if t.done()]
+            for good in goods:
+                assert await good.nodes.server_state.read_value() == ua.ServerState.Running
+            assert [n for t, n in answers.items() if t.done()] == [0]
             for task in answers:
                 task.cancel()
-            for _, writer in held + newcomers:
+            for _, writer in [*held, newcomer]:
                 writer.close()
     finally:
         await host.stop()
