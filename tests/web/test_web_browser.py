@@ -251,7 +251,7 @@ async def test_after_estop_release_the_same_task_resumes_and_ends_at_the_operato
     users = UserStore(SecurityConfig().users_path)
     users.add("otto", "operator-pw", Role.OPERATOR)
     users.add("olga", "observer-pw", Role.OBSERVER)
-    run = DemoRun(tmp_path, fault=False, secure=True)
+    run = DemoRun(tmp_path, fault=False, secure=True, realtime=True)  # the move lasts (about 2 s) while she presses
     run.web.users = users
     dashboard = await run.dashboard()
     observer_context = await browser.new_context(viewport={"width": 1366, "height": 768}, bypass_csp=True)
