@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import re
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
@@ -74,6 +75,23 @@ async def page(browser: Any) -> AsyncIterator[Any]:
     yield p
     await context.close()
     assert not errors, f"the page raised: {errors}"
+
+
+async def until_text_says_where_it_rests(page: Any, dashboard: Dashboard, timeout: float = 5.0) -> None:
+    """The alarm's text names the axis position the server has now, to 1 mm (in real time the
+    carriage still settles after Stopped, and the text follows it)."""
+    text, position = "", math.nan
+    try:
+        async with asyncio.timeout(timeout):
+            while True:
+                text = await page.text_content("#alarm-text") or ""
+                position = await read_state(dashboard, "Axis", "Position")
+                said = re.search(r"Axis\.MoveAbsolute stopped at ([-0-9.e]+) m", text)
+                if said and abs(float(said.group(1)) - position) <= 0.001:
+                    return
+                await asyncio.sleep(0.05)
+    except TimeoutError:
+        raise AssertionError(f"the alarm says {text!r}; the axis is at {position} m") from None
 
 
 async def skill_state(page: Any, skill: str) -> str:
@@ -287,8 +305,7 @@ async def test_after_estop_release_the_same_task_resumes_and_ends_at_the_operato
     assert await page.evaluate("document.querySelector('#tree .node').dataset.status") == "RUNNING"
     stopped_at = await read_state(dashboard, "Axis", "Position")
     assert stopped_at < 0.89, f"the axis went on to {stopped_at}"
-    await page.wait_for_function(f"document.getElementById('alarm-text').textContent.includes('{stopped_at:.4g} m')",
-                                 timeout=5_000)  # where it came to rest
+    await until_text_says_where_it_rests(page, dashboard)
     await observer.screenshot(path=str(artifacts / "dashboard-estop.png"))
     await observer_context.close()
 
