@@ -2,7 +2,8 @@
 
 Every connection has one event monitored item on its server's Server object
 (``Connection.watch_events`` with :data:`ALARM_FILTER`, in the connection's one subscription)
-selecting the standard condition types and the RefreshStart/RefreshEnd events; each creation of
+selecting the standard condition types, any other subtype of ConditionType (``OfType``) and the
+RefreshStart/RefreshEnd events; each creation of
 the item (first connection and every reconnect) is followed by ConditionRefresh, so the view
 starts with the conditions the server retains. Each condition event replaces what the view
 knows of that condition (``ConditionId``); a condition whose event says ``Retain`` false is
@@ -33,8 +34,9 @@ __all__ = ["ALARM_FILTER", "Alarm", "AlarmView"]
 
 I = ua.ObjectIds  # noqa: E741
 
-#: the condition types of Part 9 that a server's alarms are instances of (a server's own subtypes
-#: of them are not selected: asyncua's where-clause evaluation knows no subtypes)
+#: the condition types of Part 9 that a server's alarms are instances of; the filter selects them
+#: by name and also ``OfType ConditionType``, which takes a server's own subtypes too where the
+#: server evaluates OfType as Part 4 says (ours do; asyncua 2.1.0 compares the type for equality)
 CONDITION_TYPES = tuple(sorted({getattr(I, n) for n in dir(I) if n.endswith(("AlarmType", "ConditionType"))
                                 and isinstance(getattr(I, n), int)}))
 _REFRESH = (I.RefreshStartEventType, I.RefreshEndEventType)
@@ -55,12 +57,14 @@ def _alarm_filter() -> ua.EventFilter:
     evfilter = ua.EventFilter()
     evfilter.SelectClauses = [_operand(f) for f in FIELDS] + [
         _operand("", ua.AttributeIds.NodeId, I.ConditionType)]  # the ConditionId (Part 9 5.5.2)
-    element = ua.ContentFilterElement()
-    element.FilterOperator = ua.FilterOperator.InList
-    element.FilterOperands = [_operand("EventType")] + [
-        ua.LiteralOperand(Value=ua.Variant(ua.NodeId(t))) for t in (*CONDITION_TYPES, *_REFRESH)]
+    either = ua.ContentFilterElement(FilterOperator=ua.FilterOperator.Or,
+                                     FilterOperands=[ua.ElementOperand(Index=1), ua.ElementOperand(Index=2)])
+    listed = ua.ContentFilterElement(FilterOperator=ua.FilterOperator.InList, FilterOperands=[_operand("EventType")] + [
+        ua.LiteralOperand(Value=ua.Variant(ua.NodeId(t))) for t in (*CONDITION_TYPES, *_REFRESH)])
+    of_type = ua.ContentFilterElement(FilterOperator=ua.FilterOperator.OfType,
+                                      FilterOperands=[ua.LiteralOperand(Value=ua.Variant(ua.NodeId(I.ConditionType)))])
     evfilter.WhereClause = ua.ContentFilter()
-    evfilter.WhereClause.Elements = [element]
+    evfilter.WhereClause.Elements = [either, listed, of_type]
     return evfilter
 
 

@@ -27,6 +27,7 @@ from asyncua.crypto.permission_rules import User, UserRole
 from ..security.config import SecurityConfig
 from ..security.server import Authorizer, acting_as, secure_server
 from .channels import bind_sessions
+from .eventfilter import standard_of_type
 from .limits import DEFAULT_LIMITS, ServerLimits, apply_limits
 from .nodestore import slim_node_store
 from .refcache import cache_reference_subtypes
@@ -118,6 +119,7 @@ class ServerHost:
             self._reservation = PortReservation(self.host)
             self.port = self._reservation.port
         slim_node_store()  # before the standard address space is built
+        standard_of_type()
         await self.server.init()
         cache_reference_subtypes(self.server)
         apply_limits(self.server, self.limits)

@@ -11,7 +11,8 @@
 import opcua from "node-opcua-client";
 import { NS0_NAMESPACE_ARRAY, NS0_OBJECTS, NS0_SERVER, child, children, inSession, plainClient, readValue, run, subscribe } from "./common.mjs";
 
-const { AttributeIds, DataType, HistoryReadRequest, ReadEventDetails, TimestampsToReturn, Variant, constructEventFilter } = opcua;
+const { AttributeIds, ContentFilterElement, DataType, FilterOperator, HistoryReadRequest, LiteralOperand, ReadEventDetails,
+  TimestampsToReturn, Variant, constructEventFilter, resolveNodeId } = opcua;
 
 const MACHINERY_URI = "http://opcfoundation.org/UA/Machinery/";
 const DI_URI = "http://opcfoundation.org/UA/DI/";
@@ -19,6 +20,7 @@ const TYPES_URI = "urn:opcua-skills:types";
 const ORGANIZES = "ns=0;i=35";
 const ACKNOWLEDGE = "ns=0;i=9111";
 const CONFIRM = "ns=0;i=9113";
+const ALARM_CONDITION_TYPE = "ns=0;i=2915";
 const COMPLETED = 131072; // StateCur values (the wire contract: one bit per state)
 const IDLE = 16;
 const HISTORY_FIELDS = ["EventId", "SourceName", "Time", "Message", "FromState", "ToState", "Transition"];
@@ -104,17 +106,21 @@ async function main() {
     out.history_skill = await readEvents(skill);
     out.history_server = await readEvents(NS0_SERVER);
 
-    // -- an alarm from the Server object ---------------------------------------------------------
+    // -- an alarm from the Server object, as alarm views ask for them: OfType AlarmConditionType --
+    // (Part 4 7.7.3: the type and its subtypes; the Station's Fault is an OffNormalAlarmType)
     const subscription = track(await subscribe(session));
     const events = [];
     const waiters = [];
+    out.not_alarms = 0;
+    const ofAlarms = new ContentFilterElement({ filterOperator: FilterOperator.OfType, filterOperands: [
+      new LiteralOperand({ value: new Variant({ dataType: DataType.NodeId, value: resolveNodeId(ALARM_CONDITION_TYPE) }) })] });
     const item = await subscription.monitor({ nodeId: NS0_SERVER, attributeId: AttributeIds.EventNotifier },
-      { samplingInterval: 0, discardOldest: false, queueSize: 100, filter: constructEventFilter(FIELDS) },
+      { samplingInterval: 0, discardOldest: false, queueSize: 100, filter: constructEventFilter(FIELDS, ofAlarms) },
       TimestampsToReturn.Both);
     item.on("changed", (fields) => {
       const ev = { raw: {} };
       FIELDS.forEach((name, i) => { ev[name] = plain(fields[i] ? fields[i].value : null); ev.raw[name] = fields[i]; });
-      if (ev.ConditionName === null) return; // not an alarm (a skill transition)
+      if (ev.ConditionName === null) { out.not_alarms += 1; return; } // the where clause lets none through
       events.push(ev);
       for (const w of waiters.splice(0)) if (!w(ev)) waiters.push(w);
     });
@@ -135,6 +141,11 @@ async function main() {
       Message: ev.Message, Retain: ev.Retain, Active: ev["ActiveState.Id"], Acked: ev["AckedState.Id"],
       Confirmed: ev["ConfirmedState.Id"] });
 
+    const run = await session.call({ objectId: skill, methodId: await child(session, skill, 0, "Start"), inputArguments: [] });
+    if (run.statusCode.name !== "Good") throw new Error(`Start: ${run.statusCode.name}`);  // its transitions are no alarms
+    await waitState(COMPLETED, `${opts.skill} Completed again`);
+    await session.call({ objectId: skill, methodId: await child(session, skill, 0, "Reset"), inputArguments: [] });
+    await waitState(IDLE, `${opts.skill} Idle again`);
     await callFault(true);
     const raised = await next((ev) => ev["ActiveState.Id"] === true, "the alarm raised");
     out.raised = summary(raised);

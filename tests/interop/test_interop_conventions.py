@@ -62,3 +62,4 @@ async def test_an_alarm_from_the_server_object_is_acknowledged_cleared_after_res
     assert observed["confirm"] == "Good"
     assert (observed["confirmed"]["Confirmed"], observed["confirmed"]["Retain"]) == (True, False)
     assert station.alarms.alarms["Fault"].retain is False
+    assert observed["not_alarms"] == 0  # a skill ran meanwhile: its transition events are no AlarmConditionType

@@ -1,0 +1,80 @@
+"""Event filters on our servers: ``OfType`` selects the type and its subtypes (Part 4 7.7.3).
+
+asyncua 2.1.0 compared the event's type for equality, so an alarm view's ``OfType
+AlarmConditionType`` saw none of the devices' alarms (the node-opcua side is in
+``tests/interop/conventions.mjs``). A real ServerHost and asyncua client on 127.0.0.1.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator
+from typing import Any
+
+import pytest
+import pytest_asyncio
+from asyncua import Client, ua
+
+from opcua_skills.client.alarms import ALARM_FILTER
+from opcua_skills.server import ServerHost
+
+pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(30)]
+
+I = ua.ObjectIds  # noqa: E741
+
+
+@pytest_asyncio.fixture(loop_scope="module", scope="module")
+async def host() -> AsyncIterator[ServerHost]:
+    host = ServerHost("Filters")
+    await host.start()
+    try:
+        yield host
+    finally:
+        await host.stop()
+
+
+class Collect:
+    def __init__(self) -> None:
+        self.events: list[Any] = []
+
+    def event_notification(self, event: Any) -> None:
+        self.events.append(event)
+
+
+def of_type(type_id: int) -> ua.EventFilter:
+    evfilter = ua.EventFilter()
+    select = ua.SimpleAttributeOperand(TypeDefinitionId=ua.NodeId(I.BaseEventType),
+                                       BrowsePath=[ua.QualifiedName("EventType", 0)], AttributeId=ua.AttributeIds.Value)
+    evfilter.SelectClauses = [select]
+    evfilter.WhereClause = ua.ContentFilter(Elements=[ua.ContentFilterElement(
+        FilterOperator=ua.FilterOperator.OfType, FilterOperands=[ua.LiteralOperand(Value=ua.Variant(ua.NodeId(type_id)))])])
+    return evfilter
+
+
+async def received(host: ServerHost, filters: dict[str, ua.EventFilter], fire: Any) -> dict[str, list[Any]]:
+    """The events each filter's item on the Server object received while ``fire()`` ran."""
+    async with Client(host.endpoint, timeout=5) as client:
+        collected = {name: Collect() for name in filters}
+        for name, evfilter in filters.items():
+            sub = await client.create_subscription(0, collected[name])
+            await sub.subscribe_events(client.nodes.server, evfilter=evfilter)
+        await fire()
+        await asyncio.sleep(0.3)
+        return {name: c.events for name, c in collected.items()}
+
+
+async def test_of_type_selects_the_type_and_its_subtypes_only(host: ServerHost) -> None:
+    """A vendor's subtype of OffNormalAlarmType reaches OfType AlarmConditionType and the module's
+    alarm filter (which lists the standard types, so it needs OfType for this one)."""
+    server = host.server
+    vendor = await server.create_custom_event_type(2, "VendorAlarmType", ua.NodeId(I.OffNormalAlarmType))
+    generator = await server.get_event_generator(vendor, server.nodes.server)
+
+    async def fire() -> None:
+        await generator.trigger(message="a vendor's alarm")
+
+    got = await received(host, {"alarms": of_type(I.AlarmConditionType), "all": of_type(I.BaseEventType),
+                                "trip": of_type(I.TripAlarmType), "module": ALARM_FILTER}, fire)
+    assert [len(got[k]) for k in ("alarms", "all", "module")] == [1, 1, 1]
+    assert got["alarms"][0].EventType == vendor.nodeid
+    assert got["trip"] == []  # a sibling type: an OffNormalAlarm is no TripAlarm
