@@ -7,6 +7,11 @@ do - receives none of a device's OffNormalAlarm or TripAlarm events, and ``OfTyp
 BaseEventType`` receives almost nothing. ``standard_of_type()`` makes ``OfType`` true for the
 type and every subtype of it, following the HasSubtype references of the server's address space
 (each answer kept per evaluator: a monitored item's filter asks about few event types).
+
+A where clause that cannot be evaluated (a field the event lacks, an operator asyncua does not
+implement) selects nothing, as before; asyncua logged an ERROR with a traceback for every event
+and every such item, so a client could fill the server's log at the rate of its events. It is now
+one warning per monitored item.
 """
 
 from __future__ import annotations
@@ -48,6 +53,21 @@ def _eval_el(self: Any, index: int, event: Any) -> Any:
     return known[key]
 
 
+def _eval(self: Any, event: Any) -> bool:
+    if not self.elements:
+        return True
+    try:
+        return bool(self._eval_el(0, event))
+    except Exception as exc:  # noqa: BLE001 - any failure selects nothing, as in asyncua
+        if not self.__dict__.get("_warned"):
+            self._warned = True
+            self.logger.warning("an event item's where clause cannot be evaluated (%s: %s): it selects nothing",
+                                type(exc).__name__, exc)
+        return False
+
+
 def standard_of_type() -> None:
-    """Evaluate ``OfType`` with subtypes in every server of the process (idempotent)."""
+    """Evaluate ``OfType`` with subtypes, and a failing where clause with one warning per item,
+    in every server of the process (idempotent)."""
     monitored_item_service.WhereClauseEvaluator._eval_el = _eval_el  # type: ignore[method-assign]
+    monitored_item_service.WhereClauseEvaluator.eval = _eval  # type: ignore[method-assign]

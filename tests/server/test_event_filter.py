@@ -78,3 +78,25 @@ async def test_of_type_selects_the_type_and_its_subtypes_only(host: ServerHost) 
     assert [len(got[k]) for k in ("alarms", "all", "module")] == [1, 1, 1]
     assert got["alarms"][0].EventType == vendor.nodeid
     assert got["trip"] == []  # a sibling type: an OffNormalAlarm is no TripAlarm
+
+
+async def test_a_where_clause_that_fails_logs_once_not_for_every_event(host: ServerHost,
+                                                                       caplog: pytest.LogCaptureFixture) -> None:
+    """asyncua logged an ERROR with a traceback per event and item: a log flood at the events' rate."""
+    server = host.server
+    generator = await server.get_event_generator(ua.NodeId(I.BaseEventType), server.nodes.server)
+    bad = of_type(I.BaseEventType)
+    message = ua.SimpleAttributeOperand(TypeDefinitionId=ua.NodeId(I.BaseEventType),
+                                        BrowsePath=[ua.QualifiedName("Message", 0)], AttributeId=ua.AttributeIds.Value)
+    bad.WhereClause = ua.ContentFilter(Elements=[ua.ContentFilterElement(  # asyncua does not implement Like
+        FilterOperator=ua.FilterOperator.Like, FilterOperands=[message, ua.LiteralOperand(Value=ua.Variant("event%"))])])
+
+    async def fire() -> None:
+        for n in range(50):
+            await generator.trigger(message=f"event {n}")
+
+    with caplog.at_level("WARNING", logger="asyncua.server"):
+        got = await received(host, {"bad": bad, "all": of_type(I.BaseEventType)}, fire)
+    assert got["bad"] == [] and len(got["all"]) == 50
+    failures = [r for r in caplog.records if r.name.startswith("asyncua.server.monitored_item_service")]
+    assert len(failures) == 1, [r.getMessage() for r in failures]
