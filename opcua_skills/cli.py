@@ -124,7 +124,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
             if args.register:
                 from .client.discovery import register_forever
 
-                registrations = [asyncio.create_task(register_forever(d, args.register)) for d in devices]
+                servers = [shared] if shared is not None else devices  # a shared server registers once
+                registrations = [asyncio.create_task(register_forever(d, args.register)) for d in servers]
             else:
                 registrations = []
             print("serving; Ctrl-C stops", flush=True)

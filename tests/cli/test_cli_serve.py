@@ -145,6 +145,38 @@ async def test_invalid_yaml_reports_file_line(tmp_path: Path) -> None:
     assert "Traceback" not in proc.stderr
 
 
+async def test_a_shared_server_registers_once_not_once_per_device() -> None:
+    """``serve --shared --register``: one application, one registration (each device's made the
+    discovery server renew the same ApplicationUri once per device)."""
+    from opcua_skills.client.discovery import DiscoveryServer, find_endpoints
+
+    async with DiscoveryServer() as lds:
+        iserver = lds.server.iserver
+        seen: list[str] = []
+        register = iserver.register_server
+
+        def counted(server: object, conf: object = None) -> None:
+            seen.append(server.ServerUri)  # type: ignore[attr-defined]
+            register(server, conf)
+
+        iserver.register_server = counted
+        port = free_port()
+        proc = await asyncio.create_subprocess_exec(
+            *cli(), "serve", str(STATION), str(ROOT / "devices" / "hmi.yaml"), "--shared", "--port", str(port),
+            "--register", lds.endpoint, cwd=ROOT, stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.PIPE)
+        try:
+            async with asyncio.timeout(STARTUP_TIMEOUT):
+                while not seen:
+                    await asyncio.sleep(0.05)
+            await asyncio.sleep(1.0)  # any further registration would have come by now
+            assert len(seen) == 1, seen
+            assert await find_endpoints(lds.endpoint) == [f"opc.tcp://127.0.0.1:{port}/"]
+        finally:
+            proc.send_signal(signal.SIGTERM)
+            async with asyncio.timeout(STOP_TIMEOUT):
+                await proc.wait()
+
+
 async def test_schema_prints_json_schema() -> None:
     proc = await run("schema")
     assert proc.returncode == 0, proc.stderr
