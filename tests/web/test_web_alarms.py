@@ -8,6 +8,7 @@ dashboard's, fed by its OPC UA alarm source.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 from collections.abc import AsyncIterator, Callable
 from pathlib import Path
 
@@ -63,55 +64,51 @@ async def released(module: Module, source: OpcUaAlarmSource, entry: Alarm) -> No
     await until(lambda: module.alarms.find("Safety.EmergencyStop") is None)
 
 
-def watched(module: Module, window_s: float) -> tuple[OpcUaAlarmSource, Callable[[], None]]:
+@contextlib.asynccontextmanager
+async def watching(module: Module, window_s: float) -> AsyncIterator[OpcUaAlarmSource]:
     """An alarm list kept by a source that counts runs within ``window_s`` of an alarm."""
     source = OpcUaAlarmSource(module, AlarmList(lambda: None), window_s=window_s)
-    return source, source.start()
+    off = source.start()
+    try:
+        yield source
+    finally:
+        off()
 
 
 async def test_a_run_that_begins_just_after_the_alarms_event_and_is_stopped_is_named(
         cell: tuple[DeviceServer, DeviceServer, Module]) -> None:
-    """The CI flake of the browser test: the E-STOP's event reached the module before the
-    axis's Starting notification, so the alarm never said where the axis stopped."""
+    """The alarm's event and the skill's notifications come from different servers: when the
+    event comes first, a run that begins as it comes and is then stopped is still named."""
     station, _safety, module = cell
-    source, off = watched(module, window_s=10.0)
-    try:
+    async with watching(module, window_s=10.0) as source:
         entry = await estop(module, source.alarms)
         assert entry.text == "Emergency stop pressed on Safety"  # nothing was running
         await stopped_run(module, station)
         await until(lambda: "Station.Move stopped at" in entry.text)
         assert entry.text == "Emergency stop pressed on Safety: Station.Move stopped at 0 mm", entry.text
         await released(module, source, entry)
-    finally:
-        off()
 
 
 async def test_a_run_that_begins_well_after_the_alarm_is_not_named(
         cell: tuple[DeviceServer, DeviceServer, Module]) -> None:
     station, _safety, module = cell
-    source, off = watched(module, window_s=0.2)
-    try:
+    async with watching(module, window_s=0.2) as source:
         entry = await estop(module, source.alarms)
         await asyncio.sleep(0.3)
         await stopped_run(module, station)
         await asyncio.sleep(0.2)  # its notifications have come
         assert entry.text == "Emergency stop pressed on Safety", entry.text
         await released(module, source, entry)
-    finally:
-        off()
 
 
 async def test_a_run_stopped_just_before_the_alarms_event_is_named_though_reset_since(
         cell: tuple[DeviceServer, DeviceServer, Module]) -> None:
     """How the run ended is kept: a Reset between its Stopped and the event does not hide it."""
     station, _safety, module = cell
-    source, off = watched(module, window_s=10.0)
-    try:
+    async with watching(module, window_s=10.0) as source:
         await stopped_run(module, station)
         await until(lambda: (live := module.monitor.skills["Station.Move"].state) is not None
                     and live.label == "Idle")
         entry = await estop(module, source.alarms)
         assert entry.text == "Emergency stop pressed on Safety: Station.Move stopped at 0 mm", entry.text
         await released(module, source, entry)
-    finally:
-        off()
