@@ -271,7 +271,6 @@ class KeyOperationBudget:
     all of them (``total_rate``; ``max_key_operations``)."""
 
     _KEPT = 1024  # addresses kept; past it, the ones whose budget is full again are forgotten
-    _ALL = object()  # the key of the bucket all peers share
 
     def __init__(self, rate: float, total_rate: float = float("inf")) -> None:
         self.rate = rate
@@ -286,7 +285,9 @@ class KeyOperationBudget:
         left = _refilled(self._left.get(host), now, self.rate)
         total = _refilled(self._total, now, self.total_rate)
         if left < 1 or total < 1:
-            self._left[host], self._total = (left, now), (total, now)
+            if host in self._left:  # a new address refused for the total is not kept: nothing was spent
+                self._left[host] = (left, now)
+            self._total = (total, now)
             return False
         if len(self._left) >= self._KEPT and host not in self._left:
             self._left = {h: (n, t) for h, (n, t) in self._left.items() if _refilled((n, t), now, self.rate) < 2 * self.rate}

@@ -245,6 +245,9 @@ async def test_many_addresses_together_stay_within_the_total_key_budget(monkeypa
     assert budget.take("10.0.0.9") and not budget.take("10.0.0.10")
     now[0] += 60
     assert sum(budget.take("10.0.0.1") for _ in range(20)) == 10  # the address's own bound still holds
+    kept = len(budget._left)
+    assert sum(budget.take(f"10.1.{n // 256}.{n % 256}") for n in range(5000)) == 10  # the rest of the total
+    assert len(budget._left) == kept + 10  # the 4990 refused are not remembered: a flood of them holds nothing
 
 
 async def test_addresses_are_counted_by_host_and_an_ipv6_host_by_its_64_network() -> None:
