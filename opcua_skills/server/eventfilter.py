@@ -8,6 +8,17 @@ BaseEventType`` receives almost nothing. ``standard_of_type()`` makes ``OfType``
 type and every subtype of it, following the HasSubtype references of the server's address space
 (each answer kept per evaluator: a monitored item's filter asks about few event types).
 
+An event item's filter is checked when the item is created, and refused with
+``BadEventFilterInvalid`` (the item only; the others of the request are made) when it is none, has
+more than ``MAX_SELECT_CLAUSES`` select clauses, more than ``MAX_WHERE_ELEMENTS`` where-clause
+elements or ``MAX_WHERE_OPERANDS`` operands in all, or an ElementOperand that does not point
+forward to an element of the clause (Part 4 7.7.4.2); so is a new filter of ModifyMonitoredItems,
+which asyncua took without looking (and whose where clause it then ignored: the new one now
+applies). asyncua took any: a clause whose element
+refers to itself recursed to Python's limit for every event and item (1.4 ms of the server's CPU
+each, measured), a chain of thousands as much, so one client's event items could make every event
+cost the server seconds; an item without a filter failed the whole request.
+
 A where clause that cannot be evaluated (a field the event lacks, an operator asyncua does not
 implement) selects nothing, as before; asyncua logged an ERROR with a traceback for every event
 and every such item, so a client could fill the server's log at the rate of its events. It is now
@@ -21,10 +32,64 @@ from typing import Any
 from asyncua import ua
 from asyncua.server import monitored_item_service
 
-__all__ = ["is_subtype", "standard_of_type"]
+__all__ = ["MAX_SELECT_CLAUSES", "MAX_WHERE_ELEMENTS", "MAX_WHERE_OPERANDS", "filter_fault", "is_subtype",
+           "standard_of_type"]
+
+MAX_SELECT_CLAUSES = 64
+MAX_WHERE_ELEMENTS = 32
+MAX_WHERE_OPERANDS = 256
 
 _HAS_SUBTYPE = ua.NodeId(ua.ObjectIds.HasSubtype)
 _original_eval_el = monitored_item_service.WhereClauseEvaluator._eval_el
+_original_create = monitored_item_service.MonitoredItemService._create_events_monitored_item
+_original_modify = monitored_item_service.MonitoredItemService._modify_monitored_item
+
+
+def filter_fault(evfilter: Any) -> str | None:
+    """Why an event item's filter is refused (see the module docstring), or None."""
+    if not isinstance(evfilter, ua.EventFilter):
+        return "an event item needs an EventFilter"
+    if len(evfilter.SelectClauses or ()) > MAX_SELECT_CLAUSES:
+        return f"more than {MAX_SELECT_CLAUSES} select clauses"
+    elements = (evfilter.WhereClause.Elements or []) if evfilter.WhereClause is not None else []
+    if len(elements) > MAX_WHERE_ELEMENTS:
+        return f"more than {MAX_WHERE_ELEMENTS} where-clause elements"
+    if sum(len(e.FilterOperands or ()) for e in elements) > MAX_WHERE_OPERANDS:
+        return f"more than {MAX_WHERE_OPERANDS} where-clause operands"
+    for index, element in enumerate(elements):
+        for operand in element.FilterOperands or ():
+            if isinstance(operand, ua.ElementOperand) and not index < operand.Index < len(elements):
+                return f"element {index} refers to element {operand.Index} (only a later one of the clause)"
+    return None
+
+
+def _create_events_monitored_item(self: Any, params: ua.MonitoredItemCreateRequest) -> ua.MonitoredItemCreateResult:
+    fault = filter_fault(params.RequestedParameters.Filter)
+    if fault is not None:
+        self.logger.warning("event item on %s refused: %s", params.ItemToMonitor.NodeId, fault)
+        return ua.MonitoredItemCreateResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadEventFilterInvalid))
+    if params.RequestedParameters.Filter.WhereClause is None:
+        params.RequestedParameters.Filter.WhereClause = ua.ContentFilter()
+    return _original_create(self, params)
+
+
+def _modify_monitored_item(self: Any, params: ua.MonitoredItemModifyRequest) -> ua.MonitoredItemModifyResult:
+    mdata = self._monitored_items.get(params.MonitoredItemId)
+    if mdata is None:  # asyncua answered Good for an unknown item
+        return ua.MonitoredItemModifyResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadMonitoredItemIdInvalid))
+    new = params.RequestedParameters.Filter
+    if new is None or mdata.where_clause_evaluator is None:  # no new filter, or a data-change item
+        return _original_modify(self, params)
+    fault = filter_fault(new)
+    if fault is not None:
+        self.logger.warning("event item %s: new filter refused: %s", params.MonitoredItemId, fault)
+        return ua.MonitoredItemModifyResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadEventFilterInvalid))
+    if new.WhereClause is None:
+        new.WhereClause = ua.ContentFilter()
+    result = _original_modify(self, params)
+    # asyncua kept the where clause of the item's creation: the new one applies from now on
+    mdata.where_clause_evaluator = monitored_item_service.WhereClauseEvaluator(self.logger, self.aspace, new.WhereClause)
+    return result
 
 
 def is_subtype(aspace: Any, type_id: ua.NodeId, of: ua.NodeId) -> bool:
@@ -67,7 +132,10 @@ def _eval(self: Any, event: Any) -> bool:
 
 
 def standard_of_type() -> None:
-    """Evaluate ``OfType`` with subtypes, and a failing where clause with one warning per item,
-    in every server of the process (idempotent)."""
+    """Check event filters at item creation, evaluate ``OfType`` with subtypes and a failing where
+    clause with one warning per item, in every server of the process (idempotent)."""
     monitored_item_service.WhereClauseEvaluator._eval_el = _eval_el  # type: ignore[method-assign]
     monitored_item_service.WhereClauseEvaluator.eval = _eval  # type: ignore[method-assign]
+    service = monitored_item_service.MonitoredItemService
+    service._create_events_monitored_item = _create_events_monitored_item  # type: ignore[method-assign]
+    service._modify_monitored_item = _modify_monitored_item  # type: ignore[method-assign]

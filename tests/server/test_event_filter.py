@@ -100,3 +100,69 @@ async def test_a_where_clause_that_fails_logs_once_not_for_every_event(host: Ser
     assert got["bad"] == [] and len(got["all"]) == 50
     failures = [r for r in caplog.records if r.name.startswith("asyncua.server.monitored_item_service")]
     assert len(failures) == 1, [r.getMessage() for r in failures]
+
+
+def item(evfilter: object, handle: int = 7) -> ua.MonitoredItemCreateRequest:
+    request = ua.MonitoredItemCreateRequest()
+    request.ItemToMonitor = ua.ReadValueId(NodeId=ua.NodeId(I.Server), AttributeId=ua.AttributeIds.EventNotifier)
+    request.MonitoringMode = ua.MonitoringMode.Reporting
+    request.RequestedParameters = ua.MonitoringParameters(ClientHandle=handle, QueueSize=10, Filter=evfilter)
+    return request
+
+
+def referring(*targets: int) -> ua.EventFilter:
+    """A where clause of Not elements, element i referring to element ``targets[i]``."""
+    evfilter = of_type(I.BaseEventType)
+    evfilter.WhereClause = ua.ContentFilter(Elements=[ua.ContentFilterElement(
+        FilterOperator=ua.FilterOperator.Not, FilterOperands=[ua.ElementOperand(Index=t)]) for t in targets]
+        + [ua.ContentFilterElement(FilterOperator=ua.FilterOperator.IsNull,
+                                   FilterOperands=[ua.LiteralOperand(Value=ua.Variant(1))])])
+    return evfilter
+
+
+async def test_an_event_filter_that_would_cost_every_event_dearly_is_refused_at_creation(host: ServerHost) -> None:
+    """asyncua took a where clause whose element refers to itself (1.4 ms of recursion for every
+    event and item), thousands of elements or select clauses, and failed the whole request for an
+    event item without a filter."""
+    many_selects = of_type(I.BaseEventType)
+    many_selects.SelectClauses = many_selects.SelectClauses * 65
+    async with Client(host.endpoint, timeout=5) as client:
+        sub = await client.create_subscription(0, Collect())
+        codes = []
+        for items in ([referring(0), referring(1, 0), referring(*range(1, 40)), referring(1)], [many_selects, None]):
+            params = ua.CreateMonitoredItemsParameters(SubscriptionId=sub.subscription_id,
+                                                       ItemsToCreate=[item(f) for f in items])
+            codes += [r.StatusCode.value for r in await client.uaclient.create_monitored_items(params)]
+        bad = ua.StatusCodes.BadEventFilterInvalid
+        assert codes == [bad, bad, bad, ua.StatusCodes.Good, bad, bad]  # Not(IsNull(1)) points forward: made
+
+
+async def test_a_modified_event_filter_is_checked_and_its_where_clause_applies(host: ServerHost) -> None:
+    """asyncua took any new filter without looking, kept the where clause of the item's creation,
+    and answered Good for an item that does not exist."""
+    server = host.server
+    generator = await server.get_event_generator(ua.NodeId(I.BaseEventType), server.nodes.server)
+    collected = Collect()
+    async with Client(host.endpoint, timeout=5) as client:
+        sub = await client.create_subscription(0, collected)
+        mid = await sub.subscribe_events(client.nodes.server, evfilter=of_type(I.BaseEventType))
+
+        async def modify(evfilter: object, item_id: int = mid) -> int:
+            request = ua.MonitoredItemModifyRequest(MonitoredItemId=item_id, RequestedParameters=ua.MonitoringParameters(
+                ClientHandle=0, QueueSize=10, Filter=evfilter))
+            results = await client.uaclient.modify_monitored_items(ua.ModifyMonitoredItemsParameters(
+                SubscriptionId=sub.subscription_id, ItemsToModify=[request]))
+            return int(results[0].StatusCode.value)
+
+        async def delivered() -> int:
+            before = len(collected.events)
+            await generator.trigger(message="count me")
+            await asyncio.sleep(0.3)
+            return len(collected.events) - before
+
+        assert await delivered() == 1
+        assert await modify(referring(0)) == ua.StatusCodes.BadEventFilterInvalid
+        assert await delivered() == 1  # the item kept its filter
+        assert await modify(of_type(I.TripAlarmType)) == ua.StatusCodes.Good
+        assert await delivered() == 0  # the new where clause applies
+        assert await modify(of_type(I.BaseEventType), item_id=mid + 1000) == ua.StatusCodes.BadMonitoredItemIdInvalid
