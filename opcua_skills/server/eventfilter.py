@@ -35,9 +35,9 @@ from asyncua.server import monitored_item_service
 __all__ = ["MAX_SELECT_CLAUSES", "MAX_WHERE_ELEMENTS", "MAX_WHERE_OPERANDS", "filter_fault", "is_subtype",
            "standard_of_type"]
 
-MAX_SELECT_CLAUSES = 64
-MAX_WHERE_ELEMENTS = 32
-MAX_WHERE_OPERANDS = 256
+MAX_SELECT_CLAUSES = 128
+MAX_WHERE_ELEMENTS = 128
+MAX_WHERE_OPERANDS = 512
 
 _HAS_SUBTYPE = ua.NodeId(ua.ObjectIds.HasSubtype)
 _original_eval_el = monitored_item_service.WhereClauseEvaluator._eval_el

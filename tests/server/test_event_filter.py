@@ -17,6 +17,7 @@ from asyncua import Client, ua
 
 from opcua_skills.client.alarms import ALARM_FILTER
 from opcua_skills.server import ServerHost
+from opcua_skills.server.eventfilter import MAX_SELECT_CLAUSES, MAX_WHERE_ELEMENTS
 
 pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(30)]
 
@@ -125,11 +126,11 @@ async def test_an_event_filter_that_would_cost_every_event_dearly_is_refused_at_
     event and item), thousands of elements or select clauses, and failed the whole request for an
     event item without a filter."""
     many_selects = of_type(I.BaseEventType)
-    many_selects.SelectClauses = many_selects.SelectClauses * 65
+    many_selects.SelectClauses = many_selects.SelectClauses * (MAX_SELECT_CLAUSES + 1)
     async with Client(host.endpoint, timeout=5) as client:
         sub = await client.create_subscription(0, Collect())
         codes = []
-        for items in ([referring(0), referring(1, 0), referring(*range(1, 40)), referring(1)], [many_selects, None]):
+        for items in ([referring(0), referring(1, 0), referring(*range(1, MAX_WHERE_ELEMENTS + 1)), referring(1)], [many_selects, None]):
             params = ua.CreateMonitoredItemsParameters(SubscriptionId=sub.subscription_id,
                                                        ItemsToCreate=[item(f) for f in items])
             codes += [r.StatusCode.value for r in await client.uaclient.create_monitored_items(params)]
