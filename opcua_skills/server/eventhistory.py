@@ -9,7 +9,13 @@ skill reads its transitions; on the device or the Server object, every skill's. 
 outlives the process, so a restarted device serves the runs before its restart too.
 
 Times are inclusive; StartTime after EndTime reads backwards (Part 11 6.4.2); NumValuesPerNode
-bounds one answer, and the continuation point resumes after the last event returned. One storage
+bounds one answer, and the continuation point resumes after the last event returned. An answer
+holds at most ``MAX_EVENTS_PER_READ`` events, fewer when the filter selects many fields (at most
+``MAX_FIELDS_PER_READ`` fields in all), whatever NumValuesPerNode says (0 included); the
+continuation point gives the rest. The journals are scanned and the events built in one worker
+thread of their own, never on the event loop: asyncua's storage interface is called on it, and a
+read of one full 8 MiB journal held the loop - every skill and client of the server - for 6.4 s
+(measured), a Server object's read on a shared server every journal of it. One storage
 per server answers for every device it hosts (a device that stops is withdrawn from it); data
 history stays with asyncua's own storage.
 ``Server/ServerCapabilities/HistoryServerCapabilities/AccessHistoryEventsCapability`` is true,
@@ -18,9 +24,12 @@ and the skills', the devices' and the Server object's EventNotifier include Hist
 
 from __future__ import annotations
 
+import asyncio
 import json
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import Any
 
 from asyncua import ua
@@ -32,7 +41,12 @@ from .hosted import HostedDevice
 from .journal import format_line, read_journal
 from .typemodel import state_node_id, transition_node_id
 
-__all__ = ["JournalHistory", "serve_journal_history", "withdraw_journal_history"]
+__all__ = ["MAX_EVENTS_PER_READ", "MAX_FIELDS_PER_READ", "JournalHistory", "serve_journal_history",
+           "withdraw_journal_history"]
+
+MAX_EVENTS_PER_READ = 1000
+MAX_FIELDS_PER_READ = 20_000  # events times select clauses: asyncua encodes them on the loop (6.5 µs each)
+_READER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="journal-history")  # not the fsyncs' threads
 
 _STATES = {state.label: state for state in State}
 _NOTIFIER = (1 << ua.EventNotifier.SubscribeToEvents) | (1 << ua.EventNotifier.HistoryRead)  # the enum holds bit numbers
@@ -79,18 +93,42 @@ class JournalHistory(HistoryStorageInterface):
         sources = self.sources.get(source_id)
         if not sources:
             return await self.data.read_event_history(source_id, start, end, nb_values, evfilter)
-        lo, hi = _bound(start), _bound(end)
-        backwards = lo is not None and hi is not None and lo > hi
-        if backwards:
-            lo, hi = hi, lo
-        events = [ev for source in sources for ev in _events(source)
-                  if (lo is None or ev.Time >= lo) and (hi is None or ev.Time <= hi)]
-        events.sort(key=lambda ev: ev.Time, reverse=backwards)
-        if nb_values and len(events) > nb_values:
-            return events[:nb_values], events[nb_values].Time
-        return events, None
+        fields = len(getattr(evfilter, "SelectClauses", None) or ()) or 1
+        most = min(MAX_EVENTS_PER_READ, max(1, MAX_FIELDS_PER_READ // fields))
+        want = nb_values if 0 < nb_values <= most else most
+        scans = [_Scan.of(source) for source in sources]
+        return await asyncio.get_running_loop().run_in_executor(_READER, _page, scans, _bound(start), _bound(end),
+                                                                want)
 
 
+@dataclass(frozen=True)
+class _Scan:
+    """What a worker thread needs of a source: its journal file and how to make its events."""
+
+    device: HostedDevice
+    path: Path | None
+    skill: str | None
+    roots: dict[str, ua.NodeId]  # skill -> its node (the events' SourceNode)
+
+    @classmethod
+    def of(cls, source: _Source) -> _Scan:
+        device = source.device
+        path = device.journal.path if device.journal is not None else None
+        return cls(device, path, source.skill, {name: skill.nodes.root for name, skill in device.skills.items()})
+
+
+def _page(scans: list[_Scan], lo: datetime | None, hi: datetime | None,
+          want: int) -> tuple[list[Event], datetime | None]:
+    """The ``want`` events of the journals first in the reading's direction, and the time of the
+    next one (the continuation point), if any; runs in the worker thread."""
+    backwards = lo is not None and hi is not None and lo > hi
+    if backwards:
+        lo, hi = hi, lo
+    found = [(time, scan, entry) for scan in scans for time, entry in _entries(scan)
+             if (lo is None or time >= lo) and (hi is None or time <= hi)]
+    found.sort(key=lambda item: item[0], reverse=backwards)
+    events = [_event(scan.device, scan.roots[entry["skill"]], entry, time) for time, scan, entry in found[:want]]
+    return events, found[want][0] if len(found) > want else None
 def _bound(when: datetime | None) -> datetime | None:
     """A time bound, or None when the client gave none (the null DateTime, 1601-01-01)."""
     if when is None or when.year <= 1601:
@@ -98,28 +136,26 @@ def _bound(when: datetime | None) -> datetime | None:
     return when if when.tzinfo is not None else when.replace(tzinfo=UTC)
 
 
-def _events(source: _Source) -> list[Event]:
-    device = source.device
-    if device.journal is None or not device.journal.path.exists():
+def _entries(scan: _Scan) -> list[tuple[datetime, dict[str, Any]]]:
+    """The journal's transitions of the scanned skills, with their times."""
+    if scan.path is None or not scan.path.exists():
         return []
     found = []
-    for line in read_journal(device.journal.path):
+    for line in read_journal(scan.path):
         entry = line.entry
-        if entry is None or "event" in entry or "skill" not in entry:
+        if entry is None or "event" in entry or "skill" not in entry or entry["skill"] not in scan.roots:
             continue
-        skill = device.skills.get(entry["skill"])
-        source_state, target = _STATES.get(str(entry.get("from"))), _STATES.get(str(entry.get("to")))
-        if skill is None or source_state is None or target is None:
+        if str(entry.get("from")) not in _STATES or str(entry.get("to")) not in _STATES:
             continue
-        if source.skill is not None and entry["skill"] != source.skill:
+        if scan.skill is not None and entry["skill"] != scan.skill:
             continue
-        found.append(_event(device, skill.nodes.root, entry, source_state, target))
+        found.append((datetime.fromisoformat(str(entry["time"]).replace("Z", "+00:00")), entry))
     return found
 
 
-def _event(device: HostedDevice, root: ua.NodeId, entry: dict[str, Any], source: State, target: State) -> Event:
+def _event(device: HostedDevice, root: ua.NodeId, entry: dict[str, Any], time: datetime) -> Event:
     types = device.types_idx
-    time = datetime.fromisoformat(str(entry["time"]).replace("Z", "+00:00"))
+    source, target = _STATES[str(entry["from"])], _STATES[str(entry["to"])]
     ev = Event()
     text = format_line(entry).split(None, 2)[2]  # without its time and sequence number
     fields: dict[str, tuple[Any, ua.VariantType]] = {

@@ -51,6 +51,7 @@ from asyncua.crypto.permission_rules import User, UserRole
 from asyncua.server.internal_session import InternalSession, SessionState
 from cryptography import x509
 
+from .eventfilter import filter_fault
 from .limits import KeyOperationBudget, ServerLimits
 from .publishing import serve_subscription
 
@@ -76,6 +77,8 @@ log = logging.getLogger(__name__)
 InternalSession.max_connections = 2**31
 
 _REFRESH = {ua.NodeId(ua.ObjectIds.ConditionType_ConditionRefresh), ua.NodeId(ua.ObjectIds.ConditionType_ConditionRefresh2)}
+#: nodes one HistoryRead of events may name: each may scan every journal of the server
+MAX_NODES_PER_HISTORY_READ_EVENTS = 16
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -490,7 +493,14 @@ class SkillSession(InternalSession):
         return await self._sliced(params, super().translate_browsepaths_to_nodeids)
 
     async def history_read(self, params: ua.HistoryReadParameters) -> list[ua.HistoryReadResult]:
-        self._check_operations(params.NodesToRead)
+        """Event history: at most ``MAX_NODES_PER_HISTORY_READ_EVENTS`` nodes (each may scan every
+        journal of the server) and a filter ``eventfilter`` takes (``BadEventFilterInvalid``)."""
+        details = params.HistoryReadDetails
+        events = isinstance(details, ua.ReadEventDetails)
+        self._check_operations(params.NodesToRead, MAX_NODES_PER_HISTORY_READ_EVENTS if events else None)
+        if events and (fault := filter_fault(details.Filter)) is not None:
+            log.warning("session %s: HistoryRead of events refused: %s", self.name, fault)
+            raise ServiceError(ua.StatusCodes.BadEventFilterInvalid)
         return await super().history_read(params)
 
     async def call(self, params: list[ua.CallMethodRequest]) -> list[ua.CallMethodResult]:

@@ -5,6 +5,8 @@ parameters and the result - also after the device restarts."""
 from __future__ import annotations
 
 import asyncio
+import json
+import time
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
@@ -14,6 +16,9 @@ from asyncua.common.events import get_filter_from_event_type
 
 from opcua_skills.model import load_device
 from opcua_skills.server import DeviceServer
+from opcua_skills.server.eventfilter import MAX_SELECT_CLAUSES
+from opcua_skills.server.eventhistory import MAX_EVENTS_PER_READ, MAX_FIELDS_PER_READ
+from opcua_skills.server.sessions import MAX_NODES_PER_HISTORY_READ_EVENTS
 
 pytestmark = pytest.mark.asyncio(loop_scope="module")
 
@@ -102,3 +107,77 @@ async def test_history_read_bounds_times_and_counts(devices_dir: Path, tmp_path:
             if not point:
                 break
         assert pages == [5, 5, 2]
+
+
+def full_journal(path: Path, megabytes: float) -> int:
+    """A journal of Station.Count runs of about ``megabytes``; returns its transitions."""
+    steps = [("Idle", "Starting"), ("Starting", "Execute"), ("Execute", "Completing"), ("Completing", "Completed"),
+             ("Completed", "Resetting"), ("Resetting", "Idle")]
+    lines, size, seq = [], 0, 0
+    while size < megabytes * 1024 * 1024:
+        for source, target in steps:
+            seq += 1
+            stamp = (datetime(2026, 1, 1, tzinfo=UTC) + timedelta(milliseconds=seq)).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+            line = json.dumps({"seq": seq, "time": stamp, "device": "Station", "skill": "Count", "from": source,
+                               "to": target, "transition": f"{source}To{target}", "cause": "Start"}) + "\n"
+            lines.append(line)
+            size += len(line)
+    path.write_text("".join(lines))
+    return seq
+
+
+async def test_a_history_read_of_a_full_journal_is_paged_and_never_holds_the_loop(
+        devices_dir: Path, tmp_path: Path) -> None:
+    """NumValuesPerNode 0 on a full journal built every event on the event loop: 6.4 s during which
+    the server answered no one (8 MiB, measured), and an answer too large to send."""
+    journal = tmp_path / "journal.jsonl"
+    total = full_journal(journal, 4)
+    spec = load_device(devices_dir / "station.yaml")
+    async with DeviceServer(spec, journal=journal) as device, Client(device.endpoint, timeout=60) as client:
+        t = await client.get_namespace_index("urn:opcua-skills:types")
+        evfilter = await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
+        gaps: list[float] = []
+
+        async def beat() -> None:
+            last = time.perf_counter()
+            while True:
+                await asyncio.sleep(0.01)
+                now = time.perf_counter()
+                gaps.append(now - last)
+                last = now
+
+        beating = asyncio.create_task(beat())
+        try:
+            params = ua.HistoryReadParameters(
+                HistoryReadDetails=ua.ReadEventDetails(NumValuesPerNode=0, Filter=evfilter, StartTime=NO_TIME,
+                                                       EndTime=NO_TIME),
+                NodesToRead=[ua.HistoryReadValueId(NodeId=ua.NodeId(ua.ObjectIds.Server))])
+            result = (await client.uaclient.history_read(params))[0]
+        finally:
+            beating.cancel()
+        page = min(MAX_EVENTS_PER_READ, MAX_FIELDS_PER_READ // len(evfilter.SelectClauses))
+        assert len(result.HistoryData.Events) == page and result.ContinuationPoint  # the rest by continuation
+        assert total > 10 * page
+        assert max(gaps) < 0.5, f"the loop was held for {max(gaps):.2f} s"
+
+
+async def test_a_history_read_of_events_is_bounded_in_nodes_and_filter(devices_dir: Path, tmp_path: Path) -> None:
+    spec = load_device(devices_dir / "station.yaml")
+    async with DeviceServer(spec, journal=tmp_path / "journal.jsonl") as device, Client(device.endpoint) as client:
+        t = await client.get_namespace_index("urn:opcua-skills:types")
+        evfilter = await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
+
+        async def read(nodes: int, selects: int = 1) -> None:
+            fil = ua.EventFilter(SelectClauses=evfilter.SelectClauses[:1] * selects, WhereClause=ua.ContentFilter())
+            await client.uaclient.history_read(ua.HistoryReadParameters(
+                HistoryReadDetails=ua.ReadEventDetails(NumValuesPerNode=1, Filter=fil, StartTime=NO_TIME,
+                                                       EndTime=NO_TIME),
+                NodesToRead=[ua.HistoryReadValueId(NodeId=ua.NodeId(ua.ObjectIds.Server))] * nodes))
+
+        await read(MAX_NODES_PER_HISTORY_READ_EVENTS)
+        with pytest.raises(ua.UaStatusCodeError) as too_many:
+            await read(MAX_NODES_PER_HISTORY_READ_EVENTS + 1)  # each would scan every journal of the server
+        assert too_many.value.code == ua.StatusCodes.BadTooManyOperations
+        with pytest.raises(ua.UaStatusCodeError) as too_wide:
+            await read(1, selects=MAX_SELECT_CLAUSES + 1)
+        assert too_wide.value.code == ua.StatusCodes.BadEventFilterInvalid
