@@ -129,6 +129,8 @@ def _page(scans: list[_Scan], lo: datetime | None, hi: datetime | None,
     found.sort(key=lambda item: item[0], reverse=backwards)
     events = [_event(scan.device, scan.roots[entry["skill"]], entry, time) for time, scan, entry in found[:want]]
     return events, found[want][0] if len(found) > want else None
+
+
 def _bound(when: datetime | None) -> datetime | None:
     """A time bound, or None when the client gave none (the null DateTime, 1601-01-01)."""
     if when is None or when.year <= 1601:
@@ -149,7 +151,10 @@ def _entries(scan: _Scan) -> list[tuple[datetime, dict[str, Any]]]:
             continue
         if scan.skill is not None and entry["skill"] != scan.skill:
             continue
-        found.append((datetime.fromisoformat(str(entry["time"]).replace("Z", "+00:00")), entry))
+        try:
+            found.append((datetime.fromisoformat(str(entry.get("time")).replace("Z", "+00:00")), entry))
+        except ValueError:
+            continue  # a line without a readable time is not an event of the history
     return found
 
 
