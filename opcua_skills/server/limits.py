@@ -60,8 +60,10 @@ in open mode. The global caps are set above what every connection at its quota w
 - ``max_subscriptions_per_session`` 8, ``max_subscriptions_per_user`` 32
   (``BadTooManySubscriptions``);
 - ``max_monitored_items_per_session`` 2000 and ``max_monitored_items_per_node`` 4 (one session
-  watching one attribute of one node; a client needs one), each refused item
-  ``BadTooManyMonitoredItems``; ``max_queue_size`` 100: a larger queue is revised down to it;
+  watching one attribute of one node; a client needs one), and ``max_event_items_per_user`` 8
+  (every event is offered to each event item on its notifiers, which evaluates its filter and
+  selects its fields: up to 0.8 ms an item at the filter limits of ``server/eventfilter.py``),
+  each refused item ``BadTooManyMonitoredItems``; ``max_queue_size`` 100: a larger queue is revised down to it;
 - ``max_retained_messages`` 100 per subscription: notifications sent but not acknowledged, kept
   for Republish; past it the oldest is dropped (asyncua keeps 5000, each as large as a Publish
   answer, for a client that never acknowledges);
@@ -115,6 +117,7 @@ class ServerLimits:
     max_subscriptions_per_user: int = 32
     max_monitored_items_per_session: int = 2000
     max_monitored_items_per_node: int = 4
+    max_event_items_per_user: int = 8
     max_queue_size: int = 100
     max_retained_messages: int = 100
     max_operations_per_request: int = 1000
@@ -128,7 +131,7 @@ class ServerLimits:
                      "max_key_operations_per_peer", "max_key_operations", "max_send_backlog", "max_pending_messages",
                      "max_sessions_per_connection", "max_session_creations_per_connection", "max_sessions_per_user", "max_subscriptions_per_session",
                      "max_subscriptions_per_user", "max_monitored_items_per_session",
-                     "max_monitored_items_per_node", "max_queue_size", "max_retained_messages", "max_operations_per_request",
+                     "max_monitored_items_per_node", "max_event_items_per_user", "max_queue_size", "max_retained_messages", "max_operations_per_request",
                      "max_nodes_per_browse"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive (0 would mean unlimited in asyncua)")

@@ -392,6 +392,14 @@ class SkillSession(InternalSession):
 
     # -- monitored items, owned and bounded ----------------------------------------------------
 
+    def _users_event_items(self) -> int:
+        """The event items of every session of this session's user (each costs the server work on
+        every event it is offered)."""
+        return sum(1 for session in {self, *self.policy.sessions_of(self.user_key())}
+                   for sub in session.own_subscriptions()
+                   for mdata in sub.monitored_item_srv._monitored_items.values()
+                   if mdata.where_clause_evaluator is not None)
+
     def _watched(self) -> tuple[int, Counter[tuple[Any, int]]]:
         """How many items this session monitors, and how many per (node, attribute)."""
         per_node: Counter[tuple[Any, int]] = Counter()
@@ -410,13 +418,17 @@ class SkillSession(InternalSession):
         self._check_operations(params.ItemsToCreate)
         limits = self.policy.limits
         total, per_node = self._watched()
+        events = self._users_event_items()
         fits = []
         for item in params.ItemsToCreate:
             key = (item.ItemToMonitor.NodeId, int(item.ItemToMonitor.AttributeId))
-            fit = total < limits.max_monitored_items_per_session and per_node[key] < limits.max_monitored_items_per_node
+            event = key[1] == ua.AttributeIds.EventNotifier
+            fit = (total < limits.max_monitored_items_per_session and per_node[key] < limits.max_monitored_items_per_node
+                   and not (event and events >= limits.max_event_items_per_user))
             if fit:
                 total += 1
                 per_node[key] += 1
+                events += event
             fits.append(fit)
         accepted = [item for item, fit in zip(params.ItemsToCreate, fits, strict=True) if fit]
         if len(accepted) < len(fits):

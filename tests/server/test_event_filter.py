@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 from collections.abc import AsyncIterator
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -16,8 +17,10 @@ import pytest_asyncio
 from asyncua import Client, ua
 
 from opcua_skills.client.alarms import ALARM_FILTER
-from opcua_skills.server import ServerHost
+from opcua_skills.model import load_device
+from opcua_skills.server import DeviceServer, ServerHost
 from opcua_skills.server.eventfilter import MAX_SELECT_CLAUSES, MAX_WHERE_ELEMENTS
+from opcua_skills.server.limits import DEFAULT_LIMITS
 
 pytestmark = [pytest.mark.asyncio(loop_scope="module"), pytest.mark.timeout(30)]
 
@@ -167,3 +170,23 @@ async def test_a_modified_event_filter_is_checked_and_its_where_clause_applies(h
         assert await modify(of_type(I.TripAlarmType)) == ua.StatusCodes.Good
         assert await delivered() == 0  # the new where clause applies
         assert await modify(of_type(I.BaseEventType), item_id=mid + 1000) == ua.StatusCodes.BadMonitoredItemIdInvalid
+
+
+async def test_a_user_holds_at_most_eight_event_items(devices_dir: Path) -> None:
+    """Every event is offered to every event item on its notifiers (filter and fields: up to 0.8 ms
+    an item at the filter limits), so their number is a user's quota, not only the per-node one."""
+    async with DeviceServer(load_device(devices_dir / "station.yaml")) as station, \
+            Client(station.endpoint, timeout=5) as client:
+        notifiers = [ua.NodeId(I.Server), station.nodes.root, *(s.root for s in station.nodes.skills.values())]
+        sub = await client.create_subscription(0, Collect())
+        requests = []
+        for n in range(DEFAULT_LIMITS.max_event_items_per_user + 1):
+            request = item(of_type(I.BaseEventType), handle=n)
+            request.ItemToMonitor.NodeId = notifiers[n % len(notifiers)]
+            requests.append(request)
+        results = await client.uaclient.create_monitored_items(ua.CreateMonitoredItemsParameters(
+            SubscriptionId=sub.subscription_id, ItemsToCreate=requests))
+        assert [r.StatusCode.value for r in results] == [ua.StatusCodes.Good] * DEFAULT_LIMITS.max_event_items_per_user \
+            + [ua.StatusCodes.BadTooManyMonitoredItems]
+        async with Client(station.endpoint, timeout=5) as other:  # open mode: another connection, another user
+            assert await (await other.create_subscription(0, Collect())).subscribe_events(other.nodes.server)
