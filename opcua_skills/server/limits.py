@@ -60,9 +60,11 @@ in open mode. The global caps are set above what every connection at its quota w
 - ``max_subscriptions_per_session`` 8, ``max_subscriptions_per_user`` 32
   (``BadTooManySubscriptions``);
 - ``max_monitored_items_per_session`` 2000 and ``max_monitored_items_per_node`` 4 (one session
-  watching one attribute of one node; a client needs one), and ``max_event_items_per_user`` 8
+  watching one attribute of one node; a client needs one), and ``max_event_items_per_user`` 16
   (every event is offered to each event item on its notifiers, which evaluates its filter and
-  selects its fields: up to 0.8 ms an item at the filter limits of ``server/eventfilter.py``),
+  selects its fields: up to 0.8 ms an item at the filter limits of ``server/eventfilter.py``; as
+  many as the sessions a user may hold, so a client that reconnects with one event item in each
+  session, its old ones waiting out their timeout, meets the session quota first),
   each refused item ``BadTooManyMonitoredItems``; ``max_queue_size`` 100: a larger queue is revised down to it;
 - ``max_retained_messages`` 100 per subscription: notifications sent but not acknowledged, kept
   for Republish; past it the oldest is dropped (asyncua keeps 5000, each as large as a Publish
@@ -117,7 +119,7 @@ class ServerLimits:
     max_subscriptions_per_user: int = 32
     max_monitored_items_per_session: int = 2000
     max_monitored_items_per_node: int = 4
-    max_event_items_per_user: int = 8
+    max_event_items_per_user: int = 16
     max_queue_size: int = 100
     max_retained_messages: int = 100
     max_operations_per_request: int = 1000

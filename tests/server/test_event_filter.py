@@ -172,7 +172,7 @@ async def test_a_modified_event_filter_is_checked_and_its_where_clause_applies(h
         assert await modify(of_type(I.BaseEventType), item_id=mid + 1000) == ua.StatusCodes.BadMonitoredItemIdInvalid
 
 
-async def test_a_user_holds_at_most_eight_event_items(devices_dir: Path) -> None:
+async def test_a_user_holds_at_most_its_quota_of_event_items(devices_dir: Path) -> None:
     """Every event is offered to every event item on its notifiers (filter and fields: up to 0.8 ms
     an item at the filter limits), so their number is a user's quota, not only the per-node one."""
     async with DeviceServer(load_device(devices_dir / "station.yaml")) as station, \
