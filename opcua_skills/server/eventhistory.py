@@ -45,7 +45,7 @@ __all__ = ["MAX_EVENTS_PER_READ", "MAX_FIELDS_PER_READ", "JournalHistory", "serv
            "withdraw_journal_history"]
 
 MAX_EVENTS_PER_READ = 1000
-MAX_FIELDS_PER_READ = 20_000  # events times select clauses: asyncua encodes them on the loop (6.5 µs each)
+MAX_FIELDS_PER_READ = 5_000  # events times select clauses: asyncua selects and encodes them on the loop
 _READER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="journal-history")  # not the fsyncs' threads
 
 _STATES = {state.label: state for state in State}

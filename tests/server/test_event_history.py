@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import asyncio
 import json
+import sys
+import threading
 import time
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
@@ -15,7 +17,7 @@ from asyncua import Client, Node, ua
 from asyncua.common.events import get_filter_from_event_type
 
 from opcua_skills.model import load_device
-from opcua_skills.server import DeviceServer
+from opcua_skills.server import DeviceServer, free_port
 from opcua_skills.server.eventfilter import MAX_SELECT_CLAUSES
 from opcua_skills.server.eventhistory import MAX_EVENTS_PER_READ, MAX_FIELDS_PER_READ
 from opcua_skills.server.sessions import MAX_NODES_PER_HISTORY_READ_EVENTS
@@ -126,39 +128,65 @@ def full_journal(path: Path, megabytes: float) -> int:
     return seq
 
 
-async def test_a_history_read_of_a_full_journal_is_paged_and_never_holds_the_loop(
-        devices_dir: Path, tmp_path: Path) -> None:
-    """NumValuesPerNode 0 on a full journal built every event on the event loop: 6.4 s during which
-    the server answered no one (8 MiB, measured), and an answer too large to send."""
-    journal = tmp_path / "journal.jsonl"
-    total = full_journal(journal, 4)
-    spec = load_device(devices_dir / "station.yaml")
-    async with DeviceServer(spec, journal=journal) as device, Client(device.endpoint, timeout=60) as client:
-        t = await client.get_namespace_index("urn:opcua-skills:types")
-        evfilter = await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
-        gaps: list[float] = []
+def slowest_read_while(endpoint: str, running: threading.Event) -> float:
+    """In a thread of its own (its own client and loop, so the reading client's decoding does
+    not count): the slowest Read the server answered while ``running`` is set."""
 
-        async def beat() -> None:
-            last = time.perf_counter()
-            while True:
+    async def watch() -> float:
+        slowest = 0.0
+        async with Client(endpoint, timeout=30) as client:
+            node = client.get_node(ua.NodeId(ua.ObjectIds.Server_ServerStatus_CurrentTime))
+            while running.is_set():
+                t0 = time.perf_counter()
+                await node.read_value()
+                slowest = max(slowest, time.perf_counter() - t0)
                 await asyncio.sleep(0.01)
-                now = time.perf_counter()
-                gaps.append(now - last)
-                last = now
+        return slowest
 
-        beating = asyncio.create_task(beat())
-        try:
+    return asyncio.run(watch())
+
+
+@pytest.mark.timeout(120)
+async def test_a_history_read_of_a_full_journal_is_paged_and_never_holds_the_server(
+        devices_dir: Path, tmp_path: Path) -> None:
+    """NumValuesPerNode 0 on a full journal built every event on the server's event loop: 6.4 s
+    during which it answered no one (8 MiB, measured), and an answer too large to send. The
+    server is a ``serve`` process; another client, in a thread of its own, keeps reading."""
+    (tmp_path / "Station").mkdir()
+    total = full_journal(tmp_path / "Station" / "journal.jsonl", 4)
+    port = free_port()
+    proc = await asyncio.create_subprocess_exec(
+        sys.executable, "-m", "opcua_skills", "serve", str(devices_dir / "station.yaml"), "--port", str(port),
+        "--state-dir", str(tmp_path), stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.DEVNULL)
+    endpoint = f"opc.tcp://127.0.0.1:{port}/"
+    try:
+        assert proc.stdout is not None
+        async with asyncio.timeout(60):
+            while not (await proc.stdout.readline()).startswith(b"serving"):
+                pass
+        async with Client(endpoint, timeout=60) as client:
+            t = await client.get_namespace_index("urn:opcua-skills:types")
+            evfilter = await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
+            running = threading.Event()
+            running.set()
+            watcher = asyncio.create_task(asyncio.to_thread(slowest_read_while, endpoint, running))
+            await asyncio.sleep(1.0)  # the watcher is connected and reading
             params = ua.HistoryReadParameters(
                 HistoryReadDetails=ua.ReadEventDetails(NumValuesPerNode=0, Filter=evfilter, StartTime=NO_TIME,
                                                        EndTime=NO_TIME),
                 NodesToRead=[ua.HistoryReadValueId(NodeId=ua.NodeId(ua.ObjectIds.Server))])
-            result = (await client.uaclient.history_read(params))[0]
-        finally:
-            beating.cancel()
+            try:
+                result = (await client.uaclient.history_read(params))[0]
+            finally:
+                running.clear()
+                slowest = await watcher
         page = min(MAX_EVENTS_PER_READ, MAX_FIELDS_PER_READ // len(evfilter.SelectClauses))
         assert len(result.HistoryData.Events) == page and result.ContinuationPoint  # the rest by continuation
         assert total > 10 * page
-        assert max(gaps) < 0.5, f"the loop was held for {max(gaps):.2f} s"
+        assert slowest < 1.0, f"a Read waited {slowest:.2f} s while the history was read"
+    finally:
+        proc.terminate()
+        await proc.wait()
 
 
 async def test_a_history_read_of_events_is_bounded_in_nodes_and_filter(devices_dir: Path, tmp_path: Path) -> None:
