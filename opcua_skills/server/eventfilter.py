@@ -4,7 +4,7 @@ asyncua 2.1.0's where-clause evaluation (``server/monitored_item_service.py``,
 ``WhereClauseEvaluator``) compares the event's type with the operand for equality, so a client
 that asks for ``OfType AlarmConditionType`` - as the alarm views of general OPC UA clients
 do - receives none of a device's OffNormalAlarm or TripAlarm events, and ``OfType
-BaseEventType`` receives almost nothing. ``standard_of_type()`` makes ``OfType`` true for the
+BaseEventType`` receives almost nothing. ``install_event_filters()`` makes ``OfType`` true for the
 type and every subtype of it, following the HasSubtype references of the server's address space
 (each answer kept per evaluator: a monitored item's filter asks about few event types).
 
@@ -32,8 +32,8 @@ from typing import Any
 from asyncua import ua
 from asyncua.server import monitored_item_service
 
-__all__ = ["MAX_SELECT_CLAUSES", "MAX_WHERE_ELEMENTS", "MAX_WHERE_OPERANDS", "filter_fault", "is_subtype",
-           "standard_of_type"]
+__all__ = ["MAX_SELECT_CLAUSES", "MAX_WHERE_ELEMENTS", "MAX_WHERE_OPERANDS", "filter_fault",
+           "install_event_filters", "is_subtype"]
 
 MAX_SELECT_CLAUSES = 128
 MAX_WHERE_ELEMENTS = 128
@@ -63,13 +63,20 @@ def filter_fault(evfilter: Any) -> str | None:
     return None
 
 
-def _create_events_monitored_item(self: Any, params: ua.MonitoredItemCreateRequest) -> ua.MonitoredItemCreateResult:
-    fault = filter_fault(params.RequestedParameters.Filter)
+def _refused(service: Any, evfilter: Any, what: str) -> bool:
+    """Is ``evfilter`` refused (logged)? A taken one without a where clause gets an empty one."""
+    fault = filter_fault(evfilter)
     if fault is not None:
-        self.logger.warning("event item on %s refused: %s", params.ItemToMonitor.NodeId, fault)
+        service.logger.warning("%s refused: %s", what, fault)
+        return True
+    if evfilter.WhereClause is None:
+        evfilter.WhereClause = ua.ContentFilter()
+    return False
+
+
+def _create_events_monitored_item(self: Any, params: ua.MonitoredItemCreateRequest) -> ua.MonitoredItemCreateResult:
+    if _refused(self, params.RequestedParameters.Filter, f"event item on {params.ItemToMonitor.NodeId}"):
         return ua.MonitoredItemCreateResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadEventFilterInvalid))
-    if params.RequestedParameters.Filter.WhereClause is None:
-        params.RequestedParameters.Filter.WhereClause = ua.ContentFilter()
     return _original_create(self, params)
 
 
@@ -80,12 +87,8 @@ def _modify_monitored_item(self: Any, params: ua.MonitoredItemModifyRequest) -> 
     new = params.RequestedParameters.Filter
     if new is None or mdata.where_clause_evaluator is None:  # no new filter, or a data-change item
         return _original_modify(self, params)
-    fault = filter_fault(new)
-    if fault is not None:
-        self.logger.warning("event item %s: new filter refused: %s", params.MonitoredItemId, fault)
+    if _refused(self, new, f"new filter of event item {params.MonitoredItemId}"):
         return ua.MonitoredItemModifyResult(StatusCode=ua.StatusCode(ua.StatusCodes.BadEventFilterInvalid))
-    if new.WhereClause is None:
-        new.WhereClause = ua.ContentFilter()
     result = _original_modify(self, params)
     # asyncua kept the where clause of the item's creation: the new one applies from now on
     mdata.where_clause_evaluator = monitored_item_service.WhereClauseEvaluator(self.logger, self.aspace, new.WhereClause)
@@ -131,7 +134,7 @@ def _eval(self: Any, event: Any) -> bool:
         return False
 
 
-def standard_of_type() -> None:
+def install_event_filters() -> None:
     """Check event filters at item creation, evaluate ``OfType`` with subtypes and a failing where
     clause with one warning per item, in every server of the process (idempotent)."""
     monitored_item_service.WhereClauseEvaluator._eval_el = _eval_el  # type: ignore[method-assign]

@@ -27,7 +27,7 @@ from asyncua.crypto.permission_rules import User, UserRole
 from ..security.config import SecurityConfig
 from ..security.server import Authorizer, acting_as, secure_server
 from .channels import bind_sessions
-from .eventfilter import standard_of_type
+from .eventfilter import install_event_filters
 from .limits import DEFAULT_LIMITS, ServerLimits, apply_limits
 from .nodestore import slim_node_store
 from .refcache import cache_reference_subtypes
@@ -119,7 +119,7 @@ class ServerHost:
             self._reservation = PortReservation(self.host)
             self.port = self._reservation.port
         slim_node_store()  # before the standard address space is built
-        standard_of_type()
+        install_event_filters()
         await self.server.init()
         cache_reference_subtypes(self.server)
         apply_limits(self.server, self.limits)

@@ -666,4 +666,3 @@ async def test_one_connection_may_not_loop_create_session(rig: Cell) -> None:
         attacker.disconnect_socket()
     async with rig.session() as good:  # a new connection is a new budget
         await victim_still_served(good)
-
