@@ -39,6 +39,21 @@ async def run_move(client: Client, device: DeviceServer, target: float) -> None:
     await move.call_method("0:Reset")
 
 
+async def transition_filter(client: Client) -> ua.EventFilter:
+    """asyncua's filter for SkillTransitionEventType: every field of it."""
+    t = await client.get_namespace_index("urn:opcua-skills:types")
+    return await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
+
+
+def read_events(evfilter: ua.EventFilter, count: int, *nodes: ua.NodeId, point: bytes | None = None
+                ) -> ua.HistoryReadParameters:
+    """A HistoryRead of events on ``nodes``, no time bounds, ``count`` a node (0: all)."""
+    return ua.HistoryReadParameters(
+        HistoryReadDetails=ua.ReadEventDetails(NumValuesPerNode=count, Filter=evfilter, StartTime=NO_TIME,
+                                               EndTime=NO_TIME),
+        NodesToRead=[ua.HistoryReadValueId(NodeId=nid, ContinuationPoint=point) for nid in nodes])
+
+
 async def history(client: Client, node: Node, t: int, **kw: object) -> list[object]:
     event_type = client.get_node(ua.NodeId("SkillTransitionEventType", t))
     return await node.read_event_history(evtypes=event_type, **kw)  # type: ignore[arg-type]
@@ -96,14 +111,10 @@ async def test_history_read_bounds_times_and_counts(devices_dir: Path, tmp_path:
         assert len(everything) == 12
         first = await history(client, move, t, numvalues=4)
         assert [e.EventId for e in first] == [e.EventId for e in everything[:4]]
-        evfilter = await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
+        evfilter = await transition_filter(client)
         pages, point = [], None
         while True:
-            params = ua.HistoryReadParameters(
-                HistoryReadDetails=ua.ReadEventDetails(NumValuesPerNode=5, Filter=evfilter, StartTime=NO_TIME,
-                                                       EndTime=NO_TIME),
-                NodesToRead=[ua.HistoryReadValueId(NodeId=move.nodeid, ContinuationPoint=point)])
-            result = (await client.uaclient.history_read(params))[0]
+            result = (await client.uaclient.history_read(read_events(evfilter, 5, move.nodeid, point=point)))[0]
             pages.append(len(result.HistoryData.Events))
             point = result.ContinuationPoint
             if not point:
@@ -165,18 +176,13 @@ async def test_a_history_read_of_a_full_journal_is_paged_and_never_holds_the_ser
             while not (await proc.stdout.readline()).startswith(b"serving"):
                 pass
         async with Client(endpoint, timeout=60) as client:
-            t = await client.get_namespace_index("urn:opcua-skills:types")
-            evfilter = await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
+            evfilter = await transition_filter(client)
             running = threading.Event()
             running.set()
             watcher = asyncio.create_task(asyncio.to_thread(slowest_read_while, endpoint, running))
             await asyncio.sleep(1.0)  # the watcher is connected and reading
-            params = ua.HistoryReadParameters(
-                HistoryReadDetails=ua.ReadEventDetails(NumValuesPerNode=0, Filter=evfilter, StartTime=NO_TIME,
-                                                       EndTime=NO_TIME),
-                NodesToRead=[ua.HistoryReadValueId(NodeId=ua.NodeId(ua.ObjectIds.Server))])
             try:
-                result = (await client.uaclient.history_read(params))[0]
+                result = (await client.uaclient.history_read(read_events(evfilter, 0, ua.NodeId(ua.ObjectIds.Server))))[0]
             finally:
                 running.clear()
                 slowest = await watcher
@@ -192,15 +198,11 @@ async def test_a_history_read_of_a_full_journal_is_paged_and_never_holds_the_ser
 async def test_a_history_read_of_events_is_bounded_in_nodes_and_filter(devices_dir: Path, tmp_path: Path) -> None:
     spec = load_device(devices_dir / "station.yaml")
     async with DeviceServer(spec, journal=tmp_path / "journal.jsonl") as device, Client(device.endpoint) as client:
-        t = await client.get_namespace_index("urn:opcua-skills:types")
-        evfilter = await get_filter_from_event_type([client.get_node(ua.NodeId("SkillTransitionEventType", t))])
+        evfilter = await transition_filter(client)
 
         async def read(nodes: int, selects: int = 1) -> None:
             fil = ua.EventFilter(SelectClauses=evfilter.SelectClauses[:1] * selects, WhereClause=ua.ContentFilter())
-            await client.uaclient.history_read(ua.HistoryReadParameters(
-                HistoryReadDetails=ua.ReadEventDetails(NumValuesPerNode=1, Filter=fil, StartTime=NO_TIME,
-                                                       EndTime=NO_TIME),
-                NodesToRead=[ua.HistoryReadValueId(NodeId=ua.NodeId(ua.ObjectIds.Server))] * nodes))
+            await client.uaclient.history_read(read_events(fil, 1, *[ua.NodeId(ua.ObjectIds.Server)] * nodes))
 
         await read(MAX_NODES_PER_HISTORY_READ_EVENTS)
         with pytest.raises(ua.UaStatusCodeError) as too_many:
